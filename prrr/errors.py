@@ -1,0 +1,52 @@
+"""The one exception root of prrr and its specific subclasses."""
+
+from __future__ import annotations
+
+__all__ = [
+    "PrrrError",
+    "ConfigError",
+    "UnreachablePose",
+    "SingularPose",
+    "SimulationError",
+    "RenderError",
+]
+
+
+class PrrrError(Exception):
+    """Root of every error prrr raises on purpose."""
+
+
+class ConfigError(PrrrError, ValueError):
+    """A description, setting or experiment file is invalid.
+
+    The message names what was given and what was expected; for experiment files it also names the
+    file and the key path (``manipulator.rail_limits[1]``).
+    """
+
+
+class UnreachablePose(PrrrError, ValueError):
+    """A platform pose cannot be reached by one of the legs.
+
+    Attributes:
+        leg: 1-based index of the leg that fails.
+        distance: distance |A_i C_i| [m] that the leg would have to span.
+        reach: the interval [|l1 - l2|, l1 + l2] [m] it can span.
+    """
+
+    def __init__(self, message: str, leg: int, distance: float, reach: tuple[float, float]):
+        super().__init__(message)
+        self.leg = leg
+        self.distance = distance
+        self.reach = reach
+
+
+class SingularPose(PrrrError, ArithmeticError):
+    """A pose lies exactly on a singularity, where the statics has no finite answer."""
+
+
+class SimulationError(PrrrError, RuntimeError):
+    """MuJoCo failed to compile a model, or a simulation went unstable."""
+
+
+class RenderError(PrrrError, RuntimeError):
+    """No OpenGL backend could be started for offscreen rendering."""

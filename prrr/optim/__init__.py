@@ -1,0 +1,1 @@
+"""Optimisers of the redundant rail positions along a trajectory."""

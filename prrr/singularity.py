@@ -1,0 +1,98 @@
+"""Singularity indicators of the 3-RRR and 3-PRRR.
+
+- Type II (direct, "force-unconstrained"): J_x loses rank. Indicator: det of the dimensionless J_x
+  whose rows are [n_iᵀ, z·(r_i × n_i)/R] (each row divided by l2_i, the rotation column by the
+  platform circumradius R = s/√3, so every entry lies in [−1, 1]), and its 2-norm condition number.
+- Type I (inverse): leg i's row of J_q vanishes. For a non-redundant leg the indicator is
+  λ_i/(l1_i l2_i) = sin of the angle between the proximal and distal links; for a redundant leg it is
+  the norm of (λ_i/(l1_i l2_i), ξ_i/l2_i), since the rail can still move the leg.
+
+A pose is classified by thresholds stated in :class:`Thresholds`: Type II near-singular when
+cond(J_x) > ``cond_max`` (or J_x exactly singular), Type I near-singular when a leg's indicator is below
+``type1_min``; regular otherwise. Type II takes precedence when both hold.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from prrr.errors import ConfigError
+from prrr.geometry import Manipulator
+from prrr.jacobians import cross2
+from prrr.kinematics import LegSolution
+
+__all__ = ["Thresholds", "Indicators", "indicators", "REGULAR", "TYPE_I", "TYPE_II", "CLASS_NAMES"]
+
+REGULAR, TYPE_I, TYPE_II = 0, 1, 2
+CLASS_NAMES = ("regular", "type I", "type II")
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Where a pose counts as near-singular.
+
+    Attributes:
+        cond_max: Type II when cond(dimensionless J_x) exceeds this.
+        type1_min: Type I when a leg's dimensionless Type I indicator falls below this.
+    """
+
+    cond_max: float = 100.0
+    type1_min: float = 1e-2
+
+    def __post_init__(self) -> None:
+        if not self.cond_max > 1.0:
+            raise ConfigError(f"cond_max must be > 1, got {self.cond_max}")
+        if not 0.0 < self.type1_min < 1.0:
+            raise ConfigError(f"type1_min must lie in (0, 1), got {self.type1_min}")
+
+
+class Indicators(NamedTuple):
+    """Singularity indicators at a batch of poses.
+
+    Attributes:
+        det: det of the dimensionless J_x, shape (...); its sign flips across a Type II locus.
+        cond: 2-norm condition number of the dimensionless J_x, shape (...); inf when singular.
+        type1: per-leg Type I indicator, shape (..., 3), in [0, 1].
+        kind: classification, shape (...) int: 0 regular, 1 Type I, 2 Type II.
+    """
+
+    det: np.ndarray
+    cond: np.ndarray
+    type1: np.ndarray
+    kind: np.ndarray
+
+
+def dimensionless_jx(manip: Manipulator, legs: LegSolution) -> np.ndarray:
+    """J_x with rows divided by l2_i and the rotation column by the platform circumradius, (..., 3, 3)."""
+    M = np.empty(legs.n.shape[:-2] + (3, 3))
+    M[..., :2] = legs.n
+    M[..., 2] = cross2(legs.r, legs.n) / manip.platform_radius
+    return M
+
+
+def indicators(manip: Manipulator, legs: LegSolution, thresholds: Thresholds = Thresholds()) -> Indicators:
+    """Type I and Type II indicators and the classification of each pose.
+
+    Args:
+        manip: the manipulator (its redundant legs decide the Type I indicator).
+        legs: from :func:`prrr.kinematics.inverse_kinematics`, batch shape (...).
+        thresholds: classification thresholds.
+    """
+    M = dimensionless_jx(manip, legs)
+    det = np.linalg.det(M)
+    with np.errstate(all="ignore"):
+        finite = np.all(np.isfinite(M), axis=(-2, -1))
+        sv = np.linalg.svd(np.where(finite[..., None, None], M, np.eye(3)), compute_uv=False)
+        cond = np.where(sv[..., -1] > 0, sv[..., 0] / sv[..., -1], np.inf)
+    cond = np.where(finite, cond, np.nan)
+    sin_links = legs.n[..., 0] * np.sin(legs.theta) - legs.n[..., 1] * np.cos(legs.theta)
+    u = manip.rail_directions
+    along_rail = legs.n[..., 0] * u[:, 0] + legs.n[..., 1] * u[:, 1]
+    type1 = np.where(manip.redundant_mask, np.hypot(sin_links, along_rail), np.abs(sin_links))
+    kind = np.full(det.shape, REGULAR)
+    kind = np.where(np.any(type1 < thresholds.type1_min, axis=-1), TYPE_I, kind)
+    kind = np.where(~(cond <= thresholds.cond_max) & finite, TYPE_II, kind)
+    return Indicators(det, cond, type1, kind)

@@ -1,0 +1,152 @@
+"""Statics: the actuator efforts that hold the platform against an applied wrench.
+
+Sign convention. ``wrench`` = [F_x [N], F_y [N], M_z [N·m]] is the load *applied to* the platform
+(for the paper, 46.46 N against the direction of motion). The efforts returned are those the
+actuators *exert* to hold it in equilibrium: the torque of the motor at A_i on the proximal link
+(counter-clockwise positive) [N·m] and the force of the rail actuator on the slider along +u_i [N].
+By virtual work, e·q̇ + F·ẋ = 0 for every motion, so
+
+    e = −Jᵀ F = J_qᵀ J_x⁻ᵀ F.
+
+The paper writes τ = JᵀF with F the wrench the platform exerts on its surroundings (−F here): the
+two differ only by sign. Computation: v = J_x⁻ᵀ F by Cramer's rule, then τ_i = λ_i v_i and
+f_i = ξ_i v_i (J_q is block-diagonal per leg). v_i·l2_i is the tension of distal link i [N]
+(positive when the link pulls the platform towards B_i... see :func:`link_forces`).
+
+Objectives (Eq. 15, with the homogenisation choice of NOTES.md):
+- ``revolute``: τᵀτ over the three revolute torques [N²·m²];
+- ``all``: τᵀτ + L²·fᵀf, adding the prismatic forces of the redundant legs times the characteristic
+  length L [m].
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from prrr.errors import ConfigError
+from prrr.geometry import Manipulator
+from prrr.jacobians import cross2
+from prrr.kinematics import LegSolution, inverse_kinematics
+
+__all__ = [
+    "Efforts",
+    "OBJECTIVES",
+    "SINGULAR_DET",
+    "efforts",
+    "objective",
+    "objective_values",
+    "link_forces",
+]
+
+OBJECTIVES = ("revolute", "all")
+
+#: |det| of the dimensionless J_x at or below which a pose counts as exactly Type II singular: the
+#: statics has no finite answer there, and the efforts are NaN with ``singular`` set.
+SINGULAR_DET = 1e-12
+
+
+class Efforts(NamedTuple):
+    """Actuator efforts at a batch of poses.
+
+    Attributes:
+        tau: revolute torques, shape (..., 3) [N·m].
+        force: prismatic forces, shape (..., 3) [N]; zero for legs without an actuated rail.
+        tension: distal-link forces t_i, shape (..., 3) [N]: the platform is pulled along −n_i by
+            t_i (towards B_i) when t_i > 0.
+        singular: exactly Type II singular (or unreachable) poses, shape (...) bool; there every
+            effort is NaN.
+    """
+
+    tau: np.ndarray
+    force: np.ndarray
+    tension: np.ndarray
+    singular: np.ndarray
+
+
+def _triple(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """a · (b × c) over the last axis (length 3)."""
+    return (
+        a[..., 0] * (b[..., 1] * c[..., 2] - b[..., 2] * c[..., 1])
+        - a[..., 1] * (b[..., 0] * c[..., 2] - b[..., 2] * c[..., 0])
+        + a[..., 2] * (b[..., 0] * c[..., 1] - b[..., 1] * c[..., 0])
+    )
+
+
+def efforts(manip: Manipulator, legs: LegSolution, wrench: np.ndarray) -> Efforts:
+    """Efforts e = −JᵀF that hold the platform against the applied wrench.
+
+    Args:
+        manip: the manipulator.
+        legs: inverse-kinematic solution, batch shape (...).
+        wrench: applied wrench [F_x, F_y, M_z], shape (..., 3) broadcasting with the batch [N, N, N·m].
+
+    Returns:
+        :class:`Efforts` with batch shape (...).
+    """
+    wrench = np.asarray(wrench, dtype=float)
+    n, r = legs.n, legs.r
+    l1, l2 = manip.l1, manip.l2
+    # Unit-free rows a_i = [n_i, z·(r_i × n_i)/R]; J_x row i = l2_i · a_i with the rotation column × R.
+    R = manip.platform_radius
+    rows = np.concatenate([n, (cross2(r, n) / R)[..., None]], axis=-1)  # (..., 3, 3)
+    a1, a2, a3 = rows[..., 0, :], rows[..., 1, :], rows[..., 2, :]
+    det = _triple(a1, a2, a3)
+    Fs = np.concatenate([wrench[..., :2], wrench[..., 2:] / R], axis=-1)
+    Fs = np.broadcast_to(Fs, det.shape + (3,))
+    singular = ~(np.abs(det) > SINGULAR_DET)
+    with np.errstate(all="ignore"):
+        inv = np.where(singular, np.nan, 1.0 / det)
+        # Σ_i t_i a_i = F (scaled): t_i is the force along n_i that the platform needs from leg i.
+        t = np.stack([_triple(Fs, a2, a3) * inv, _triple(a1, Fs, a3) * inv, _triple(a1, a2, Fs) * inv], axis=-1)
+    # v_i = t_i / l2_i solves J_xᵀ v = F; τ_i = λ_i v_i = l1_i t_i (n_i·[sin θ_i, −cos θ_i]).
+    theta = legs.theta
+    tau = l1 * t * (n[..., 0] * np.sin(theta) - n[..., 1] * np.cos(theta))
+    u = manip.rail_directions
+    force = np.where(manip.redundant_mask, -t * (n[..., 0] * u[:, 0] + n[..., 1] * u[:, 1]), 0.0)
+    force = np.where(singular[..., None], np.nan, force)
+    del l2
+    return Efforts(tau, force, t, singular)
+
+
+def link_forces(manip: Manipulator, legs: LegSolution, wrench: np.ndarray) -> np.ndarray:
+    """Force each distal link exerts on the platform, shape (..., 3, 2) [N] (free-body view)."""
+    e = efforts(manip, legs, wrench)
+    return -e.tension[..., None] * legs.n
+
+
+def objective(manip: Manipulator, eff: Efforts, kind: str = "revolute", length: float = 0.2) -> np.ndarray:
+    """The paper's τᵀτ, shape (...) [N²·m²]; NaN where the efforts are singular.
+
+    Args:
+        eff: from :func:`efforts`.
+        kind: ``revolute`` (Σ τ_i²) or ``all`` (Σ τ_i² + L²·Σ f_i² over the redundant legs).
+        length: characteristic length L [m] for ``all``.
+    """
+    if kind not in OBJECTIVES:
+        raise ConfigError(f"objective must be one of {OBJECTIVES}, got {kind!r}")
+    value = np.sum(eff.tau**2, axis=-1)
+    if kind == "all":
+        value = value + length**2 * np.sum(eff.force**2, axis=-1)
+    return value
+
+
+def objective_values(
+    manip: Manipulator,
+    pose: np.ndarray,
+    rho: np.ndarray,
+    wrench: np.ndarray,
+    kind: str = "revolute",
+    length: float = 0.2,
+) -> np.ndarray:
+    """Objective at poses and full rail vectors: the optimisers' fitness, shape (...).
+
+    Unreachable or exactly singular configurations score ``inf`` so that no optimiser picks them.
+
+    Args:
+        pose: shape (..., 3); rho: shape (..., 3) [m]; wrench: shape (..., 3), all broadcasting.
+    """
+    legs = inverse_kinematics(manip, pose, rho)
+    value = objective(manip, efforts(manip, legs, wrench), kind, length)
+    return np.where(legs.ok & np.isfinite(value), value, np.inf)
