@@ -1,0 +1,175 @@
+"""The manipulator description: construction checks, broadcasting and derived constants."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from conftest import ALL_MODES, ALL_REDUNDANCY
+
+from prrr.errors import ConfigError, PrrrError
+from prrr.geometry import DEFAULT_WORKING_MODE, WORKING_MODES, Manipulator
+
+# --------------------------------------------------------------------------------------------------
+# Construction checks
+
+
+@pytest.mark.parametrize(
+    ("changes", "pattern"),
+    [
+        ({"base_side": 0.0}, r"base_side must be positive"),
+        ({"base_side": -0.5}, r"base_side must be positive"),
+        ({"base_side": math.nan}, r"base_side must be positive and finite"),
+        ({"base_side": math.inf}, r"base_side must be positive and finite"),
+        ({"base_side": "0.5"}, r"base_side must be a number"),
+        ({"base_side": True}, r"base_side must be a number"),
+        ({"platform_side": 0.0}, r"platform_side must be positive"),
+        ({"platform_side": None}, r"platform_side must be a number"),
+        ({"proximal": 0.0}, r"proximal must be positive"),
+        ({"proximal": (0.2, -0.1, 0.2)}, r"proximal must be positive"),
+        ({"proximal": (0.2, 0.2)}, r"proximal must be a number or a list of three"),
+        ({"proximal": (0.2, math.nan, 0.2)}, r"proximal must be positive and finite"),
+        ({"distal": -0.2}, r"distal must be positive"),
+        ({"distal": [[0.2, 0.2, 0.2]]}, r"distal must be a number or a list of three"),
+        ({"rail_angles": (0.0, 1.0)}, r"rail_angles must be three finite angles"),
+        ({"rail_angles": (0.0, math.inf, 1.0)}, r"rail_angles must be three finite angles"),
+        ({"rail_limits": (0.10, 0.05)}, r"rail_limits of leg 1 must satisfy rho_min <= rho_max.*0\.1"),
+        (
+            {"rail_limits": ((0.05, 0.10), (0.05, 0.10), (0.2, 0.1))},
+            r"rail_limits of leg 3 must satisfy rho_min <= rho_max",
+        ),
+        ({"rail_limits": (-0.01, 0.10)}, r"rail_limits of leg 1 must lie on the base side, within \[0, 0\.5\]"),
+        ({"rail_limits": ((0.0, 0.1), (0.0, 0.6), (0.0, 0.1))}, r"rail_limits of leg 2 must lie on the base side"),
+        ({"rail_limits": (0.05, 0.10, 0.2)}, r"rail_limits must be one pair"),
+        ({"rail_limits": (0.05, math.nan)}, r"rail_limits must be one pair"),
+        ({"redundant_legs": (4,)}, r"redundant_legs must be a subset of \{1, 2, 3\}"),
+        ({"redundant_legs": (0, 1)}, r"redundant_legs must be a subset"),
+        ({"redundant_legs": (1.5,)}, r"redundant_legs must be a subset"),
+        ({"redundant_legs": (True,)}, r"redundant_legs must be a subset"),
+        ({"redundant_legs": (1, 1)}, r"redundant_legs lists a leg twice"),
+        ({"redundant_legs": 2}, r"redundant_legs must be a list of leg numbers"),
+        ({"redundant_legs": ("a",)}, r"redundant_legs must be a list of leg numbers"),
+        ({"working_mode": "++"}, r"working_mode must be three characters of '\+' or '-'.*'\+\+'"),
+        ({"working_mode": "++x"}, r"working_mode must be three characters"),
+        ({"working_mode": "++++"}, r"working_mode must be three characters"),
+        ({"working_mode": 3}, r"working_mode must be three characters"),
+    ],
+)
+def test_bad_description_raises_config_error(changes, pattern):
+    with pytest.raises(ConfigError, match=pattern) as info:
+        Manipulator(**changes)
+    # One root for everything prrr raises on purpose, and still a ValueError for generic callers.
+    assert isinstance(info.value, PrrrError)
+    assert isinstance(info.value, ValueError)
+
+
+def test_replace_checks_again():
+    m = Manipulator()
+    with pytest.raises(ConfigError, match="working_mode"):
+        m.replace(working_mode="+-")
+    assert m.replace(working_mode="-+-").working_mode == "-+-"
+
+
+def test_frozen():
+    m = Manipulator()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        m.base_side = 1.0  # type: ignore[misc]
+
+
+def test_scalars_broadcast():
+    m = Manipulator(proximal=0.3, distal=0.25, rail_limits=(0.01, 0.2))
+    assert m.proximal == (0.3, 0.3, 0.3)
+    assert m.distal == (0.25, 0.25, 0.25)
+    np.testing.assert_array_equal(m.l1, [0.3, 0.3, 0.3])
+    np.testing.assert_array_equal(m.l2, [0.25, 0.25, 0.25])
+    assert m.rail_limits == ((0.01, 0.2), (0.01, 0.2), (0.01, 0.2))
+    np.testing.assert_array_equal(m.rho_lower, [0.01] * 3)
+    np.testing.assert_array_equal(m.rho_upper, [0.2] * 3)
+    # Per-leg values are kept as given.
+    m2 = Manipulator(proximal=[0.1, 0.2, 0.3], rail_limits=[(0.0, 0.1), (0.1, 0.2), (0.2, 0.3)])
+    assert m2.proximal == (0.1, 0.2, 0.3)
+    assert m2.rail_limits == ((0.0, 0.1), (0.1, 0.2), (0.2, 0.3))
+    # Integers are accepted and stored as floats.
+    m3 = Manipulator(base_side=1, platform_side=1, proximal=1, distal=1, rail_limits=(0, 1))
+    assert isinstance(m3.base_side, float) and isinstance(m3.proximal[0], float)
+
+
+@pytest.mark.parametrize("legs", ALL_REDUNDANCY)
+def test_redundancy_sets(legs):
+    given = tuple(reversed(legs))
+    m = Manipulator(redundant_legs=list(given))
+    assert m.redundant_legs == tuple(sorted(legs))
+    assert m.dokr == len(legs)
+    assert m.name == ("3-RRR" if not legs else f"{len(legs)}-DOKR 3-PRRR")
+    np.testing.assert_array_equal(m.redundant_mask, [i in legs for i in (1, 2, 3)])
+    np.testing.assert_array_equal(m.redundant_index, [i - 1 for i in sorted(legs)])
+
+
+def test_working_modes_listed():
+    assert set(WORKING_MODES) == set(ALL_MODES)
+    assert len(WORKING_MODES) == 8
+    assert DEFAULT_WORKING_MODE in WORKING_MODES
+    assert Manipulator().working_mode == DEFAULT_WORKING_MODE
+    np.testing.assert_array_equal(Manipulator(working_mode="+-+").elbow_signs, [1.0, -1.0, 1.0])
+
+
+# --------------------------------------------------------------------------------------------------
+# Derived constants, checked against the geometry they describe
+
+
+@pytest.mark.parametrize(("S", "s"), [(0.5, 0.2), (1.3, 0.07)])
+def test_triangles(S, s):
+    m = Manipulator(base_side=S, platform_side=s)
+    base = m.base_points
+    for i in range(3):
+        assert math.dist(base[i], base[(i + 1) % 3]) == pytest.approx(S, rel=1e-14)
+    np.testing.assert_allclose(base[0], [0.0, 0.0], atol=0)
+    np.testing.assert_allclose(base[1], [S, 0.0], atol=0)
+    assert base[2, 1] > 0
+    np.testing.assert_allclose(m.base_centroid, [S / 2, S / (2 * math.sqrt(3))], rtol=1e-14)
+    c = m.platform_points
+    for i in range(3):
+        assert math.dist(c[i], c[(i + 1) % 3]) == pytest.approx(s, rel=1e-14)
+        assert math.hypot(*c[i]) == pytest.approx(m.platform_radius, rel=1e-14)
+    np.testing.assert_allclose(c.mean(axis=0), [0.0, 0.0], atol=1e-15)
+    # Similar and parallel to the base: C1 lower left, C2 lower right, C3 top, edge C1C2 along x.
+    assert c[0, 0] < 0 < c[1, 0] and c[0, 1] == c[1, 1] < 0 < c[2, 1]
+    np.testing.assert_allclose((c - c.mean(axis=0)) * (S / s), base - base.mean(axis=0), atol=1e-14 * S)
+
+
+def test_paper_centroid_is_start_of_line(paper_manip):
+    # The paper's line starts at (0.25, 0.144), the centroid of a base of side 0.5 m.
+    np.testing.assert_allclose(paper_manip.base_centroid, [0.25, 0.144], atol=5e-4)
+
+
+def test_rails_run_along_base_sides():
+    m = Manipulator(base_side=0.7)
+    base = m.base_points
+    u = m.rail_directions
+    for i in range(3):
+        side = (base[(i + 1) % 3] - base[i]) / 0.7
+        np.testing.assert_allclose(u[i], side, atol=1e-15)
+    # A_i at ρ_i = S is the next vertex.
+    np.testing.assert_allclose(m.rail_points(np.full(3, 0.7)), np.roll(base, -1, axis=0), atol=1e-15)
+    np.testing.assert_array_equal(m.rail_points(np.zeros(3)), base)
+
+
+def test_full_rho_scatters(rng):
+    m = Manipulator(redundant_legs=(1, 3))
+    rk = rng.uniform(0.05, 0.1, size=(4, 5, 2))
+    full = m.full_rho(rk)
+    assert full.shape == (4, 5, 3)
+    np.testing.assert_array_equal(full[..., 0], rk[..., 0])
+    np.testing.assert_array_equal(full[..., 1], 0.0)
+    np.testing.assert_array_equal(full[..., 2], rk[..., 1])
+    A = m.rail_points(full)
+    assert A.shape == (4, 5, 3, 2)
+    np.testing.assert_allclose(
+        A[..., 2, :],
+        m.base_points[2] + full[..., 2, None] * np.array([math.cos(4 * math.pi / 3), math.sin(4 * math.pi / 3)]),
+    )
+    with pytest.raises(ConfigError, match="2 redundant rails"):
+        m.full_rho(np.zeros(3))
+    assert Manipulator().full_rho(np.zeros((7, 0))).shape == (7, 3)
