@@ -23,7 +23,11 @@ import numpy as np
 from prrr.geometry import Manipulator
 from prrr.kinematics import LegSolution
 
-__all__ = ["Jacobians", "jacobians", "joint_columns", "cross2"]
+__all__ = ["Jacobians", "jacobians", "joint_columns", "cross2", "SINGULAR_DET"]
+
+#: |det| of the dimensionless J_x (rows divided by l2_i, rotation column by the platform circumradius)
+#: at or below which a pose counts as exactly Type II singular: J and the efforts are NaN there.
+SINGULAR_DET = 1e-12
 
 
 def cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -37,7 +41,7 @@ class Jacobians(NamedTuple):
     Attributes:
         Jx: shape (..., 3, 3): rows [l2 nᵀ, l2 z·(r × n)].
         Jq: shape (..., 3, m), m = 3 + k, columns leg by leg (ρ_i, θ_i) or (θ_i).
-        J: shape (..., 3, m): −Jx⁻¹ Jq (NaN where Jx is singular).
+        J: shape (..., 3, m): −Jx⁻¹ Jq (NaN where Jx is exactly singular, see :data:`SINGULAR_DET`).
         lam: λ_i, shape (..., 3) [m²].
         xi: ξ_i, shape (..., 3) [m] (computed for every leg; only redundant legs use it).
     """
@@ -99,8 +103,9 @@ def jacobians(manip: Manipulator, legs: LegSolution, length: float | None = None
         Jx[..., 2] /= length
         Jq[..., rows, theta_cols] /= length
     with np.errstate(all="ignore"):
-        det = np.linalg.det(Jx)
-        ok = np.isfinite(det) & (det != 0)
+        scale = np.prod(l2) * (manip.platform_radius if length is None else manip.platform_radius / length)
+        det = np.linalg.det(np.nan_to_num(Jx)) / scale
+        ok = np.all(np.isfinite(Jx), axis=(-2, -1)) & (np.abs(det) > SINGULAR_DET)
         safe = np.where(ok[..., None, None], Jx, np.eye(3))
         J = -np.linalg.solve(safe, Jq)
     J = np.where(ok[..., None, None], J, np.nan)

@@ -4,12 +4,14 @@
   whose rows are [n_iᵀ, z·(r_i × n_i)/R] (each row divided by l2_i, the rotation column by the
   platform circumradius R = s/√3, so every entry lies in [−1, 1]), and its 2-norm condition number.
 - Type I (inverse): leg i's row of J_q vanishes. For a non-redundant leg the indicator is
-  λ_i/(l1_i l2_i) = sin of the angle between the proximal and distal links; for a redundant leg it is
-  the norm of (λ_i/(l1_i l2_i), ξ_i/l2_i), since the rail can still move the leg.
+  |λ_i|/(l1_i l2_i) = |sin| of the angle between the proximal and distal links; for a redundant leg it
+  is max(|λ_i|/(l1_i l2_i), |ξ_i|/l2_i), zero only when neither the hinge nor the rail can move the
+  leg's distal link along itself.
 
 A pose is classified by thresholds stated in :class:`Thresholds`: Type II near-singular when
 cond(J_x) > ``cond_max`` (or J_x exactly singular), Type I near-singular when a leg's indicator is below
-``type1_min``; regular otherwise. Type II takes precedence when both hold.
+``type1_min``; regular otherwise. Type II takes precedence when both hold. A pose that a leg cannot
+reach is classified ``unreachable`` (its indicators are NaN).
 """
 
 from __future__ import annotations
@@ -24,10 +26,20 @@ from prrr.geometry import Manipulator
 from prrr.jacobians import cross2
 from prrr.kinematics import LegSolution
 
-__all__ = ["Thresholds", "Indicators", "indicators", "REGULAR", "TYPE_I", "TYPE_II", "CLASS_NAMES"]
+__all__ = [
+    "Thresholds",
+    "Indicators",
+    "indicators",
+    "dimensionless_jx",
+    "REGULAR",
+    "TYPE_I",
+    "TYPE_II",
+    "UNREACHABLE",
+    "CLASS_NAMES",
+]
 
-REGULAR, TYPE_I, TYPE_II = 0, 1, 2
-CLASS_NAMES = ("regular", "type I", "type II")
+REGULAR, TYPE_I, TYPE_II, UNREACHABLE = 0, 1, 2, 3
+CLASS_NAMES = ("regular", "type I", "type II", "unreachable")
 
 
 @dataclass(frozen=True)
@@ -56,7 +68,7 @@ class Indicators(NamedTuple):
         det: det of the dimensionless J_x, shape (...); its sign flips across a Type II locus.
         cond: 2-norm condition number of the dimensionless J_x, shape (...); inf when singular.
         type1: per-leg Type I indicator, shape (..., 3), in [0, 1].
-        kind: classification, shape (...) int: 0 regular, 1 Type I, 2 Type II.
+        kind: classification, shape (...) int: 0 regular, 1 Type I, 2 Type II, 3 unreachable.
     """
 
     det: np.ndarray
@@ -82,17 +94,18 @@ def indicators(manip: Manipulator, legs: LegSolution, thresholds: Thresholds = T
         thresholds: classification thresholds.
     """
     M = dimensionless_jx(manip, legs)
-    det = np.linalg.det(M)
     with np.errstate(all="ignore"):
         finite = np.all(np.isfinite(M), axis=(-2, -1))
+        det = np.where(finite, np.linalg.det(np.where(finite[..., None, None], M, np.eye(3))), np.nan)
         sv = np.linalg.svd(np.where(finite[..., None, None], M, np.eye(3)), compute_uv=False)
         cond = np.where(sv[..., -1] > 0, sv[..., 0] / sv[..., -1], np.inf)
     cond = np.where(finite, cond, np.nan)
     sin_links = legs.n[..., 0] * np.sin(legs.theta) - legs.n[..., 1] * np.cos(legs.theta)
     u = manip.rail_directions
     along_rail = legs.n[..., 0] * u[:, 0] + legs.n[..., 1] * u[:, 1]
-    type1 = np.where(manip.redundant_mask, np.hypot(sin_links, along_rail), np.abs(sin_links))
+    type1 = np.where(manip.redundant_mask, np.maximum(np.abs(sin_links), np.abs(along_rail)), np.abs(sin_links))
     kind = np.full(det.shape, REGULAR)
     kind = np.where(np.any(type1 < thresholds.type1_min, axis=-1), TYPE_I, kind)
     kind = np.where(~(cond <= thresholds.cond_max) & finite, TYPE_II, kind)
+    kind = np.where(legs.ok, kind, UNREACHABLE)
     return Indicators(det, cond, type1, kind)

@@ -27,7 +27,7 @@ import numpy as np
 
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
-from prrr.jacobians import cross2
+from prrr.jacobians import SINGULAR_DET, cross2
 from prrr.kinematics import LegSolution, inverse_kinematics
 
 __all__ = [
@@ -41,10 +41,6 @@ __all__ = [
 ]
 
 OBJECTIVES = ("revolute", "all")
-
-#: |det| of the dimensionless J_x at or below which a pose counts as exactly Type II singular: the
-#: statics has no finite answer there, and the efforts are NaN with ``singular`` set.
-SINGULAR_DET = 1e-12
 
 
 class Efforts(NamedTuple):

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from prrr.geometry import Manipulator
 from prrr.jacobians import jacobians
 from prrr.kinematics import inverse_kinematics, platform_points
-from prrr.singularity import indicators
+from prrr.singularity import UNREACHABLE, indicators
 from prrr.statics import efforts, link_forces
 
 BATCH = 64
@@ -105,10 +105,10 @@ def test_efforts_no_nan_leak(m, seed, wrench):
         assert np.all(np.isfinite(value[regular]))
     assert np.all(np.isfinite(ind.det[ok]))
     assert np.all(ind.cond[regular] >= 1.0 - 1e-12)
-    # Type I indicator: |sin| ≤ 1 for a leg without a rail; hypot(sin, n·u) ≤ √2 for a redundant leg
-    # (the docstring of Indicators says [0, 1]: see the report of this suite).
-    top = np.where(m.redundant_mask, math.sqrt(2.0), 1.0) + 1e-12
-    assert np.all((ind.type1[ok] >= 0) & (ind.type1[ok] <= np.broadcast_to(top, ind.type1.shape)[ok]))
+    # Type I indicator in [0, 1]: |sin| for a leg without a rail, max(|sin|, |n·u|) for a redundant leg.
+    assert np.all((ind.type1[ok] >= 0) & (ind.type1[ok] <= 1.0 + 1e-12))
+    # Unreachable poses are classified as such, never "regular".
+    assert np.all(ind.kind[~ok] == UNREACHABLE)
     # Flagged singular only where |det| is tiny; flagged poses and unreachable ones carry NaN, not numbers.
     assert np.all(np.abs(ind.det[ok & eff.singular]) <= 1e-10)
     assert np.all(eff.singular[~ok])
