@@ -1,0 +1,137 @@
+"""The ``prrr`` command line.
+
+    prrr run [EXPERIMENT.yaml] [--out DIR] [--force] [--no-mujoco] [--video/--no-video]
+    prrr render [EXPERIMENT.yaml] [--variant NAME] [--out FILE.mp4]
+    prrr report [--results DIR] [--out REPRODUCTION.md]
+    prrr models [--out models/]
+
+Errors the user can fix print one line on stderr and exit 2; unexpected internal errors exit 1 with
+a hint to rerun with ``--debug`` for the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from prrr.errors import PrrrError
+
+__all__ = ["main", "default_experiment", "REPO_ROOT"]
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def default_experiment() -> Path:
+    """``experiments/paper.yaml`` of the working directory, else of the source checkout."""
+    local = Path("experiments/paper.yaml")
+    return local if local.is_file() else REPO_ROOT / "experiments" / "paper.yaml"
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="prrr", description="3-RRR / 3-PRRR analysis, optimisation and simulation")
+    p.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run an experiment (default: experiments/paper.yaml)")
+    run.add_argument("experiment", nargs="?", type=Path, help="experiment YAML file")
+    run.add_argument("--out", type=Path, help="results folder (default: results/<name>/)")
+    run.add_argument("--force", action="store_true", help="replace an existing results folder")
+    run.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo checks")
+    run.add_argument("--video", dest="video", action="store_true", default=None, help="write videos")
+    run.add_argument("--no-video", dest="video", action="store_false", help="do not write videos")
+    run.add_argument("--no-figures", action="store_true", help="do not write figures")
+    run.add_argument("--quiet", action="store_true", help="no progress bars")
+    run.add_argument("--debug", action="store_true", help=argparse.SUPPRESS)
+
+    render = sub.add_parser("render", help="render the MuJoCo replay of a variant to MP4")
+    render.add_argument("experiment", nargs="?", type=Path)
+    render.add_argument("--variant", help="variant name (default: every variant)")
+    render.add_argument("--out", type=Path, help="MP4 file (one variant) or folder")
+    render.add_argument("--quiet", action="store_true")
+    render.add_argument("--debug", action="store_true", help=argparse.SUPPRESS)
+
+    report = sub.add_parser("report", help="regenerate REPRODUCTION.md from results (running what is missing)")
+    report.add_argument("--results", type=Path, default=Path("results"), help="results root (default: results/)")
+    report.add_argument("--out", type=Path, default=Path("REPRODUCTION.md"))
+    report.add_argument("--quiet", action="store_true")
+    report.add_argument("--debug", action="store_true", help=argparse.SUPPRESS)
+
+    models = sub.add_parser("models", help="regenerate the MJCF files of the paper's manipulators")
+    models.add_argument("--out", type=Path, default=REPO_ROOT / "models")
+    models.add_argument("--debug", action="store_true", help=argparse.SUPPRESS)
+    return p
+
+
+def _cmd_run(args) -> int:
+    from prrr.experiment import load_experiment
+    from prrr.run import run_experiment, summary_table
+
+    path = args.experiment or default_experiment()
+    exp = load_experiment(path)
+    out = args.out or Path("results") / exp.name
+    study = run_experiment(
+        exp,
+        out,
+        force=args.force,
+        progress=not args.quiet,
+        mujoco=not args.no_mujoco,
+        video=args.video,
+        figures=not args.no_figures,
+    )
+    print(summary_table(study))
+    print(f"results: {out}/")
+    return 0
+
+
+def _cmd_render(args) -> int:
+    from prrr.experiment import load_experiment
+    from prrr.render import render_cli
+
+    exp = load_experiment(args.experiment or default_experiment())
+    for path in render_cli(exp, args.variant, args.out, progress=not args.quiet):
+        print(path)
+    return 0
+
+
+def _cmd_report(args) -> int:
+    from prrr.report import write_report
+
+    path = write_report(args.results, args.out, progress=not args.quiet)
+    print(path)
+    return 0
+
+
+def _cmd_models(args) -> int:
+    from prrr.sim.model import write_paper_models
+
+    for path in write_paper_models(args.out):
+        print(path)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``prrr`` console script; returns the exit status."""
+    args = _parser().parse_args(argv)
+    commands = {"run": _cmd_run, "render": _cmd_render, "report": _cmd_report, "models": _cmd_models}
+    try:
+        return commands[args.command](args)
+    except PrrrError as exc:
+        if args.debug:
+            raise
+        print(f"prrr: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("prrr: interrupted; no results were written", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - the one place that turns surprises into a hint
+        if args.debug:
+            raise
+        print(
+            f"prrr: internal error: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)", file=sys.stderr
+        )
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,437 @@
+"""Experiment files: YAML in, checked frozen dataclasses out.
+
+An experiment file names a manipulator, a trajectory, a load, the variants to compare (which legs
+are redundant) and how to optimise them, and what to simulate and render. Every key but ``name`` has
+the paper's value as its default; ``experiments/paper.yaml`` lists them all with units. Unknown keys,
+wrong types and out-of-range values are refused with the file, the key path and what was expected.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from prrr.errors import ConfigError
+from prrr.geometry import DEFAULT_WORKING_MODE, Manipulator
+from prrr.optim.exhaustive import ExhaustiveSettings
+from prrr.optim.ga import GASettings
+from prrr.optim.path import PathSettings
+from prrr.schema import Context, boolean, check_keys, choice, from_mapping, integer, number, number_list, string
+from prrr.singularity import Thresholds
+from prrr.statics import OBJECTIVES
+
+__all__ = [
+    "Trajectory",
+    "Load",
+    "OptimizerSpec",
+    "Variant",
+    "MujocoSpec",
+    "VideoSpec",
+    "Experiment",
+    "load_experiment",
+    "parse_experiment",
+    "METHODS",
+]
+
+METHODS = ("ga", "exhaustive", "path")
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A straight line of platform poses at constant orientation.
+
+    Attributes:
+        start, end: end points (x, y) [m].
+        step: distance between consecutive points [m]; the last point is ``end`` when the length is a
+            whole number of steps (to 1e-9 of a step), otherwise the last whole step before it.
+        phi: platform orientation [rad].
+    """
+
+    start: tuple[float, float] = (0.25, 0.144)
+    end: tuple[float, float] = (0.48, 0.144)
+    step: float = 0.001
+    phi: float = 0.0
+
+    def __post_init__(self) -> None:
+        length = math.dist(self.start, self.end)
+        if not self.step > 0:
+            raise ConfigError(f"trajectory step must be positive [m], got {self.step}")
+        if length <= 0:
+            raise ConfigError("trajectory start and end are the same point")
+        if self.step > length:
+            raise ConfigError(f"trajectory step {self.step} m is longer than the path ({length:.6g} m)")
+
+    @property
+    def length(self) -> float:
+        """Path length [m]."""
+        return math.dist(self.start, self.end)
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit vector of motion, shape (2,)."""
+        return (np.array(self.end) - np.array(self.start)) / self.length
+
+    @property
+    def count(self) -> int:
+        """Number of points P."""
+        return int(math.floor(self.length / self.step + 1e-9)) + 1
+
+    def poses(self) -> np.ndarray:
+        """Poses (x, y, φ) along the line, shape (P, 3) [m, m, rad]; coordinates rounded to 1e-12 m."""
+        s = self.step * np.arange(self.count)
+        xy = np.round(np.array(self.start) + s[:, None] * self.direction, 12)
+        return np.column_stack([xy, np.full(self.count, self.phi)])
+
+
+@dataclass(frozen=True)
+class Load:
+    """A constant wrench applied to the platform.
+
+    Attributes:
+        force: magnitude [N].
+        direction: ``against_motion`` or a unit vector (ux, uy).
+        moment: moment about z [N·m], counter-clockwise positive.
+    """
+
+    force: float = 46.46
+    direction: str | tuple[float, float] = "against_motion"
+    moment: float = 0.0
+
+    def wrench(self, trajectory: Trajectory) -> np.ndarray:
+        """The applied wrench [F_x, F_y, M_z], shape (3,) [N, N, N·m]."""
+        u = -trajectory.direction if self.direction == "against_motion" else np.array(self.direction)
+        return np.array([self.force * u[0], self.force * u[1], self.moment])
+
+
+@dataclass(frozen=True)
+class OptimizerSpec:
+    """How the redundant rail positions are chosen.
+
+    Attributes:
+        method: ``ga`` (the paper's binary GA, per point), ``exhaustive`` (lattice + local refinement,
+            per point) or ``path`` (path-continuous dynamic programming with a rail-step bound).
+        objective: ``revolute`` (Σ τ_i²) or ``all`` (adds L²·Σ f_i²).
+        characteristic_length: L [m] for ``all``.
+        seed: seed of the ``numpy.random.Generator`` for the GA.
+        ga, exhaustive, path: settings of each method.
+    """
+
+    method: str = "ga"
+    objective: str = "revolute"
+    characteristic_length: float = 0.2
+    seed: int = 0
+    ga: GASettings = field(default_factory=GASettings)
+    exhaustive: ExhaustiveSettings = field(default_factory=ExhaustiveSettings)
+    path: PathSettings = field(default_factory=lambda: PathSettings(max_rail_step=0.001))
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One manipulator of the comparison: which legs are redundant, and how its rails are optimised."""
+
+    name: str
+    manipulator: Manipulator
+    optimizer: OptimizerSpec
+
+
+@dataclass(frozen=True)
+class MujocoSpec:
+    """Which MuJoCo checks run (see :mod:`prrr.sim`), and their settings as mappings of the sim's dataclasses."""
+
+    static_check: bool = True
+    replay: bool = True
+    dynamics: bool = False
+    replay_settings: Any = None
+    dynamics_settings: Any = None
+
+
+@dataclass(frozen=True)
+class VideoSpec:
+    """Offline video of the replay, one MP4 per variant.
+
+    Attributes:
+        enabled: write videos during ``prrr run``.
+        width, height: frame size [px].
+        fps: frames per second of the MP4.
+        stride: trajectory points per frame (1 = every point).
+        camera: ``top`` (orthographic top view framing the base).
+    """
+
+    enabled: bool = False
+    width: int = 640
+    height: int = 480
+    fps: int = 30
+    stride: int = 1
+    camera: str = "top"
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A whole experiment file, checked."""
+
+    name: str
+    manipulator: Manipulator
+    trajectory: Trajectory
+    load: Load
+    variants: tuple[Variant, ...]
+    optimizer: OptimizerSpec
+    thresholds: Thresholds
+    mujoco: MujocoSpec
+    video: VideoSpec
+    source: str = "<memory>"
+    raw: Any = None
+
+    def poses(self) -> np.ndarray:
+        """Trajectory poses, shape (P, 3)."""
+        return self.trajectory.poses()
+
+    def wrench(self) -> np.ndarray:
+        """Applied wrench, shape (3,)."""
+        return self.load.wrench(self.trajectory)
+
+
+TOP_KEYS = (
+    "name",
+    "description",
+    "manipulator",
+    "trajectory",
+    "load",
+    "variants",
+    "optimizer",
+    "singularity",
+    "mujoco",
+    "video",
+)
+MANIP_KEYS = ("base_side", "platform_side", "proximal", "distal", "working_mode", "rail_angles_deg", "rail_limits")
+DEFAULT_VARIANTS = [
+    {"name": "3-RRR", "redundant_legs": []},
+    {"name": "1-DOKR", "redundant_legs": [1]},
+    {"name": "2-DOKR", "redundant_legs": [1, 2]},
+    {"name": "3-DOKR", "redundant_legs": [1, 2, 3]},
+]
+
+
+def _lengths(ctx: Context, value: Any) -> float | list[float]:
+    if isinstance(value, list | tuple):
+        return number_list(ctx, value, 3, low=0.0, strict_low=True)
+    return number(ctx, value, low=0.0, strict_low=True)
+
+
+def _manipulator(ctx: Context, data: Any) -> dict:
+    data = check_keys(ctx, data, MANIP_KEYS)
+    kw: dict[str, Any] = {}
+    if "base_side" in data:
+        kw["base_side"] = number(ctx.at("base_side"), data["base_side"], low=0.0, strict_low=True)
+    if "platform_side" in data:
+        kw["platform_side"] = number(ctx.at("platform_side"), data["platform_side"], low=0.0, strict_low=True)
+    for key in ("proximal", "distal"):
+        if key in data:
+            kw[key] = _lengths(ctx.at(key), data[key])
+    mode = data.get("working_mode", DEFAULT_WORKING_MODE)
+    if not isinstance(mode, str) or len(mode) != 3 or set(mode) - {"+", "-"}:
+        raise ctx.at("working_mode").error(f"expected three characters of '+' or '-', e.g. '+++', got {mode!r}")
+    kw["working_mode"] = mode
+    if "rail_angles_deg" in data:
+        kw["rail_angles"] = [
+            math.radians(a) for a in number_list(ctx.at("rail_angles_deg"), data["rail_angles_deg"], 3)
+        ]
+    if "rail_limits" in data:
+        lim = data["rail_limits"]
+        c = ctx.at("rail_limits")
+        if isinstance(lim, list | tuple) and len(lim) == 3 and all(isinstance(p, list | tuple) for p in lim):
+            pairs = [number_list(c.at(i), p, 2, low=0.0) for i, p in enumerate(lim)]
+        else:
+            pairs = [number_list(c, lim, 2, low=0.0)]
+        for i, (lo, hi) in enumerate(pairs):
+            where = c.at(i) if len(pairs) == 3 else c
+            if lo > hi:
+                raise where.error(f"expected (rho_min, rho_max) with rho_min <= rho_max, got ({lo}, {hi})")
+        kw["rail_limits"] = pairs[0] if len(pairs) == 1 else pairs
+    try:
+        Manipulator(**kw)
+    except ConfigError as exc:
+        raise ctx.error(str(exc)) from None
+    return kw
+
+
+def _trajectory(ctx: Context, data: Any) -> Trajectory:
+    data = check_keys(ctx, data, ("start", "end", "step", "phi_deg"))
+    d = Trajectory()
+    try:
+        return Trajectory(
+            start=tuple(number_list(ctx.at("start"), data["start"], 2)) if "start" in data else d.start,
+            end=tuple(number_list(ctx.at("end"), data["end"], 2)) if "end" in data else d.end,
+            step=number(ctx.at("step"), data["step"], low=0.0, strict_low=True) if "step" in data else d.step,
+            phi=math.radians(number(ctx.at("phi_deg"), data["phi_deg"])) if "phi_deg" in data else d.phi,
+        )
+    except ConfigError as exc:
+        if str(exc).startswith(ctx.file):
+            raise
+        raise ctx.error(str(exc)) from None
+
+
+def _load(ctx: Context, data: Any) -> Load:
+    data = check_keys(ctx, data, ("force", "direction", "moment"))
+    d = Load()
+    direction: Any = d.direction
+    if "direction" in data:
+        raw = data["direction"]
+        c = ctx.at("direction")
+        if isinstance(raw, str):
+            direction = choice(c, raw, ["against_motion"])
+        else:
+            ux, uy = number_list(c, raw, 2)
+            if abs(math.hypot(ux, uy) - 1.0) > 1e-6:
+                raise c.error(f"expected a unit vector [ux, uy], got one of length {math.hypot(ux, uy):.6g}")
+            direction = (ux, uy)
+    return Load(
+        force=number(ctx.at("force"), data["force"], low=0.0) if "force" in data else d.force,
+        direction=direction,
+        moment=number(ctx.at("moment"), data["moment"]) if "moment" in data else d.moment,
+    )
+
+
+def _optimizer(ctx: Context, data: Any, base: OptimizerSpec | None = None) -> OptimizerSpec:
+    data = check_keys(ctx, data, ("method", "objective", "characteristic_length", "seed", "ga", "exhaustive", "path"))
+    base = base or OptimizerSpec()
+    kw: dict[str, Any] = {}
+    if "method" in data:
+        kw["method"] = choice(ctx.at("method"), data["method"], METHODS)
+    if "objective" in data:
+        kw["objective"] = choice(ctx.at("objective"), data["objective"], OBJECTIVES)
+    if "characteristic_length" in data:
+        kw["characteristic_length"] = number(
+            ctx.at("characteristic_length"), data["characteristic_length"], low=0.0, strict_low=True
+        )
+    if "seed" in data:
+        kw["seed"] = integer(ctx.at("seed"), data["seed"], low=0)
+    for key, cls in (("ga", GASettings), ("exhaustive", ExhaustiveSettings), ("path", PathSettings)):
+        if key in data:
+            merged = {f: getattr(getattr(base, key), f) for f in _field_names(cls)}
+            sub = check_keys(ctx.at(key), data[key], list(merged))
+            merged.update(sub)
+            kw[key] = from_mapping(ctx.at(key), cls, merged)
+    return _replace(base, **kw)
+
+
+def _field_names(cls: type) -> list[str]:
+    return [f.name for f in dataclasses.fields(cls) if f.init and not f.name.startswith("_")]
+
+
+def _replace(obj: Any, **kw: Any) -> Any:
+    return dataclasses.replace(obj, **kw)
+
+
+def _variants(ctx: Context, data: Any, manip_kw: dict, optimizer: OptimizerSpec) -> tuple[Variant, ...]:
+    if data is None:
+        data = DEFAULT_VARIANTS
+    if not isinstance(data, list) or not data:
+        raise ctx.error(f"expected a non-empty list of variants, got {data!r}")
+    out, names = [], set()
+    for i, item in enumerate(data):
+        c = ctx.at(i)
+        item = check_keys(c, item, ("name", "redundant_legs", "optimizer"), required=("name",))
+        name = string(c.at("name"), item["name"])
+        if name in names:
+            raise c.at("name").error(f"variant name {name!r} is used twice")
+        names.add(name)
+        legs = item.get("redundant_legs", [])
+        if not isinstance(legs, list) or any(isinstance(v, bool) or not isinstance(v, int) for v in legs):
+            raise c.at("redundant_legs").error(f"expected a list of leg numbers from 1, 2, 3, got {legs!r}")
+        if any(v not in (1, 2, 3) for v in legs) or len(set(legs)) != len(legs):
+            raise c.at("redundant_legs").error(f"expected distinct leg numbers from 1, 2, 3, got {legs!r}")
+        opt = _optimizer(c.at("optimizer"), item["optimizer"], optimizer) if "optimizer" in item else optimizer
+        out.append(Variant(name, Manipulator(**manip_kw, redundant_legs=legs), opt))
+    return tuple(out)
+
+
+def _mujoco(ctx: Context, data: Any) -> MujocoSpec:
+    from prrr.sim.dynamics import DynamicsSettings
+    from prrr.sim.replay import ReplaySettings
+
+    data = check_keys(ctx, data, ("static_check", "replay", "dynamics", "replay_settings", "dynamics_settings"))
+    d = MujocoSpec()
+    return MujocoSpec(
+        static_check=boolean(ctx.at("static_check"), data.get("static_check", d.static_check)),
+        replay=boolean(ctx.at("replay"), data.get("replay", d.replay)),
+        dynamics=boolean(ctx.at("dynamics"), data.get("dynamics", d.dynamics)),
+        replay_settings=from_mapping(ctx.at("replay_settings"), ReplaySettings, data.get("replay_settings")),
+        dynamics_settings=from_mapping(ctx.at("dynamics_settings"), DynamicsSettings, data.get("dynamics_settings")),
+    )
+
+
+def _video(ctx: Context, data: Any) -> VideoSpec:
+    data = check_keys(ctx, data, ("enabled", "width", "height", "fps", "stride", "camera"))
+    d = VideoSpec()
+    return VideoSpec(
+        enabled=boolean(ctx.at("enabled"), data.get("enabled", d.enabled)),
+        width=integer(ctx.at("width"), data.get("width", d.width), low=16, high=4096),
+        height=integer(ctx.at("height"), data.get("height", d.height), low=16, high=4096),
+        fps=integer(ctx.at("fps"), data.get("fps", d.fps), low=1, high=240),
+        stride=integer(ctx.at("stride"), data.get("stride", d.stride), low=1),
+        camera=choice(ctx.at("camera"), data.get("camera", d.camera), ["top"]),
+    )
+
+
+def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
+    """Check a parsed YAML document and build the :class:`Experiment`.
+
+    Raises:
+        ConfigError: naming ``source``, the key path and what was expected.
+    """
+    root = Context(source)
+    data = check_keys(root, data, TOP_KEYS, required=("name",))
+    name = string(root.at("name"), data["name"])
+    if any(ch in name for ch in "/\\") or name in (".", ".."):
+        raise root.at("name").error(f"expected a name usable as a folder name (no slashes), got {name!r}")
+    manip_kw = _manipulator(root.at("manipulator"), data.get("manipulator"))
+    trajectory = _trajectory(root.at("trajectory"), data.get("trajectory"))
+    load = _load(root.at("load"), data.get("load"))
+    optimizer = _optimizer(root.at("optimizer"), data.get("optimizer"))
+    variants = _variants(root.at("variants"), data.get("variants"), manip_kw, optimizer)
+    thresholds = from_mapping(root.at("singularity"), Thresholds, data.get("singularity"))
+    mujoco = _mujoco(root.at("mujoco"), data.get("mujoco"))
+    video = _video(root.at("video"), data.get("video"))
+    return Experiment(
+        name=name,
+        manipulator=Manipulator(**manip_kw),
+        trajectory=trajectory,
+        load=load,
+        variants=variants,
+        optimizer=optimizer,
+        thresholds=thresholds,
+        mujoco=mujoco,
+        video=video,
+        source=source,
+        raw=copy.deepcopy(data),
+    )
+
+
+def load_experiment(path: str | Path) -> Experiment:
+    """Read and check an experiment YAML file.
+
+    Raises:
+        ConfigError: for a missing file, a YAML syntax error (with its line) or an invalid value.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such experiment file") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{path}:{where}: YAML syntax error: {problem}") from None
+    return parse_experiment(data, source=str(path))

@@ -1,0 +1,169 @@
+"""Results on disk: ``trajectory.csv``, ``summary.json``, written atomically and deterministically.
+
+Floats are written with ``repr`` (the shortest string that reads back to the same float64), so the
+same experiment gives byte-identical files. Nothing machine-time dependent (wall times) goes into
+these files; the CLI prints timings instead.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import math
+import os
+import platform
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from prrr.errors import PrrrError
+from prrr.singularity import CLASS_NAMES
+
+__all__ = ["BASE_COLUMNS", "trajectory_rows", "write_csv", "write_summary", "atomic_folder", "versions", "fmt"]
+
+BASE_COLUMNS = (
+    "variant", "x", "y", "phi",
+    "rho1", "rho2", "rho3", "theta1", "theta2", "theta3",
+    "tau1", "tau2", "tau3", "f1", "f2", "f3",
+    "objective", "det_jx", "cond_jx", "singular", "singularity",
+)  # fmt: skip
+SIM_COLUMNS = {
+    "static": ("tau1_mj", "tau2_mj", "tau3_mj", "f1_mj", "f2_mj", "f3_mj"),
+    "replay": (
+        "x_sim", "y_sim", "phi_sim",
+        "tau1_sim", "tau2_sim", "tau3_sim", "f1_sim", "f2_sim", "f3_sim",
+        "tau1_ref", "tau2_ref", "tau3_ref",
+    ),
+    "dynamics": ("tau1_dyn", "tau2_dyn", "tau3_dyn", "f1_dyn", "f2_dyn", "f3_dyn"),
+}  # fmt: skip
+
+
+def fmt(value: Any) -> str:
+    """One CSV cell: floats by ``repr`` (round-trip exact), NaN/None as empty, bools as 0/1."""
+    if value is None:
+        return ""
+    if isinstance(value, bool | np.bool_):
+        return "1" if value else "0"
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        if math.isnan(v):
+            return ""
+        return repr(v)
+    return str(value)
+
+
+def trajectory_rows(result) -> tuple[list[str], list[list[Any]]]:
+    """Header and rows of one variant (a :class:`prrr.study.VariantResult`)."""
+    manip = result.variant.manipulator
+    mask = manip.redundant_mask
+    header = list(BASE_COLUMNS)
+    sims = [name for name in SIM_COLUMNS if name in result.sim]
+    for name in sims:
+        header += SIM_COLUMNS[name]
+    rows = []
+    e, ind = result.efforts, result.indicators
+    for p in range(len(result.poses)):
+        kind = int(ind.kind[p])
+        label = "exact type II" if e.singular[p] else CLASS_NAMES[kind]
+        row: list[Any] = [result.variant.name, *result.poses[p], *result.rho[p], *result.legs.theta[p], *e.tau[p]]
+        row += [e.force[p, i] if mask[i] else None for i in range(3)]
+        row += [result.objective[p], ind.det[p], ind.cond[p], bool(kind != 0 or e.singular[p]), label]
+        for name in sims:
+            sim = result.sim[name]
+            if name == "replay":
+                row += [*sim["pose"][p], *sim["tau"][p]]
+                row += [sim["force"][p, i] if mask[i] else None for i in range(3)]
+                row += [*sim["tau_ref"][p]]
+            else:
+                row += [*sim["tau"][p]]
+                row += [sim["force"][p, i] if mask[i] else None for i in range(3)]
+        rows.append(row)
+    return header, rows
+
+
+def write_csv(path: Path, results) -> None:
+    """``trajectory.csv``: one row per variant and trajectory point; columns are the union over variants."""
+    header: list[str] = []
+    blocks = []
+    for res in results:
+        h, rows = trajectory_rows(res)
+        blocks.append((h, rows))
+        header += [c for c in h if c not in header]
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(header)
+    for h, rows in blocks:
+        index = {c: i for i, c in enumerate(h)}
+        for row in rows:
+            writer.writerow([fmt(row[index[c]]) if c in index else "" for c in header])
+    path.write_text(buf.getvalue(), encoding="utf-8")
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return _jsonable(obj.item())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
+    return obj
+
+
+def versions() -> dict[str, str]:
+    """Versions of prrr, Python and the numerical libraries."""
+    import matplotlib
+    import mujoco
+
+    from prrr import __version__
+
+    return {
+        "prrr": __version__,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "mujoco": mujoco.__version__,
+        "matplotlib": matplotlib.__version__,
+    }
+
+
+def write_summary(path: Path, summary: dict) -> None:
+    """``summary.json``, keys in insertion order, 2-space indent, NaN as null and ±inf as strings."""
+    path.write_text(json.dumps(_jsonable(summary), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+
+
+@contextlib.contextmanager
+def atomic_folder(target: Path, force: bool = False) -> Iterator[Path]:
+    """Write a results folder completely or not at all.
+
+    Yields a temporary folder beside ``target``; on success it replaces ``target`` by a rename, on any
+    exception it is removed and ``target`` is left as it was. An existing ``target`` is replaced only
+    with ``force`` or when it holds a complete earlier run (it has ``summary.json`` written by prrr).
+    """
+    target = Path(target)
+    if target.exists() and not force and not (target / "summary.json").is_file():
+        raise PrrrError(
+            f"{target} exists and is not a complete prrr results folder; choose another --out or pass --force"
+        )
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".partial", dir=target.parent))
+    try:
+        yield tmp
+        old = None
+        if target.exists():
+            old = target.parent / f".{target.name}.old.{os.getpid()}"
+            os.replace(target, old)
+        os.replace(tmp, target)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise

@@ -1,0 +1,53 @@
+"""Constant-orientation workspace and Type II singularity locus on a grid of platform positions."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from prrr.geometry import Manipulator
+from prrr.kinematics import inverse_kinematics
+from prrr.singularity import dimensionless_jx
+
+__all__ = ["WorkspaceGrid", "workspace_grid"]
+
+
+class WorkspaceGrid(NamedTuple):
+    """The workspace at fixed φ and fixed rails.
+
+    Attributes:
+        x: grid abscissae, shape (nx,) [m]; y: ordinates, shape (ny,) [m].
+        reachable: all three legs reach, shape (ny, nx) bool.
+        det: det of the dimensionless J_x, shape (ny, nx); NaN where unreachable. Its zero level set is the
+            Type II singularity locus.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    reachable: np.ndarray
+    det: np.ndarray
+
+
+def workspace_grid(
+    manip: Manipulator, phi: float = 0.0, rho: np.ndarray | None = None, resolution: int = 301, margin: float = 0.05
+) -> WorkspaceGrid:
+    """Evaluate reachability and det J_x over a square grid covering the base triangle.
+
+    Args:
+        phi: platform orientation [rad].
+        rho: full rail vector, shape (3,) [m], or None for the 3-RRR base.
+        resolution: grid points per axis.
+        margin: extra border around the base [m].
+    """
+    base = manip.base_points
+    lo, hi = base.min(axis=0) - margin, base.max(axis=0) + margin
+    x = np.linspace(lo[0], hi[0], resolution)
+    y = np.linspace(lo[1], hi[1], resolution)
+    X, Y = np.meshgrid(x, y)
+    poses = np.stack([X, Y, np.full_like(X, phi)], axis=-1)
+    legs = inverse_kinematics(manip, poses, rho)
+    with np.errstate(all="ignore"):
+        det = np.linalg.det(np.nan_to_num(dimensionless_jx(manip, legs)))
+    det = np.where(legs.ok, det, np.nan)
+    return WorkspaceGrid(x, y, legs.ok, det)

@@ -1,0 +1,136 @@
+"""Experiment files: defaults are the paper's, and bad input is refused with file, key path and expectation."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from prrr.errors import ConfigError
+from prrr.experiment import load_experiment, parse_experiment
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER = ROOT / "experiments" / "paper.yaml"
+
+
+def test_defaults_are_the_papers_set_up():
+    exp = parse_experiment({"name": "x"})
+    m = exp.manipulator
+    assert (m.base_side, m.platform_side) == (0.5, 0.2)
+    assert m.proximal == (0.2, 0.2, 0.2) and m.distal == (0.2, 0.2, 0.2)
+    assert m.rail_limits == ((0.05, 0.10),) * 3
+    np.testing.assert_allclose(np.degrees(m.rail_angles), [0, 120, 240], atol=1e-12)
+    poses = exp.poses()
+    # The paper: 0.25 to 0.48 m in 1 mm increments.
+    assert poses.shape == (231, 3)
+    np.testing.assert_allclose(poses[:, 0], 0.25 + 0.001 * np.arange(231), atol=1e-12)
+    assert np.all(poses[:, 1] == 0.144) and np.all(poses[:, 2] == 0.0)
+    # 46.46 N opposite to the motion (+x), no moment.
+    np.testing.assert_array_equal(exp.wrench(), [-46.46, 0.0, 0.0])
+    assert [v.manipulator.redundant_legs for v in exp.variants] == [(), (1,), (1, 2), (1, 2, 3)]
+    assert exp.optimizer.method == "ga" and exp.optimizer.objective == "revolute"
+
+
+def test_shipped_experiments_load():
+    files = sorted((ROOT / "experiments").glob("*.yaml"))
+    assert PAPER in files
+    for path in files:
+        exp = load_experiment(path)
+        assert exp.name and exp.variants
+
+
+def test_paper_file_states_the_defaults():
+    """Every value written in paper.yaml equals the built-in default (so the file documents them)."""
+    data = yaml.safe_load(PAPER.read_text())
+    bare = parse_experiment({"name": "paper"})
+    full = parse_experiment(data)
+    assert full.manipulator == bare.manipulator
+    assert full.trajectory == bare.trajectory
+    assert full.load == bare.load
+    assert full.thresholds == bare.thresholds
+
+
+def test_load_direction_vector_and_moment():
+    exp = parse_experiment({"name": "x", "load": {"force": 10.0, "direction": [0.0, -1.0], "moment": 0.5}})
+    np.testing.assert_array_equal(exp.wrench(), [0.0, -10.0, 0.5])
+    exp = parse_experiment({"name": "x", "trajectory": {"start": [0.25, 0.2], "end": [0.25, 0.1]}})
+    np.testing.assert_allclose(exp.wrench(), [0.0, 46.46, 0.0], atol=1e-12)
+
+
+def test_variant_optimizer_override_merges():
+    exp = parse_experiment(
+        {
+            "name": "x",
+            "optimizer": {"seed": 3, "path": {"max_rail_step": 0.002}},
+            "variants": [
+                {"name": "a", "redundant_legs": [2], "optimizer": {"method": "path", "path": {"resolution": 11}}}
+            ],
+        }
+    )
+    v = exp.variants[0]
+    assert v.optimizer.method == "path" and v.optimizer.seed == 3
+    assert v.optimizer.path.resolution == 11 and v.optimizer.path.max_rail_step == 0.002
+
+
+@pytest.mark.parametrize(
+    ("doc", "path", "expect"),
+    [
+        ({"name": "x", "manipulatr": {}}, "manipulatr", "did you mean 'manipulator'"),
+        ({"name": "x", "manipulator": {"base_sied": 0.5}}, "manipulator.base_sied", "did you mean 'base_side'"),
+        ({"name": "x", "manipulator": {"base_side": "big"}}, "manipulator.base_side", "expected a number"),
+        ({"name": "x", "manipulator": {"base_side": -1}}, "manipulator.base_side", "expected a number > 0"),
+        ({"name": "x", "manipulator": {"proximal": [0.2, 0.2]}}, "manipulator.proximal", "list of 3"),
+        ({"name": "x", "manipulator": {"rail_limits": [0.1, 0.05]}}, "manipulator.rail_limits", "rho_min <= rho_max"),
+        (
+            {"name": "x", "manipulator": {"rail_limits": [[0, 0.1], [0.1, 0.05], [0, 0.1]]}},
+            "manipulator.rail_limits[1]",
+            "rho_min <= rho_max",
+        ),
+        ({"name": "x", "manipulator": {"rail_limits": [0.0, 0.9]}}, "manipulator", "within [0, 0.5]"),
+        ({"name": "x", "manipulator": {"working_mode": "++"}}, "manipulator.working_mode", "three characters"),
+        ({"name": "x", "trajectory": {"step": 0}}, "trajectory.step", "> 0"),
+        ({"name": "x", "trajectory": {"step": 1.0}}, "trajectory", "longer than the path"),
+        ({"name": "x", "load": {"direction": [1, 1]}}, "load.direction", "unit vector"),
+        ({"name": "x", "load": {"direction": "with_motion"}}, "load.direction", "against_motion"),
+        ({"name": "x", "variants": [{"name": "a", "redundant_legs": [4]}]}, "variants[0].redundant_legs", "1, 2, 3"),
+        ({"name": "x", "variants": [{"name": "a"}, {"name": "a"}]}, "variants[1].name", "used twice"),
+        ({"name": "x", "optimizer": {"method": "gaa"}}, "optimizer.method", "did you mean 'ga'"),
+        ({"name": "x", "optimizer": {"ga": {"population": "ten"}}}, "optimizer.ga.population", "integer"),
+        ({"name": "x", "optimizer": {"ga": {"popsize": 10}}}, "optimizer.ga.popsize", "unknown key"),
+        ({"name": "x", "optimizer": {"seed": -1}}, "optimizer.seed", ">= 0"),
+        ({"name": "x", "singularity": {"cond_max": 0.5}}, "singularity", "cond_max"),
+        ({"name": "x", "mujoco": {"replay": "yes"}}, "mujoco.replay", "true or false"),
+        ({"name": "x", "video": {"width": 3}}, "video.width", ">= 16"),
+        ({"name": "a/b"}, "name", "folder name"),
+        ({"manipulator": {}}, "name", "missing required key"),
+        ([1, 2], "", "mapping"),
+    ],
+)
+def test_bad_input_names_file_key_and_expectation(doc, path, expect):
+    with pytest.raises(ConfigError) as info:
+        parse_experiment(doc, source="exp.yaml")
+    message = str(info.value)
+    assert message.startswith(f"exp.yaml: {path}"), message
+    assert expect in message, message
+    assert "\n" not in message
+
+
+def test_yaml_syntax_error_gives_the_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nmanipulator:\n  base_side: [0.5\n")
+    with pytest.raises(ConfigError, match=r"bad\.yaml: line \d+, column \d+: YAML syntax error"):
+        load_experiment(bad)
+
+
+def test_missing_file():
+    with pytest.raises(ConfigError, match="no such experiment file"):
+        load_experiment("/nonexistent/x.yaml")
+
+
+def test_trajectory_not_whole_number_of_steps_stops_before_end():
+    exp = parse_experiment({"name": "x", "trajectory": {"start": [0.25, 0.144], "end": [0.2525, 0.144], "step": 0.001}})
+    x = exp.poses()[:, 0]
+    assert len(x) == 3 and math.isclose(x[-1], 0.252)
