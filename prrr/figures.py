@@ -125,7 +125,7 @@ def fig_rails(study, path: Path) -> Path | None:
         ax.set_ylim(lo - 0.05 * (hi - lo + 1e-9), hi + 0.05 * (hi - lo + 1e-9))
         ax.set_ylabel("rail position [m]")
         ax.set_title(f"{res.variant.name} ({res.variant.optimizer.method})", fontsize=9)
-        ax.legend(loc="upper left", ncol=3)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
     axes[-1, 0].set_xlabel("platform x [m]")
     return _save(fig, path)
 

@@ -179,65 +179,114 @@ def write_report(
     w("")
 
     # --- claim 2 --------------------------------------------------------------------------------------------
-    w("## Claim 2: the redundant manipulator needs lower torques, finite through the singular region")
-    w("")
-    table = []
-    all_lower = True
+    sing_rrr = rrr["singular"] == 1
+    x = rrr["x"]
+    zrrr = _norm(zero.variant("3-RRR"))
+    rows2 = []
     for name in ("1-DOKR", "2-DOKR", "3-DOKR"):
-        cols = paper.variant(name)
-        t = _norm(cols)
-        lower = int(np.sum(t < tn))
+        t = _norm(paper.variant(name))
+        tz = _norm(zero.variant(name))
         s = next(v for v in paper.summary["variants"] if v["name"] == name)
-        zc = zero.variant(name)
-        tz = _norm(zc)
-        zrrr = _norm(zero.variant("3-RRR"))
-        table.append((name, lower, s, int(np.sum(tz <= zrrr * (1 + 1e-9))), float(np.max(tz))))
-        all_lower &= lower == len(t)
+        rows2.append(
+            {
+                "name": name,
+                "lower": int(np.sum(t < tn)),
+                "higher_x": x[t > tn],
+                "s": s,
+                "peak_in_region": float(np.max(t[sing_rrr])) if sing_rrr.any() else math.nan,
+                "zero_le": int(np.sum(tz <= zrrr * (1 + 1e-9))),
+                "zero_peak": float(np.max(tz)),
+                "zero_near": int(np.sum(zero.variant(name)["singular"] == 1)),
+            }
+        )
+    n = len(tn)
+    everywhere = all(r["lower"] == n for r in rows2)
+    finite_through = all(r["s"]["near_singular_points"] == 0 for r in rows2)
+    majority = all(r["lower"] > n / 2 for r in rows2)
+    verdict2 = "holds" if everywhere and finite_through else ("holds in part" if majority else "does not hold")
+    w(f"## Claim 2: the redundant manipulator needs lower torques, finite through the singular region — **{verdict2}**")
+    w("")
+    peak_rrr_region = float(np.max(tn[sing_rrr])) if sing_rrr.any() else math.nan
     w(
-        f"| variant | points with ‖τ‖ below the 3-RRR (of {len(tn)}) | peak ‖τ‖ [N·m] | at x [m] | mean ‖τ‖ [N·m] | "
-        "near-singular points | rails from 0: points ≤ 3-RRR | rails from 0: peak ‖τ‖ |"
+        f"| variant | points with ‖τ‖ below the 3-RRR (of {n}) | peak ‖τ‖ [N·m] | at x [m] | mean ‖τ‖ [N·m] | "
+        "near-singular points | peak ‖τ‖ where the 3-RRR is near-singular | rails from 0: points ≤ 3-RRR | "
+        "rails from 0: peak ‖τ‖ | rails from 0: near-singular points |"
     )
-    w("|---|---|---|---|---|---|---|---|")
+    w("|---|---|---|---|---|---|---|---|---|---|")
     w(
         f"| 3-RRR | — | {_fmt(s_rrr['peak_torque_norm'])} | {s_rrr['peak_at_x']:.3f} | "
-        f"{_fmt(s_rrr['mean_torque_norm'])} | {s_rrr['near_singular_points']} | — | — |"
+        f"{_fmt(s_rrr['mean_torque_norm'])} | {s_rrr['near_singular_points']} | {_fmt(peak_rrr_region)} | — | "
+        f"{_fmt(float(np.max(zrrr)))} | {int(np.sum(zero.variant('3-RRR')['singular'] == 1))} |"
     )
-    for name, lower, s, z_le, z_peak in table:
+    for r in rows2:
+        s = r["s"]
         w(
-            f"| {name} | {lower} | {_fmt(s['peak_torque_norm'])} | {s['peak_at_x']:.3f} | "
-            f"{_fmt(s['mean_torque_norm'])} | {s['near_singular_points']} | {z_le} | {_fmt(z_peak)} |"
+            f"| {r['name']} | {r['lower']} | {_fmt(s['peak_torque_norm'])} | {s['peak_at_x']:.3f} | "
+            f"{_fmt(s['mean_torque_norm'])} | {s['near_singular_points']} | {_fmt(r['peak_in_region'])} | "
+            f"{r['zero_le']} | {_fmt(r['zero_peak'])} | {r['zero_near']} |"
         )
     w("")
-    verdict = "**holds**" if all_lower else "**holds in part**"
-    w(f"Verdict: {verdict}. Through the 3-RRR's singular region (x ≥ 0.404 m) every redundant variant keeps")
-    w("finite, far smaller torques. But with the paper's rail limits [0.05, 0.10] m the non-redundant")
-    w("configuration (ρ = 0) is *not* among the redundant one's choices: wherever ρ = 0 happens to be better")
-    w("(the first part of the line), the optimised redundant manipulator needs *more* torque than the 3-RRR,")
-    w("and the 1-DOKR meets a singular spike of its own that its single rail cannot avoid inside [0.05, 0.10] m.")
-    w("With rails from 0 (`experiments/paper_rails_from_zero.yaml`) each redundant set contains the 3-RRR, and")
-    w("the optimum is at or below the 3-RRR at every point (last two columns).")
+    for r in rows2:
+        hx = r["higher_x"]
+        if hx.size:
+            w(
+                f"- {r['name']}: needs *more* torque than the 3-RRR at {hx.size} points "
+                f"(x from {hx.min():.3f} to {hx.max():.3f} m)."
+            )
+        if r["s"]["near_singular_points"]:
+            w(
+                f"- {r['name']}: meets {r['s']['near_singular_points']} near-singular points of its own "
+                f"(peak ‖τ‖ {_fmt(r['s']['peak_torque_norm'])} N·m at x = {r['s']['peak_at_x']:.3f} m): no rail "
+                "position inside the limits keeps it away from the singularity there."
+            )
+    w("")
+    if not everywhere:
+        w("Why: with the paper's rail limits [0.05, 0.10] m the non-redundant configuration (ρ = 0) is *not* among")
+        w("the redundant manipulator's choices, so wherever ρ = 0 is better the optimum cannot match the 3-RRR.")
+        zero_all = all(r["zero_le"] == n for r in rows2)
+        w(
+            "With rails from 0 (`experiments/paper_rails_from_zero.yaml`, the last three columns) each redundant set "
+            "contains the 3-RRR's configuration, and the optimum is "
+            + ("at or below the 3-RRR at every point." if zero_all else "at or below the 3-RRR at most points.")
+        )
     w("Figures: `results/paper/fig5_optimised_torques_1dokr.png`, `fig6_optimised_torques_2_3dokr.png`,")
     w("`fig7_torque_norm_comparison.png`.")
     w("")
 
     # --- claim 3 --------------------------------------------------------------------------------------------
-    w("## Claim 3: more degrees of redundancy give lower torques")
-    w("")
-    w("| pair | paper limits: points where more DOKR is lower or equal | rails from 0: same |")
-    w("|---|---|---|")
-    held = True
+    rows3 = []
     for a, b in (("1-DOKR", "2-DOKR"), ("2-DOKR", "3-DOKR"), ("1-DOKR", "3-DOKR")):
-        pa, pb = _norm(paper.variant(a)), _norm(paper.variant(b))
-        za, zb = _norm(zero.variant(a)), _norm(zero.variant(b))
-        n_p = int(np.sum(pb <= pa * (1 + 1e-6)))
-        n_z = int(np.sum(zb <= za * (1 + 1e-6)))
-        held &= n_p == len(pa)
-        w(f"| {b} vs {a} | {n_p} of {len(pa)} | {n_z} of {len(za)} |")
+        pa, pb = paper.variant(a)["objective"], paper.variant(b)["objective"]
+        za, zb = zero.variant(a)["objective"], zero.variant(b)["objective"]
+        rows3.append(
+            (
+                a,
+                b,
+                int(np.sum(pb <= pa * (1 + 1e-6))),
+                int(np.sum(zb <= za * (1 + 1e-6))),
+                float(np.mean(np.sqrt(pa))),
+                float(np.mean(np.sqrt(pb))),
+            )
+        )
+    held = all(r[2] == n for r in rows3)
+    verdict3 = "holds" if held else ("holds in part" if any(r[2] > n / 2 for r in rows3) else "does not hold")
+    w(f"## Claim 3: more degrees of redundancy give lower torques — **{verdict3}**")
     w("")
-    w(f"Verdict: {'**holds**' if held else '**holds in part**'}. With the paper's limits the sets of reachable")
-    w("configurations are not nested: the 2-DOKR keeps ρ3 = 0, which the 3-DOKR's rail 3 (ρ3 ≥ 0.05 m) cannot")
-    w("reach, so the extra rail can cost torque. With rails from 0 the sets are nested and more redundancy is")
-    w("never worse (up to the optimiser's tolerance).")
+    w("Compared point by point on the optimised objective τᵀτ (ties within 1e-6 count as lower or equal):")
+    w("")
+    w(
+        "| pair | paper limits: points where more DOKR is lower or equal | mean ‖τ‖ fewer → more DOKR [N·m] | "
+        "rails from 0: same |"
+    )
+    w("|---|---|---|---|")
+    for a, b, n_p, n_z, ma, mb in rows3:
+        w(f"| {b} vs {a} | {n_p} of {n} | {_fmt(ma)} → {_fmt(mb)} | {n_z} of {n} |")
+    w("")
+    if not held:
+        w("Why: with the paper's limits the sets of configurations are not nested — a k-DOKR keeps ρ = 0 on its")
+        w("non-redundant legs, which a rail limited to [0.05, 0.10] m cannot reach — so an extra rail can cost")
+        w("torque. With rails from 0 the sets are nested, and more redundancy is never worse beyond the")
+        w("optimiser's tolerance where the last column shows every point.")
     w("")
 
     # --- GA quality ----------------------------------------------------------------------------------------
