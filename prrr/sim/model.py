@@ -1,0 +1,445 @@
+"""MuJoCo models of the 3-RRR and 3-PRRR, built with ``mujoco.MjSpec`` (no XML strings).
+
+Structure (every body moves in the xy plane; all hinge axes are +z):
+
+- ``slider{i}`` (redundant legs only): a body at O_i with a slide joint ``rho{i}`` along the rail
+  direction u_i, so that its coordinate is ρ_i [m] and A_i = O_i + ρ_i·u_i.
+- ``proximal{i}``: at A_i (on the slider, or fixed at O_i + ρ_i·u_i for a leg without a rail), hinge
+  ``theta{i}`` whose coordinate is the actuated angle θ_i [rad] measured from the x axis (the link lies
+  along the body's +x axis at θ_i = 0).
+- ``distal{i}``: at B_i = (l1_i, 0, 0) in the proximal frame, passive hinge ``beta{i}`` whose coordinate
+  is the relative angle between distal and proximal link [rad]; site ``distal{i}_end`` at (l2_i, 0, 0).
+- ``platform``: its own body with planar joints ``platform_x``, ``platform_y`` (slides) and
+  ``platform_phi`` (hinge z), so its coordinates are the pose (x [m], y [m], φ [rad]) exactly. The
+  centre of mass sits at P (the centroid), so ``xfrc_applied`` on the platform is the wrench about P.
+  Sites ``platform_C{i}`` at the vertices C_i.
+- One ``connect`` equality per leg between ``distal{i}_end`` (site1, the distal link end) and
+  ``platform_C{i}`` (site2, the platform vertex) closes the loop. Sites are used rather than bodies so
+  that the anchors do not depend on the reference configuration qpos0.
+- Actuators: position servos ``motor{i}`` on ``theta{i}`` (torque [N·m]) and ``rail{i}`` on ``rho{i}``
+  (force [N]), in that order (motors 1..3, then rails of the redundant legs in leg order).
+
+The planar constraint is built into the joints (nothing can leave the plane), so gravity along −z does no
+work and never reaches the actuators; it is kept at the default −9.81 m/s² along z so that the models
+behave like a table-top mechanism. qpos order: per leg (rho_i if redundant, theta_i, beta_i), then
+(platform_x, platform_y, platform_phi); see :func:`joint_names`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from prrr.errors import ConfigError, SimulationError
+from prrr.geometry import Manipulator
+from prrr.kinematics import LegSolution, inverse_kinematics
+
+__all__ = [
+    "Inertia",
+    "DEFAULT_TIMESTEP",
+    "PAPER_HOME_POSE",
+    "PAPER_VARIANTS",
+    "build_spec",
+    "build_model",
+    "write_paper_models",
+    "joint_names",
+    "actuator_names",
+    "default_rho",
+    "qpos_from_ik",
+    "paper_manipulator",
+]
+
+#: Integration step [s] of every model unless told otherwise.
+DEFAULT_TIMESTEP = 1.25e-4
+
+#: First pose of the paper's line, (x [m], y [m], φ [rad]): the models' ``home`` keyframe.
+PAPER_HOME_POSE = np.array([0.25, 0.144, 0.0])
+
+#: The paper's four manipulators: file stem -> redundant legs.
+PAPER_VARIANTS: dict[str, tuple[int, ...]] = {"3rrr": (), "1dokr": (1,), "2dokr": (1, 2), "3dokr": (1, 2, 3)}
+
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class Inertia:
+    """Masses and inertias of the moving parts, from a material density and cross-sections.
+
+    Defaults describe aluminium (2700 kg/m³) bars of 20 mm × 10 mm section, a 10 mm thick triangular
+    aluminium platform plate, and 0.2 kg rail carriages. Inertias are about each part's centre of
+    mass, principal axes along the body axes. None of this matters for statics (q̇ = q̈ = 0 and gravity
+    does no work in the plane); it sets the inertial torques of :mod:`prrr.sim.dynamics` and the
+    dynamics of the replay.
+
+    Attributes:
+        density: material density [kg/m³].
+        link_width: in-plane width of the proximal and distal bars [m].
+        link_thickness: out-of-plane thickness of the bars [m].
+        platform_thickness: thickness of the platform plate [m].
+        slider_mass: mass of each rail carriage [kg].
+        slider_size: edge of the (cubic) carriage [m], for its inertia and its drawing.
+        armature: reflected rotor inertia added to every actuated joint [kg·m²] for hinges
+            and [kg] for rails (MuJoCo ``armature``); 0 by default.
+    """
+
+    density: float = 2700.0
+    link_width: float = 0.02
+    link_thickness: float = 0.01
+    platform_thickness: float = 0.01
+    slider_mass: float = 0.2
+    slider_size: float = 0.03
+    armature: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("density", "link_width", "link_thickness", "platform_thickness", "slider_mass", "slider_size"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"Inertia.{name} must be a positive finite number, got {value!r}")
+        if not (isinstance(self.armature, int | float) and math.isfinite(self.armature) and self.armature >= 0):
+            raise ConfigError(f"Inertia.armature must be a finite number >= 0, got {self.armature!r}")
+
+    def bar(self, length: float) -> tuple[float, np.ndarray]:
+        """Mass [kg] and principal inertia (about the bar axis x, in-plane normal y, z) [kg·m²]."""
+        w, t = self.link_width, self.link_thickness
+        m = self.density * length * w * t
+        return m, m / 12.0 * np.array([w**2 + t**2, length**2 + t**2, length**2 + w**2])
+
+    def plate(self, side: float) -> tuple[float, np.ndarray]:
+        """Mass [kg] and inertia about the centroid of an equilateral plate of the given side [kg·m²].
+
+        The polar moment of an equilateral triangle of side a about its centroid is m·a²/12; the two
+        in-plane moments are half of it (perpendicular-axis theorem) plus the thickness term.
+        """
+        t = self.platform_thickness
+        m = self.density * (math.sqrt(3.0) / 4.0) * side**2 * t
+        inplane = m * side**2 / 24.0 + m * t**2 / 12.0
+        return m, np.array([inplane, inplane, m * side**2 / 12.0])
+
+    def slider(self) -> tuple[float, np.ndarray]:
+        """Mass [kg] and inertia of a rail carriage (uniform cube) [kg·m²]."""
+        m = self.slider_mass
+        return m, np.full(3, m * self.slider_size**2 / 6.0)
+
+
+def paper_manipulator(redundant_legs=()) -> Manipulator:
+    """The paper's manipulator (S = 0.5, s = l1 = l2 = 0.2 m, rails [0.05, 0.10] m) with the given redundant legs."""
+    return Manipulator(redundant_legs=tuple(redundant_legs))
+
+
+def default_rho(manip: Manipulator) -> np.ndarray:
+    """Full rail vector with every redundant rail at the middle of its limits, zeros elsewhere, shape (3,) [m]."""
+    mid = 0.5 * (manip.rho_lower + manip.rho_upper)
+    return np.where(manip.redundant_mask, mid, 0.0)
+
+
+def joint_names(manip: Manipulator) -> list[str]:
+    """Joint names in qpos (= qvel) order; every joint has one coordinate."""
+    names: list[str] = []
+    for i in range(1, 4):
+        if i in manip.redundant_legs:
+            names.append(f"rho{i}")
+        names += [f"theta{i}", f"beta{i}"]
+    return names + ["platform_x", "platform_y", "platform_phi"]
+
+
+def actuator_names(manip: Manipulator) -> list[str]:
+    """Actuator names in ctrl order: ``motor1..3`` then ``rail{i}`` for the redundant legs."""
+    return [f"motor{i}" for i in range(1, 4)] + [f"rail{i}" for i in manip.redundant_legs]
+
+
+def qpos_from_ik(manip: Manipulator, legs: LegSolution, pose: np.ndarray, rho: np.ndarray) -> np.ndarray:
+    """Model coordinates of an inverse-kinematic configuration, in :func:`joint_names` order.
+
+    Args:
+        legs: inverse-kinematic solution with batch shape (...).
+        pose: platform poses, shape (..., 3) [m, m, rad].
+        rho: full rail vectors, shape (..., 3) [m].
+
+    Returns:
+        qpos, shape (..., nq) with nq = 9 + dokr.
+    """
+    pose = np.asarray(pose, dtype=float)
+    rho = np.asarray(rho, dtype=float)
+    batch = legs.theta.shape[:-1]
+    pose = np.broadcast_to(pose, batch + (3,))
+    rho = np.broadcast_to(rho, batch + (3,))
+    distal_dir = np.arctan2(legs.n[..., 1], legs.n[..., 0])
+    beta = distal_dir - legs.theta
+    beta = np.arctan2(np.sin(beta), np.cos(beta))
+    cols = []
+    for i in range(3):
+        if i + 1 in manip.redundant_legs:
+            cols.append(rho[..., i])
+        cols += [legs.theta[..., i], beta[..., i]]
+    cols += [pose[..., 0], pose[..., 1], pose[..., 2]]
+    return np.stack(cols, axis=-1)
+
+
+def _comment(manip: Manipulator, timestep: float, solref, solimp) -> str:
+    return f"""
+  {manip.name} planar parallel manipulator, generated by prrr.sim.model.build_spec (do not edit by hand).
+  Working mode {manip.working_mode}; base side {manip.base_side} m, platform side {manip.platform_side} m,
+  l1 = {list(manip.proximal)} m, l2 = {list(manip.distal)} m, redundant legs {list(manip.redundant_legs)}.
+  Units: m, rad, kg, s; N and N m for actuator efforts.
+
+  Solver settings (non-obvious ones):
+  - timestep = {timestep} s: well below the shortest servo period (about 2 ms for a proximal link
+    alone on a kp = 1e5 N m/rad servo), so the explicit part of the position servos integrates stably.
+  - actuators: position servos (kp, kv) on the actuated joints, stiff so that the platform tracks the
+    line to within micrometres at regular poses; equilibrium efforts do not depend on the gains.
+  - integrator = implicitfast: the servo damping (kv) and any joint damping are integrated implicitly,
+    which keeps stiff, well-damped servos stable at this step.
+  - solver = Newton, tolerance = 1e-12, iterations = 100: the loop-closure constraint forces are
+    solved to machine precision at every step, so settled efforts are not polluted by solver error.
+  - jacobian = dense: the model is tiny (nv <= 12); the dense constraint Jacobian is what the static
+    check reads (efc_J, nefc x nv).
+  - contact disabled (and every geom has contype = conaffinity = 0): the links are drawn in one plane
+    and overlap in projection; a real mechanism stacks them in layers, so the loop has no contacts.
+  - gravity (0 0 -9.81) acts along -z; every joint moves in the xy plane (slides along x/y/rails,
+    hinges about z), so gravity does no work and never reaches the actuators.
+  - connect equalities (loop closure at the platform vertices, site1 = distal link end, site2 =
+    platform vertex): solref = {list(solref)} (time constant 4 timesteps, critical damping: the stiffest
+    setting MuJoCo integrates safely; smaller values are clamped to 2 timesteps anyway) and
+    solimp = {list(solimp)} (impedance 0.99 to 0.999: nearly hard constraints, so
+    the loop closes to micrometres under the 46.46 N load; width 1 mm).
+  - no joint limits: rail limits are the optimiser's business; the rail servos' ctrlrange holds them.
+  - inertials are explicit (compiler inertiafromgeom = false): geoms are drawings only.
+  - keyframe 'home': the inverse-kinematic configuration at the first pose of the line, rails at rho.
+"""
+
+
+def build_spec(
+    manip: Manipulator,
+    rho: np.ndarray | None = None,
+    home_pose: np.ndarray | None = None,
+    inertia: Inertia = Inertia(),
+    timestep: float = DEFAULT_TIMESTEP,
+    *,
+    kp: float = 1.0e5,
+    kv: float = 60.0,
+    kp_rail: float = 1.0e7,
+    kv_rail: float = 1.0e4,
+) -> mujoco.MjSpec:
+    """The MuJoCo specification of a manipulator (see the module docstring for its structure).
+
+    Args:
+        manip: the manipulator.
+        rho: full rail vector of the ``home`` keyframe, shape (3,) [m]; ``None`` puts the redundant
+            rails at the middle of their limits. Legs without an actuated rail are fixed at
+            O_i + ρ_i·u_i (normally ρ_i = 0).
+        home_pose: pose of the ``home`` keyframe, shape (3,) [m, m, rad]; ``None`` is the paper's first
+            pose (0.25, 0.144, 0).
+        inertia: masses and inertias of the moving parts.
+        timestep: integration step [s].
+        kp, kv: gains of the revolute position servos [N·m/rad], [N·m·s/rad].
+        kp_rail, kv_rail: gains of the rail position servos [N/m], [N·s/m].
+
+    Raises:
+        ConfigError: bad arguments. UnreachablePose-like failures of the home pose raise ConfigError.
+    """
+    rho = default_rho(manip) if rho is None else np.asarray(rho, dtype=float)
+    home_pose = PAPER_HOME_POSE if home_pose is None else np.asarray(home_pose, dtype=float)
+    if rho.shape != (3,) or not np.all(np.isfinite(rho)):
+        raise ConfigError(f"rho must be a full rail vector of shape (3,) [m], got {rho!r}")
+    if home_pose.shape != (3,) or not np.all(np.isfinite(home_pose)):
+        raise ConfigError(f"home_pose must have shape (3,) [m, m, rad], got {home_pose!r}")
+    if not (math.isfinite(timestep) and timestep > 0):
+        raise ConfigError(f"timestep must be positive [s], got {timestep!r}")
+    for name, value in (("kp", kp), ("kv", kv), ("kp_rail", kp_rail), ("kv_rail", kv_rail)):
+        if not (math.isfinite(value) and value >= 0):
+            raise ConfigError(f"{name} must be a finite gain >= 0, got {value!r}")
+    legs = inverse_kinematics(manip, home_pose, rho)
+    if not legs.ok:
+        bad = [i + 1 for i in range(3) if not legs.reachable[i]]
+        raise ConfigError(f"home pose {home_pose.tolist()} with rails {rho.tolist()} is unreachable by legs {bad}")
+
+    solref = (4.0 * timestep, 1.0)
+    solimp = (0.99, 0.999, 0.001, 0.5, 2.0)
+
+    spec = mujoco.MjSpec()
+    spec.modelname = manip.name.replace(" ", "_")
+    spec.comment = _comment(manip, timestep, solref, solimp)
+    spec.compiler.degree = False
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    opt = spec.option
+    opt.timestep = timestep
+    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    opt.tolerance = 1e-12
+    opt.iterations = 100
+    opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
+    opt.disableflags = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    opt.gravity = [0.0, 0.0, -9.81]
+
+    world = spec.worldbody
+    link_r = 0.5 * inertia.link_width
+    colors = {
+        "rail": [0.5, 0.5, 0.5, 1.0],
+        "slider": [0.2, 0.2, 0.8, 1.0],
+        "proximal": [0.85, 0.35, 0.1, 1.0],
+        "distal": [0.1, 0.6, 0.3, 1.0],
+        "platform": [0.3, 0.3, 0.3, 1.0],
+    }
+
+    def drawing(body, **kw):
+        return body.add_geom(contype=0, conaffinity=0, group=1, **kw)
+
+    def set_inertial(body, mass_inertia, ipos):
+        mass, diag = mass_inertia
+        body.explicitinertial = True
+        body.mass = float(mass)
+        body.inertia = [float(v) for v in diag]
+        body.ipos = [float(v) for v in ipos]
+
+    base = manip.base_points
+    u = manip.rail_directions
+    l1, l2 = manip.l1, manip.l2
+    for i in range(3):
+        leg = i + 1
+        o = np.array([base[i, 0], base[i, 1], 0.0])
+        ui = np.array([u[i, 0], u[i, 1], 0.0])
+        # Rail drawing along the base side (static, in the world body).
+        drawing(
+            world,
+            name=f"rail{leg}_drawing",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=list(o) + list(o + manip.base_side * ui),
+            size=[0.004, 0, 0],
+            rgba=colors["rail"],
+        )
+        if leg in manip.redundant_legs:
+            parent = world.add_body(name=f"slider{leg}", pos=list(o))
+            set_inertial(parent, inertia.slider(), [0.0, 0.0, 0.0])
+            parent.add_joint(
+                name=f"rho{leg}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(ui), armature=inertia.armature
+            )
+            half = 0.5 * inertia.slider_size
+            drawing(
+                parent,
+                name=f"slider{leg}_drawing",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[half, half, 0.3 * half],
+                rgba=colors["slider"],
+            )
+            prox_pos = [0.0, 0.0, 0.0]
+        else:
+            parent = world
+            prox_pos = list(o + rho[i] * ui)
+        prox = parent.add_body(name=f"proximal{leg}", pos=prox_pos)
+        set_inertial(prox, inertia.bar(l1[i]), [0.5 * l1[i], 0.0, 0.0])
+        prox.add_joint(name=f"theta{leg}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(_Z), armature=inertia.armature)
+        drawing(
+            prox,
+            name=f"proximal{leg}_drawing",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=[0.0, 0.0, 0.0, l1[i], 0.0, 0.0],
+            size=[link_r, 0, 0],
+            rgba=colors["proximal"],
+        )
+        dist = prox.add_body(name=f"distal{leg}", pos=[l1[i], 0.0, 0.0])
+        set_inertial(dist, inertia.bar(l2[i]), [0.5 * l2[i], 0.0, 0.0])
+        dist.add_joint(name=f"beta{leg}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(_Z))
+        drawing(
+            dist,
+            name=f"distal{leg}_drawing",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=[0.0, 0.0, 0.0, l2[i], 0.0, 0.0],
+            size=[0.8 * link_r, 0, 0],
+            rgba=colors["distal"],
+        )
+        dist.add_site(name=f"distal{leg}_end", pos=[l2[i], 0.0, 0.0])
+
+    plat = world.add_body(name="platform", pos=[0.0, 0.0, 0.0])
+    set_inertial(plat, inertia.plate(manip.platform_side), [0.0, 0.0, 0.0])
+    plat.add_joint(name="platform_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1.0, 0.0, 0.0])
+    plat.add_joint(name="platform_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 1.0, 0.0])
+    plat.add_joint(name="platform_phi", type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(_Z))
+    corners = manip.platform_points
+    for i in range(3):
+        a, b = corners[i], corners[(i + 1) % 3]
+        drawing(
+            plat,
+            name=f"platform_edge{i + 1}",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=[a[0], a[1], 0.0, b[0], b[1], 0.0],
+            size=[link_r, 0, 0],
+            rgba=colors["platform"],
+        )
+        plat.add_site(name=f"platform_C{i + 1}", pos=[corners[i, 0], corners[i, 1], 0.0])
+
+    for leg in range(1, 4):
+        spec.add_equality(
+            name=f"loop{leg}",
+            type=mujoco.mjtEq.mjEQ_CONNECT,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            name1=f"distal{leg}_end",
+            name2=f"platform_C{leg}",
+            solref=list(solref),
+            solimp=list(solimp),
+        )
+
+    for leg in range(1, 4):
+        act = spec.add_actuator(name=f"motor{leg}", target=f"theta{leg}", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act.set_to_position(kp=kp, kv=kv)
+    for leg in manip.redundant_legs:
+        act = spec.add_actuator(name=f"rail{leg}", target=f"rho{leg}", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act.set_to_position(kp=kp_rail, kv=kv_rail)
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.ctrlrange = list(manip.rail_limits[leg - 1])
+
+    qpos = qpos_from_ik(manip, legs, home_pose, rho)
+    ctrl = np.concatenate([legs.theta, rho[manip.redundant_index]])
+    spec.add_key(name="home", qpos=[float(v) for v in qpos], ctrl=[float(v) for v in ctrl])
+    return spec
+
+
+def build_model(
+    manip: Manipulator,
+    rho: np.ndarray | None = None,
+    home_pose: np.ndarray | None = None,
+    inertia: Inertia = Inertia(),
+    timestep: float = DEFAULT_TIMESTEP,
+    **gains: float,
+) -> mujoco.MjModel:
+    """Compile :func:`build_spec` (same arguments).
+
+    Raises:
+        SimulationError: MuJoCo refused to compile the model (the message is MuJoCo's).
+    """
+    spec = build_spec(manip, rho, home_pose, inertia, timestep, **gains)
+    try:
+        model = spec.compile()
+    except ValueError as err:  # MuJoCo raises ValueError with its compiler message
+        raise SimulationError(f"MuJoCo could not compile the {manip.name} model: {err}") from err
+    if model.nq != model.nv or model.nq != 9 + manip.dokr:
+        raise SimulationError(f"unexpected model size nq={model.nq}, nv={model.nv} for {manip.name}")
+    return model
+
+
+def write_paper_models(directory) -> list[Path]:
+    """Write the MJCF of the paper's four manipulators into ``directory`` (deterministic text).
+
+    The 3-RRR has its base joints at the rail origins; the redundant variants have their rails at the
+    middle of [0.05, 0.10] m. Every model's ``home`` keyframe is the line's first pose (0.25, 0.144, 0).
+
+    Returns:
+        The paths written, in the order 3rrr, 1dokr, 2dokr, 3dokr.
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for stem, legs in PAPER_VARIANTS.items():
+        manip = paper_manipulator(legs)
+        spec = build_spec(manip)
+        try:
+            spec.compile()
+        except ValueError as err:
+            raise SimulationError(f"MuJoCo could not compile the {manip.name} model: {err}") from err
+        path = directory / f"{stem}.xml"
+        path.write_text(spec.to_xml())
+        paths.append(path)
+    return paths

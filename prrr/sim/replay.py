@@ -1,0 +1,395 @@
+"""Quasi-static replay: a forward MuJoCo simulation that follows the trajectory with position servos.
+
+The servos' targets are the inverse-kinematic actuated angles (and, for redundant legs, the rail
+positions) of each trajectory point. Between points every target moves along a smooth-step
+(3s² − 2s³) in ``move_time``; then the targets are held for ``settle_time`` and the efforts the servos
+exert (``actuator_force``), the pose actually reached and the full qpos are recorded. The wrench acts on
+the platform throughout (``xfrc_applied``, at the platform's centre of mass, which is P).
+
+The servos are proportional–derivative without integral action, so the platform settles slightly off
+the commanded pose under load (the compliance 1/kp times the effort); the efforts are exact at the
+*reached* pose, which is where they should be compared with the analytic statics.
+
+Failure is loud: any MuJoCo warning (``data.warning``) or a non-finite state ends the run with
+``stable=False`` and the warning text; points not reached are NaN.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from prrr.errors import ConfigError
+from prrr.geometry import Manipulator
+from prrr.kinematics import inverse_kinematics
+from prrr.sim.model import Inertia, build_model
+from prrr.sim.static_check import check_inputs, efforts_from_actuators
+
+__all__ = [
+    "ReplaySettings",
+    "ReplayResult",
+    "ReplayComparison",
+    "replay",
+    "reached_legs",
+    "compare_with_statics",
+    "warning_text",
+]
+
+
+@dataclass(frozen=True)
+class ReplaySettings:
+    """Settings of the quasi-static replay.
+
+    Attributes:
+        timestep: integration step [s].
+        kp, kv: revolute servo gains [N·m/rad], [N·m·s/rad]. Defaults: a stiff, roughly critically
+            damped servo for the default aluminium links.
+        kp_rail, kv_rail: rail servo gains [N/m], [N·s/m].
+        settle_time: shortest hold time at each point before recording [s].
+        max_settle_time: the hold goes on, in steps of ``settle_time``/4, until |q̇| ≤ ``settle_tol`` or
+            this much time has passed at the point [s]; points that do not settle are flagged.
+        initial_settle_time: hold time at the first point, where the load is first applied [s].
+        move_time: time to move the targets from one point to the next [s].
+        settle_tol: largest |q̇| [rad/s or m/s] at recording time for a point to count as settled.
+        frame_interval: simulated time between two qpos frames kept in ``frames_qpos`` [s].
+        track_tol: largest tracking error |Δx, Δy| + R·|Δφ| between reached and commanded pose (R the
+            platform circumradius) for a point to count as on the line [m].
+        inertia: masses and inertias of the model.
+    """
+
+    timestep: float = 1.25e-4
+    kp: float = 1.0e5
+    kv: float = 60.0
+    kp_rail: float = 1.0e7
+    kv_rail: float = 1.0e4
+    settle_time: float = 0.2
+    max_settle_time: float = 1.5
+    initial_settle_time: float = 0.5
+    move_time: float = 0.05
+    settle_tol: float = 1e-6
+    frame_interval: float = 0.01
+    track_tol: float = 1e-3
+    inertia: Inertia = field(default_factory=Inertia)
+
+    def __post_init__(self) -> None:
+        for name in ("timestep", "kp", "kp_rail", "settle_time", "initial_settle_time", "move_time", "settle_tol"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"ReplaySettings.{name} must be a positive finite number, got {value!r}")
+        for name in ("kv", "kv_rail"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise ConfigError(f"ReplaySettings.{name} must be a finite number >= 0, got {value!r}")
+        if not (isinstance(self.max_settle_time, int | float) and self.max_settle_time >= self.settle_time):
+            raise ConfigError(
+                f"ReplaySettings.max_settle_time must be >= settle_time ({self.settle_time} s), "
+                f"got {self.max_settle_time!r}"
+            )
+        if self.move_time < self.timestep or self.settle_time < self.timestep:
+            raise ConfigError(
+                f"ReplaySettings.move_time and settle_time must be at least one timestep ({self.timestep} s), "
+                f"got {self.move_time} and {self.settle_time}"
+            )
+        for name in ("frame_interval", "track_tol"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"ReplaySettings.{name} must be a positive finite number, got {value!r}")
+        if not isinstance(self.inertia, Inertia):
+            raise ConfigError(f"ReplaySettings.inertia must be an Inertia, got {self.inertia!r}")
+
+
+class ReplayResult(NamedTuple):
+    """What the replay measured at every trajectory point (NaN where it did not get there).
+
+    Attributes:
+        pose: pose reached after settling, shape (P, 3) [m, m, rad].
+        tau: revolute servo torques, shape (P, 3) [N·m] (the torque the motor exerts on the proximal link).
+        force: rail servo forces, shape (P, 3) [N]; 0 for legs without an actuated rail.
+        qpos: model coordinates after settling, shape (P, nq).
+        frames_qpos: subsampled qpos history for a video, shape (F, nq).
+        warnings: MuJoCo warnings and failures, in words; empty when all went well.
+        stable: no MuJoCo warning and a finite state throughout.
+        rho: rail positions reached, shape (P, 3) [m] (the fixed value for legs without a rail).
+        settled: |q̇| ≤ ``settle_tol`` at recording time, shape (P,) bool.
+        same_mode: the reached configuration is the inverse-kinematic one of the working mode at the
+            reached pose (actuated angles within 1e-3 rad), shape (P,) bool; False where the simulated
+            mechanism has changed working or assembly mode, where servo targets and geometry disagree.
+        violation: largest loop-closure violation |C_i − (B_i + l2 n_i)| at recording time, shape (P,) [m].
+        tracking_error: |Δx, Δy| + R·|Δφ| between reached and commanded pose, shape (P,) [m]; beyond
+            ``track_tol`` the platform has left the line (servo compliance near a singularity, or a jump
+            to another assembly mode).
+    """
+
+    pose: np.ndarray
+    tau: np.ndarray
+    force: np.ndarray
+    qpos: np.ndarray
+    frames_qpos: np.ndarray
+    warnings: list[str]
+    stable: bool
+    rho: np.ndarray
+    settled: np.ndarray
+    same_mode: np.ndarray
+    violation: np.ndarray
+    tracking_error: np.ndarray
+
+
+def warning_text(data: mujoco.MjData) -> list[str]:
+    """Descriptions of the MuJoCo warnings raised so far (empty when none)."""
+    out = []
+    for name, kind in mujoco.mjtWarning.__members__.items():
+        if kind == mujoco.mjtWarning.mjNWARNING:
+            continue
+        info = data.warning[int(kind)]
+        if info.number:
+            out.append(f"MuJoCo warning {name} raised {info.number} time(s) (last info {info.lastinfo})")
+    return out
+
+
+def replay(
+    manip: Manipulator,
+    poses: np.ndarray,
+    rho: np.ndarray,
+    wrench: np.ndarray,
+    settings: ReplaySettings = ReplaySettings(),
+    progress: Callable[[int, int], None] | None = None,
+) -> ReplayResult:
+    """Follow the trajectory in MuJoCo with position servos, slowly, under the load.
+
+    Args:
+        manip: the manipulator.
+        poses: platform poses, shape (P, 3) [m, m, rad].
+        rho: full rail vectors per point, shape (P, 3) or (3,) [m].
+        wrench: load on the platform [F_x, F_y, M_z], shape (P, 3) or (3,) [N, N, N·m]; the target
+            point's wrench acts while moving towards it and settling there.
+        settings: :class:`ReplaySettings`.
+        progress: called as ``progress(done, total)`` after each point.
+
+    Returns:
+        :class:`ReplayResult`.
+
+    Raises:
+        ConfigError: bad inputs or an unreachable trajectory point.
+        SimulationError: the model does not compile.
+    """
+    poses, rho, wrench = check_inputs(manip, poses, rho, wrench)
+    n = poses.shape[0]
+    legs = inverse_kinematics(manip, poses, rho)
+    if not np.all(legs.ok):
+        raise ConfigError(f"replay: trajectory points {np.nonzero(~legs.ok)[0].tolist()} are unreachable")
+    s = settings
+    model = build_model(
+        manip, rho[0], poses[0], s.inertia, s.timestep, kp=s.kp, kv=s.kv, kp_rail=s.kp_rail, kv_rail=s.kv_rail
+    )
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    # Targets: actuated angles unwrapped along the trajectory so that no servo is asked to turn by 2π.
+    theta = np.unwrap(legs.theta, axis=0)
+    theta += data.ctrl[:3] - theta[0]  # start exactly at the keyframe's angles (differ by 2π·k at most)
+    targets = np.concatenate([theta, rho[:, manip.redundant_index]], axis=1)  # (P, nu)
+    body = model.body("platform").id
+
+    nq = model.nq
+    out_pose = np.full((n, 3), np.nan)
+    out_e = np.full((n, model.nu), np.nan)
+    out_q = np.full((n, nq), np.nan)
+    settled = np.zeros(n, dtype=bool)
+    frames: list[np.ndarray] = [data.qpos.copy()]
+    warnings: list[str] = []
+    steps_move = max(1, round(s.move_time / s.timestep))
+    steps_settle = max(1, round(s.settle_time / s.timestep))
+    steps_first = max(1, round(s.initial_settle_time / s.timestep))
+    steps_extra = max(1, round(0.25 * s.settle_time / s.timestep))
+    steps_max_extra = max(0, round((s.max_settle_time - s.settle_time) / s.timestep))
+    violation = np.full(n, np.nan)
+    counter = [0]
+    frame_every = max(1, round(s.frame_interval / s.timestep))
+
+    def advance(nstep: int) -> bool:
+        """Step nstep times, keeping frames; False on a warning or a non-finite state."""
+        done = 0
+        while done < nstep:
+            chunk = min(nstep - done, frame_every - counter[0] % frame_every)
+            mujoco.mj_step(model, data, nstep=chunk)
+            done += chunk
+            counter[0] += chunk
+            if counter[0] % frame_every == 0:
+                frames.append(data.qpos.copy())
+            text = warning_text(data)
+            if text or not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+                warnings.extend(text or ["non-finite MuJoCo state"])
+                return False
+        return True
+
+    stable = True
+    for k in range(n):
+        data.xfrc_applied[body] = [wrench[k, 0], wrench[k, 1], 0.0, 0.0, 0.0, wrench[k, 2]]
+        if k == 0:
+            data.ctrl[:] = targets[0]
+            ok = advance(steps_first)
+        else:
+            ok = True
+            for j in range(1, steps_move + 1):
+                a = j / steps_move
+                blend = a * a * (3.0 - 2.0 * a)
+                data.ctrl[:] = (1.0 - blend) * targets[k - 1] + blend * targets[k]
+                if not advance(1):
+                    ok = False
+                    break
+            ok = ok and advance(steps_settle)
+        extra = 0
+        while ok and extra < steps_max_extra and float(np.max(np.abs(data.qvel))) > s.settle_tol:
+            ok = advance(steps_extra)
+            extra += steps_extra
+        if not ok:
+            stable = False
+            warnings.append(
+                f"{manip.name}: simulation unstable while moving to / settling at point {k} "
+                f"(pose {poses[k].tolist()}); later points are NaN"
+            )
+            break
+        # mj_step leaves actuator_force of the last step's state; recompute at the current state.
+        mujoco.mj_forward(model, data)
+        out_e[k] = data.actuator_force
+        out_q[k] = data.qpos
+        out_pose[k] = data.qpos[nq - 3 :]
+        settled[k] = float(np.max(np.abs(data.qvel))) <= s.settle_tol
+        eq = data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        violation[k] = float(np.max(np.abs(data.efc_pos[: data.nefc][eq])))
+        if progress is not None:
+            progress(k + 1, n)
+    eff = efforts_from_actuators(manip, out_e)
+    rho_reached = np.tile(rho[0], (n, 1))
+    names = [model.joint(j).name for j in range(model.njnt)]
+    for leg in manip.redundant_legs:
+        rho_reached[:, leg - 1] = out_q[:, names.index(f"rho{leg}")]
+    reached = np.all(np.isfinite(out_q), axis=1)
+    if not np.all(settled[reached]):
+        warnings.append(
+            f"{manip.name}: {int(np.sum(~settled[reached]))} point(s) not settled to |qvel| <= {s.settle_tol} "
+            f"within {s.max_settle_time} s (first: point {int(np.argmin(settled | ~reached))})"
+        )
+    result = ReplayResult(
+        out_pose,
+        eff.tau,
+        eff.force,
+        out_q,
+        np.array(frames),
+        warnings,
+        stable,
+        rho_reached,
+        settled,
+        np.zeros(n, dtype=bool),
+        violation,
+        np.full(n, np.nan),
+    )
+    _, same = reached_legs(manip, result)
+    dpose = out_pose - poses
+    tracking = np.hypot(dpose[:, 0], dpose[:, 1]) + manip.platform_radius * np.abs(dpose[:, 2])
+    off = reached & ~(tracking <= s.track_tol)
+    if np.any(off):
+        warnings.append(
+            f"{manip.name}: the platform left the line by more than {s.track_tol} m at {int(np.sum(off))} "
+            f"point(s) (first: point {int(np.argmax(off))}, {float(tracking[np.argmax(off)]):.3g} m)"
+        )
+    if not np.all(same[reached]):
+        warnings.append(
+            f"{manip.name}: the simulated mechanism left working mode {manip.working_mode} at "
+            f"{int(np.sum(~same[reached]))} point(s) (first: point {int(np.argmin(same | ~reached))}); "
+            "its efforts there are not those of the analysed configuration"
+        )
+    return result._replace(same_mode=same, tracking_error=tracking)
+
+
+def reached_legs(manip: Manipulator, result: ReplayResult):
+    """The leg configuration the simulation actually reached, as a :class:`prrr.kinematics.LegSolution`.
+
+    Built from the recorded qpos (θ_i and the distal directions θ_i + β_i), not from inverse kinematics,
+    so that it stays right when the simulated mechanism has left the working mode (for instance after
+    crossing a singularity). ``r`` and ``C`` are the platform vertices of the reached pose.
+
+    Returns:
+        (legs, same_mode): the LegSolution, batch shape (P,), and a bool mask (P,) telling where the
+        reached configuration is the inverse-kinematic one of the manipulator's working mode at the
+        reached pose (actuated angles within 1e-3 rad).
+    """
+    from prrr.kinematics import LegSolution, platform_points
+    from prrr.sim.model import joint_names
+
+    names = joint_names(manip)
+    q = result.qpos
+    theta = np.stack([q[:, names.index(f"theta{i}")] for i in (1, 2, 3)], axis=-1)
+    beta = np.stack([q[:, names.index(f"beta{i}")] for i in (1, 2, 3)], axis=-1)
+    A = manip.rail_points(result.rho)
+    e = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    B = A + manip.l1[:, None] * e
+    n = np.stack([np.cos(theta + beta), np.sin(theta + beta)], axis=-1)
+    C, r = platform_points(manip, result.pose)
+    d = np.linalg.norm(C - A, axis=-1)
+    finite = np.all(np.isfinite(q), axis=1)
+    legs = LegSolution(np.arctan2(np.sin(theta), np.cos(theta)), A, B, C, n, r, d, np.repeat(finite[:, None], 3, 1))
+    with np.errstate(invalid="ignore"):
+        ik = inverse_kinematics(
+            manip, np.where(finite[:, None], result.pose, 0.0), np.where(finite[:, None], result.rho, 0.0)
+        )
+        diff = np.abs(np.angle(np.exp(1j * (ik.theta - legs.theta))))
+        same = finite & ik.ok & np.all(diff < 1e-3, axis=1)
+    return legs, same
+
+
+class ReplayComparison(NamedTuple):
+    """Replay efforts against the analytic statics at the reached pose.
+
+    Attributes:
+        rel_error: per point, max over the actuators of |e_sim − e| / |e| (torques and rail forces),
+            shape (P,); NaN where the replay did not get there.
+        compared: points that count: settled, working mode kept, on the line (tracking error ≤
+            ``track_tol``) and cond(J_x) ≤ ``cond_max`` at the reached pose, shape (P,) bool.
+        cond: cond of the dimensionless J_x at the reached pose, shape (P,).
+        max_error: largest ``rel_error`` over the compared points (NaN when none).
+        worst: index of that point (−1 when none).
+    """
+
+    rel_error: np.ndarray
+    compared: np.ndarray
+    cond: np.ndarray
+    max_error: float
+    worst: int
+
+
+def compare_with_statics(
+    manip: Manipulator, result: ReplayResult, wrench, cond_max: float = 100.0, track_tol: float = 1e-3
+) -> ReplayComparison:
+    """Relative error of the replay efforts against :func:`prrr.statics.efforts` at the reached pose and rails.
+
+    Args:
+        wrench: the load of the replay, shape (P, 3) or (3,) [N, N, N·m].
+        cond_max: largest cond(J_x) of a compared point.
+        track_tol: largest tracking error of a compared point [m].
+    """
+    from prrr.singularity import indicators
+    from prrr.statics import efforts
+
+    finite = np.all(np.isfinite(result.pose), axis=1)
+    pose = np.where(finite[:, None], result.pose, 0.0)
+    rho = np.where(finite[:, None], result.rho, 0.0)
+    with np.errstate(all="ignore"):
+        legs = inverse_kinematics(manip, pose, rho)
+        an = efforts(manip, legs, np.asarray(wrench, dtype=float))
+        cond = np.where(finite & legs.ok, indicators(manip, legs).cond, np.nan)
+        cols = [0, 1, 2] + [3 + int(i) for i in manip.redundant_index]
+        sim = np.concatenate([result.tau, result.force], axis=1)[:, cols]
+        ref = np.concatenate([an.tau, an.force], axis=1)[:, cols]
+        rel = np.max(np.abs(sim - ref) / np.abs(ref), axis=1)
+    rel = np.where(finite, rel, np.nan)
+    compared = finite & result.settled & result.same_mode & (result.tracking_error <= track_tol) & (cond <= cond_max)
+    compared &= np.isfinite(rel)
+    if np.any(compared):
+        worst = int(np.argmax(np.where(compared, rel, -np.inf)))
+        return ReplayComparison(rel, compared, cond, float(rel[worst]), worst)
+    return ReplayComparison(rel, compared, cond, float("nan"), -1)

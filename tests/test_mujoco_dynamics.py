@@ -1,0 +1,85 @@
+"""Inverse dynamics along a timed line: converges to statics as 1/T², and balances power."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from prrr.errors import ConfigError
+from prrr.kinematics import inverse_kinematics
+from prrr.sim.dynamics import DynamicsSettings, inverse_dynamics, timed_states
+from prrr.sim.model import Inertia, build_model, joint_names, paper_manipulator
+from prrr.statics import efforts
+
+X = np.round(0.25 + 0.001 * np.arange(231), 12)
+LINE = np.stack([X, np.full_like(X, 0.144), np.zeros_like(X)], axis=-1)
+LOAD = np.array([-46.46, 0.0, 0.0])
+REGULAR = slice(0, 101)  # x in [0.25, 0.35] m, far from the singular region
+
+
+def _rails(manip, n):
+    """Smoothly moving rails (a ramp per leg), inside [0.05, 0.10] m."""
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    return manip.full_rho(0.06 + 0.03 * s * np.linspace(1.0, 0.5, manip.dokr))
+
+
+@pytest.mark.parametrize("legs", [(), (1, 2, 3)])
+def test_dynamic_efforts_converge_to_analytic_statics(legs):
+    manip = paper_manipulator(legs)
+    poses = LINE[REGULAR]
+    rho = _rails(manip, poses.shape[0])
+    static = efforts(manip, inverse_kinematics(manip, poses, rho), LOAD)  # independent: analytic statics
+    gaps = {}
+    for T in (1.0, 10.0, 100.0):
+        d = inverse_dynamics(manip, poses, rho, LOAD, DynamicsSettings(traversal_time=T))
+        gaps[T] = np.concatenate([d.tau - static.tau, d.force - static.force], axis=1)
+    # The inertial part is a visible effect at T = 1 s and scales exactly as 1/T².
+    assert np.max(np.abs(gaps[1.0])) > 1e-3
+    np.testing.assert_allclose(gaps[10.0] * 100.0, gaps[1.0], rtol=1e-5, atol=1e-8)
+    np.testing.assert_allclose(gaps[100.0] * 1e4, gaps[1.0], rtol=1e-4, atol=1e-6)
+    assert np.max(np.abs(gaps[100.0])) < 1e-4 * max(1.0, np.max(np.abs(static.tau)))
+
+
+@pytest.mark.parametrize("legs", [(), (1, 2)])
+def test_power_balance(legs):
+    """Actuator power + load power = d/dt (½ q̇ᵀ M q̇), with M from MuJoCo and the derivative by differences.
+
+    Independent of the constraint-force split: the loop forces do no work on a motion that keeps the
+    loops closed, and gravity does none in the plane.
+    """
+    manip = paper_manipulator(legs)
+    poses = LINE[REGULAR]
+    rho = _rails(manip, poses.shape[0])
+    T = 0.5
+    inertia = Inertia(armature=1e-4)
+    d = inverse_dynamics(manip, poses, rho, LOAD, DynamicsSettings(traversal_time=T, inertia=inertia))
+    st = timed_states(manip, poses, rho, T)
+    names = joint_names(manip)
+    model = build_model(manip, rho[0], poses[0], inertia)
+    data = mujoco.MjData(model)
+    M = np.zeros((model.nv, model.nv))
+    kinetic = np.empty(poses.shape[0])
+    for k in range(poses.shape[0]):
+        data.qpos[:] = st.qpos[k]
+        mujoco.mj_forward(model, data)
+        mujoco.mj_fullM(model, data, M)
+        kinetic[k] = 0.5 * st.qvel[k] @ M @ st.qvel[k]
+    dkinetic = np.gradient(kinetic, st.t, edge_order=2)
+    theta_dot = st.qvel[:, [names.index(f"theta{i}") for i in (1, 2, 3)]]
+    power = np.sum(d.tau * theta_dot, axis=1)
+    for leg in manip.redundant_legs:
+        power += d.force[:, leg - 1] * st.qvel[:, names.index(f"rho{leg}")]
+    power += st.qvel[:, -3:] @ LOAD
+    inner = slice(3, -3)
+    scale = np.max(np.abs(dkinetic[inner]))
+    assert scale > 1e-3  # a real dynamic effect to balance
+    assert np.max(np.abs(power[inner] - dkinetic[inner])) < 1e-3 * np.max(np.abs(st.qvel[:, -3:] @ LOAD))
+    assert np.max(np.abs(power[inner] - dkinetic[inner])) < 2e-2 * scale
+
+
+def test_settings_and_inputs_are_checked():
+    with pytest.raises(ConfigError, match="traversal_time"):
+        DynamicsSettings(traversal_time=0.0)
+    with pytest.raises(ConfigError, match="at least 4"):
+        inverse_dynamics(paper_manipulator(()), LINE[:3], np.zeros(3), LOAD)

@@ -1,0 +1,141 @@
+"""The MJCF generator: committed models up to date, every model compiles and steps without warnings."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from prrr.errors import ConfigError, SimulationError
+from prrr.kinematics import inverse_kinematics
+from prrr.sim.model import (
+    PAPER_HOME_POSE,
+    PAPER_VARIANTS,
+    Inertia,
+    actuator_names,
+    build_model,
+    build_spec,
+    default_rho,
+    joint_names,
+    paper_manipulator,
+    write_paper_models,
+)
+
+MODELS = Path(__file__).resolve().parents[1] / "models"
+LOAD = np.array([-46.46, 0.0, 0.0])
+
+
+def _warnings(data: mujoco.MjData) -> dict[int, int]:
+    return {i: w.number for i, w in enumerate(data.warning) if w.number}
+
+
+def test_committed_models_are_up_to_date(tmp_path):
+    written = write_paper_models(tmp_path)
+    assert [p.name for p in written] == [f"{stem}.xml" for stem in PAPER_VARIANTS]
+    for path in written:
+        committed = MODELS / path.name
+        assert committed.exists(), f"{committed} missing: run prrr.sim.model.write_paper_models('models')"
+        assert committed.read_text() == path.read_text(), f"{committed} is stale: regenerate it"
+    # Deterministic: a second generation is byte-identical.
+    again = write_paper_models(tmp_path / "again")
+    assert [p.read_bytes() for p in again] == [p.read_bytes() for p in written]
+
+
+@pytest.mark.parametrize("stem", list(PAPER_VARIANTS))
+def test_committed_model_compiles_and_steps_without_warnings(stem):
+    model = mujoco.MjModel.from_xml_path(str(MODELS / f"{stem}.xml"))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    data.xfrc_applied[model.body("platform").id, :3] = LOAD
+    mujoco.mj_step(model, data, nstep=2000)  # 0.25 s under the paper's load
+    assert _warnings(data) == {}
+    assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
+    eq = data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+    assert np.max(np.abs(data.efc_pos[: data.nefc][eq])) < 1e-4  # the loops stay closed
+    # The platform holds near home (servos stiff): within 1 mm.
+    assert np.max(np.abs(data.qpos[-3:-1] - PAPER_HOME_POSE[:2])) < 1e-3
+
+
+@pytest.mark.parametrize("legs", list(PAPER_VARIANTS.values()))
+def test_built_model_layout_keyframe_and_masses(legs):
+    manip = paper_manipulator(legs)
+    inertia = Inertia()
+    model = build_model(manip, inertia=inertia)
+    assert [model.joint(j).name for j in range(model.njnt)] == joint_names(manip)
+    assert [model.actuator(a).name for a in range(model.nu)] == actuator_names(manip)
+    assert model.nq == model.nv == 9 + manip.dokr and model.neq == 3
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    # Home is assembled: loop residuals at round-off, platform vertices at the IK positions.
+    assert np.max(np.abs(data.efc_pos[: data.nefc])) < 1e-12
+    legs_ik = inverse_kinematics(manip, PAPER_HOME_POSE, default_rho(manip))
+    for i in range(3):
+        np.testing.assert_allclose(data.site(f"platform_C{i + 1}").xpos[:2], legs_ik.C[i], atol=1e-12)
+        np.testing.assert_allclose(data.site(f"distal{i + 1}_end").xpos[:2], legs_ik.C[i], atol=1e-12)
+        np.testing.assert_allclose(data.xpos[model.body(f"distal{i + 1}").id][:2], legs_ik.B[i], atol=1e-12)
+    # Everything in the plane; gravity does no work at rest (bias forces vanish).
+    assert np.all(data.xpos[:, 2] == 0.0)
+    assert np.max(np.abs(data.qfrc_bias)) < 1e-12
+    # Masses from the Inertia description, computed again here by hand (aluminium bar, plate, carriage).
+    bar = 2700.0 * 0.2 * 0.02 * 0.01
+    plate = 2700.0 * math.sqrt(3.0) / 4.0 * 0.2**2 * 0.01
+    expected = 6 * bar + plate + 0.2 * manip.dokr
+    assert math.isclose(float(np.sum(model.body_mass)), expected, rel_tol=1e-12)
+    # Contacts off and excluded.
+    assert model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    assert np.all(model.geom_contype == 0) and np.all(model.geom_conaffinity == 0)
+    # Steps without warnings from the keyframe.
+    mujoco.mj_step(model, data, nstep=500)
+    assert _warnings(data) == {}
+
+
+def test_inertia_formulas_against_numerical_integration():
+    inertia = Inertia()
+    # Plate: integrate over a fine grid of the triangle (midpoint rule on sub-triangles' centroids).
+    side, t = 0.2, inertia.platform_thickness
+    m, diag = inertia.plate(side)
+    n = 400
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    keep = i + j < n
+    a, b = (i[keep] + 1 / 3) / n, (j[keep] + 1 / 3) / n  # centroids of the "lower" small triangles
+    a2, b2 = (i[keep & (i + j < n - 1)] + 2 / 3) / n, (j[keep & (i + j < n - 1)] + 2 / 3) / n
+    a, b = np.concatenate([a, a2]), np.concatenate([b, b2])
+    v0 = np.array([-side / 2, -side / (2 * np.sqrt(3))])
+    v1 = np.array([side / 2, -side / (2 * np.sqrt(3))])
+    v2 = np.array([0.0, side / np.sqrt(3)])
+    pts = v0 + a[:, None] * (v1 - v0) + b[:, None] * (v2 - v0)
+    dm = m / pts.shape[0]
+    izz = dm * np.sum(pts**2)
+    ixx = dm * np.sum(pts[:, 1] ** 2) + m * t**2 / 12
+    assert math.isclose(m, 2700.0 * np.sqrt(3) / 4 * side**2 * t, rel_tol=1e-12)
+    assert math.isclose(diag[2], izz, rel_tol=1e-4)
+    assert math.isclose(diag[0], ixx, rel_tol=1e-4)
+    # Bar: polar moment about its centre by the 1-D integral m/L ∫ s² ds plus the width term.
+    mb, db = inertia.bar(0.2)
+    s = (np.arange(10000) + 0.5) / 10000 * 0.2 - 0.1
+    assert math.isclose(db[2], mb * np.mean(s**2) + mb * 0.02**2 / 12, rel_tol=1e-6)
+
+
+def test_comments_document_the_solver_settings():
+    xml = build_spec(paper_manipulator((1, 2))).to_xml()
+    for word in ("solref", "solimp", "implicitfast", "gravity", "contact", "timestep", "Newton", "keyframe"):
+        assert word in xml.split("-->")[0], f"the model comment should explain {word}"
+
+
+def test_bad_arguments_raise():
+    manip = paper_manipulator((1,))
+    with pytest.raises(ConfigError, match="rho"):
+        build_spec(manip, rho=np.zeros(2))
+    with pytest.raises(ConfigError, match="unreachable"):
+        build_spec(manip, home_pose=np.array([2.0, 2.0, 0.0]))
+    with pytest.raises(ConfigError, match="density"):
+        Inertia(density=-1.0)
+    with pytest.raises(ConfigError, match="armature"):
+        Inertia(armature=-1.0)
+    # MuJoCo's own compile failure surfaces as SimulationError (a massless moving carriage).
+    with pytest.raises(SimulationError, match="compile"):
+        build_model(manip, inertia=Inertia(slider_mass=1e-30))

@@ -1,0 +1,85 @@
+"""Quasi-static replay in MuJoCo: efforts after settling agree with the analytic statics at the reached pose."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from prrr.errors import ConfigError
+from prrr.kinematics import inverse_kinematics
+from prrr.sim.model import PAPER_VARIANTS, joint_names, paper_manipulator
+from prrr.sim.replay import ReplaySettings, compare_with_statics, reached_legs, replay
+from prrr.singularity import indicators
+from prrr.statics import efforts
+
+X = np.round(0.25 + 0.001 * np.arange(231), 12)
+LINE = np.stack([X, np.full_like(X, 0.144), np.zeros_like(X)], axis=-1)
+LOAD = np.array([-46.46, 0.0, 0.0])
+STRETCH = slice(0, 10)
+
+
+def _rails(manip, n, seed):
+    """Rails that move between points (seeded), inside [0.05, 0.10] m."""
+    rng = np.random.default_rng(seed)
+    start = rng.uniform(0.06, 0.09, manip.dokr)
+    steps = rng.uniform(-0.002, 0.002, (n, manip.dokr))
+    return manip.full_rho(np.clip(start + np.cumsum(steps, axis=0), 0.05, 0.10))
+
+
+@pytest.mark.parametrize("stem", list(PAPER_VARIANTS))
+def test_replay_matches_statics_at_the_reached_pose(stem):
+    manip = paper_manipulator(PAPER_VARIANTS[stem])
+    poses = LINE[STRETCH]
+    rho = _rails(manip, poses.shape[0], seed=manip.dokr)
+    frames = []
+    res = replay(manip, poses, rho, LOAD, progress=lambda done, total: frames.append((done, total)))
+    assert res.stable and res.warnings == []
+    assert np.all(res.settled) and np.all(res.same_mode)
+    assert frames[-1] == (10, 10)
+    # The rails went where they were sent (servo compliance only), and the platform followed the line.
+    np.testing.assert_allclose(res.rho, rho, atol=1e-5)
+    assert np.max(res.tracking_error) < 1e-4
+    assert np.max(res.violation) < 1e-4
+    # Analytic efforts at the REACHED pose and rails, by inverse kinematics (independent of MuJoCo).
+    legs = inverse_kinematics(manip, res.pose, res.rho)
+    an = efforts(manip, legs, LOAD)
+    regular = indicators(manip, legs).cond <= 100.0
+    assert np.all(regular)
+    err = np.abs(res.tau - an.tau) / np.abs(an.tau)
+    assert np.max(err[regular]) <= 0.02, f"{stem}: max relative torque error {np.max(err):.3g}"
+    summary = compare_with_statics(manip, res, LOAD)
+    assert np.all(summary.compared) and summary.max_error <= 0.02
+    assert summary.max_error >= np.max(err) and np.isclose(summary.max_error, np.max(summary.rel_error))
+    if manip.dokr:
+        k = manip.redundant_index
+        err_f = np.abs(res.force[:, k] - an.force[:, k]) / np.abs(an.force[:, k])
+        assert np.max(err_f[regular]) <= 0.02
+    assert np.all(res.force[:, ~manip.redundant_mask] == 0.0)
+    # The recorded configuration is the one the analysis assumes (working mode kept).
+    reached, same = reached_legs(manip, res)
+    assert np.all(same)
+    np.testing.assert_allclose(reached.theta, legs.theta, atol=1e-3)
+    # A real video history: starts at the keyframe, ends at the last recorded state.
+    assert res.frames_qpos.shape[1] == len(joint_names(manip)) and res.frames_qpos.shape[0] > 50
+    assert np.max(np.abs(res.frames_qpos[-1] - res.qpos[-1])) < 1e-3
+
+
+def test_instability_is_reported_not_hidden():
+    """A timestep far too long for the servos: the run says it went unstable and leaves NaN behind."""
+    manip = paper_manipulator((1,))
+    poses = LINE[:5]
+    rho = manip.full_rho(np.full((5, 1), 0.075))
+    settings = ReplaySettings(timestep=0.02, settle_time=0.2, initial_settle_time=0.2, move_time=0.02)
+    res = replay(manip, poses, rho, LOAD, settings)
+    assert not res.stable
+    assert any("unstable" in w for w in res.warnings)
+    assert np.any(np.isnan(res.tau))
+
+
+def test_settings_are_checked():
+    with pytest.raises(ConfigError, match="timestep"):
+        ReplaySettings(timestep=0.0)
+    with pytest.raises(ConfigError, match="max_settle_time"):
+        ReplaySettings(settle_time=0.5, max_settle_time=0.1)
+    with pytest.raises(ConfigError, match="unreachable"):
+        replay(paper_manipulator(()), np.array([[2.0, 2.0, 0.0]] * 2), np.zeros(3), LOAD)

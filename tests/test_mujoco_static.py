@@ -1,0 +1,108 @@
+"""MuJoCo's equations of motion at rest reproduce the analytic efforts to 1e-6 on the paper line."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from prrr.errors import ConfigError
+from prrr.kinematics import inverse_kinematics
+from prrr.sim.model import PAPER_VARIANTS, Inertia, build_model, paper_manipulator, qpos_from_ik
+from prrr.sim.static_check import split_efforts, static_efforts
+from prrr.singularity import indicators
+from prrr.statics import efforts
+
+X = np.round(0.25 + 0.001 * np.arange(231), 12)
+LINE = np.stack([X, np.full_like(X, 0.144), np.zeros_like(X)], axis=-1)
+LOAD = np.array([-46.46, 0.0, 0.0])
+
+
+def _rails(manip, seed):
+    rng = np.random.default_rng(seed)
+    return manip.full_rho(rng.uniform(0.05, 0.10, (LINE.shape[0], manip.dokr)))
+
+
+def _check(manip, poses, rho, wrench):
+    mj = static_efforts(manip, poses, rho, wrench)
+    an = efforts(manip, inverse_kinematics(manip, poses, rho), wrench)
+    assert not np.any(an.singular)
+    err_tau = np.abs(mj.tau - an.tau) / np.maximum(1.0, np.abs(an.tau))
+    err_f = np.abs(mj.force - an.force) / np.maximum(1.0, np.abs(an.force))
+    return mj, an, float(np.max(err_tau)), float(np.max(err_f))
+
+
+@pytest.mark.parametrize("stem", list(PAPER_VARIANTS))
+def test_static_efforts_match_analytic_on_the_paper_line(stem):
+    """Seeded random rails per point, and rails fixed at 0.05, 0.075 and 0.10 m (all near-singular somewhere)."""
+    manip = paper_manipulator(PAPER_VARIANTS[stem])
+    rails = [_rails(manip, seed=len(stem) + manip.dokr)]
+    rails += [manip.full_rho(np.full((LINE.shape[0], manip.dokr), r)) for r in (0.05, 0.075, 0.10)]
+    worst_cond = 0.0
+    for rho in rails:
+        mj, an, err_tau, err_f = _check(manip, LINE, rho, LOAD)
+        assert err_tau <= 1e-6, f"{stem}: max |tau_mj - tau| / max(1, |tau|) = {err_tau:.3g}"
+        assert err_f <= 1e-6, f"{stem}: max |f_mj - f| / max(1, |f|) = {err_f:.3g}"
+        assert np.all(mj.force[:, ~manip.redundant_mask] == 0.0)
+        worst_cond = max(worst_cond, float(np.max(indicators(manip, inverse_kinematics(manip, LINE, rho)).cond)))
+    # The check reaches into the near-singular region (not only easy points).
+    assert worst_cond > 100.0
+
+
+def test_3rrr_singular_region_at_fine_steps():
+    """Points 0.1 mm apart around x = 0.405 m, where the 3-RRR torques blow up."""
+    manip = paper_manipulator(())
+    x = 0.4045 + 1e-4 * np.arange(11)
+    poses = np.stack([x, np.full_like(x, 0.144), np.zeros_like(x)], axis=-1)
+    mj, an, err_tau, _ = _check(manip, poses, np.zeros(3), LOAD)
+    assert np.max(np.abs(an.tau)) > 1e3
+    assert err_tau <= 1e-6
+
+
+def test_random_wrenches_and_poses():
+    """Forces in any direction and pure moments: the sign convention and the moment arm about P."""
+    rng = np.random.default_rng(7)
+    for legs in PAPER_VARIANTS.values():
+        manip = paper_manipulator(legs)
+        poses = np.column_stack([rng.uniform(0.22, 0.30, 40), rng.uniform(0.12, 0.18, 40), rng.uniform(-0.2, 0.2, 40)])
+        rho = manip.full_rho(rng.uniform(0.05, 0.10, (40, manip.dokr)))
+        wrench = rng.normal(0.0, [30.0, 30.0, 3.0], (40, 3))
+        _, _, err_tau, err_f = _check(manip, poses, rho, wrench)
+        assert err_tau <= 1e-6 and err_f <= 1e-6
+
+
+def test_result_does_not_depend_on_inertia_and_qfrc_inverse_alone_is_not_it():
+    manip = paper_manipulator((1, 2, 3))
+    rho = _rails(manip, 3)[:20]
+    a = static_efforts(manip, LINE[:20], rho, LOAD)
+    b = static_efforts(manip, LINE[:20], rho, LOAD, inertia=Inertia(density=8000.0, slider_mass=3.0, armature=0.5))
+    np.testing.assert_allclose(a.tau, b.tau, rtol=1e-10, atol=1e-10)
+    # MuJoCo's qfrc_inverse at rest, with the load as xfrc_applied, says ~nothing about the actuators:
+    # the soft loop constraints carry the load in the inverse model. The split is what recovers it.
+    model = build_model(manip, rho[0], LINE[0])
+    data = mujoco.MjData(model)
+    legs = inverse_kinematics(manip, LINE[:1], rho[:1])
+    data.qpos[:] = qpos_from_ik(manip, legs, LINE[:1], rho[:1])[0]
+    data.xfrc_applied[model.body("platform").id, :3] = LOAD
+    mujoco.mj_inverse(model, data)
+    naive = data.qfrc_inverse[[model.joint(f"theta{i}").dofadr[0] for i in (1, 2, 3)]]
+    assert np.max(np.abs(naive)) < 1e-6 < np.max(np.abs(a.tau[0]))
+    # The split solves its linear system exactly.
+    zeros = np.zeros((1, model.nv))
+    _, lam, resid = split_efforts(model, data, data.qpos[None].copy(), zeros, zeros, LOAD[None])
+    assert resid[0] < 1e-12 and lam.shape == (1, 6)
+
+
+def test_bad_inputs():
+    manip = paper_manipulator((1,))
+    with pytest.raises(ConfigError, match="shape"):
+        static_efforts(manip, LINE[:, :2], np.zeros(3), LOAD)
+    rho = manip.full_rho(np.full((3, 1), 0.07))
+    rho[1, 1] = 0.01  # a leg without an actuated rail may not move
+    with pytest.raises(ConfigError, match="constant"):
+        static_efforts(manip, LINE[:3], rho, LOAD)
+    # Unreachable points come back as NaN, not as numbers.
+    poses = LINE[:3].copy()
+    poses[1] = [2.0, 2.0, 0.0]
+    out = static_efforts(manip, poses, manip.full_rho(np.full((3, 1), 0.07)), LOAD)
+    assert np.all(np.isnan(out.tau[1])) and np.all(np.isfinite(out.tau[[0, 2]]))
