@@ -1,0 +1,240 @@
+"""A fused, trig-free evaluation of the rail objective (Eq. 15) for optimiser batches.
+
+:func:`prrr.statics.objective_values` goes through the general pipeline (inverse kinematics with
+``arctan2``/``arccos``, Jacobian rows, Cramer's rule) and allocates a stack of intermediate arrays;
+an optimiser calls it millions of times. This module computes the same number with far fewer
+operations, and nothing here is used for anything but the fitness:
+
+- Elbow by the law of cosines, no angles: with d = C_i − A_i, d = |d|,
+  a = (l1² − l2² + d²)/(2d) and h = √(l1² − a²), the elbow is B_i = A_i + a·d̂ + σ_i·h·d̂⊥
+  (d̂⊥ = d̂ turned by +90°, σ_i = ±1 the working-mode sign), so n_i = (C_i − B_i)/l2.
+- The sine that enters λ_i needs no θ_i either: n·[sin θ, −cos θ] = −(e × n)_z with
+  e = (B − A)/l1, and (B − A) × (C − B) = (B − A) × d = −σ·h·d, so n·[sin θ, −cos θ] = σ·h·d/(l1·l2)
+  and τ_i = l1·t_i·σ·h·d/(l1·l2) = t_i·σ·h·d/l2.
+- Platform balance Σ t_i a_i = F (rows a_i = [n_i, (r_i × n_i)/R]) by Cramer's rule, as in
+  :func:`prrr.statics.efforts`, with the same exact-singularity threshold
+  :data:`prrr.statics.SINGULAR_DET` on the unit-free determinant.
+- In :func:`fast_rail_objective`, legs without a rail do not depend on the candidate: their rows are
+  computed once per trajectory point and broadcast, so a k-DOKR candidate costs only k legs.
+
+Unreachable legs (|A_i C_i| outside [|l1 − l2|, l1 + l2], or zero) and exactly singular poses score
+``inf``, exactly as :func:`prrr.statics.objective_values` (tests/test_fastobjective.py checks the two
+against each other to 1e-10 relative on random inputs, every working mode and every redundancy set).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from prrr.errors import ConfigError
+from prrr.geometry import Manipulator
+from prrr.optim.base import ObjectiveFn
+from prrr.statics import OBJECTIVES, SINGULAR_DET
+
+__all__ = ["fast_objective_values", "fast_rail_objective"]
+
+
+def _leg(dx, dy, l1: float, l2: float, sigma: float, rxs, rys):
+    """Distal direction, Jacobian-row entry and torque factor of one leg.
+
+    Call under ``np.errstate(all="ignore")``: entries of unreachable legs may be NaN or inf; the
+    caller masks them with ``ok``.
+
+    Args:
+        dx, dy: components of d = C − A [m], any broadcasting shapes.
+        l1, l2: link lengths [m]; sigma: working-mode sign ±1.
+        rxs, rys: r = C − P divided by the platform circumradius R (unit-free).
+
+    Returns:
+        (nx, ny, m, g, ok): n = (C − B)/l2, m = (r × n)/R, g = τ_i / t_i = σ·h·d/l2 [m], and the
+        reachability of the leg (bool).
+    """
+    d2 = dx * dx + dy * dy
+    d = np.sqrt(d2)
+    ok = (d >= abs(l1 - l2)) & (d <= l1 + l2) & (d > 0.0)
+    ad = (l1 * l1 - l2 * l2 + d2) / (2.0 * d2)  # a/d
+    q = np.sqrt(np.maximum(l1 * l1 / d2 - ad * ad, 0.0)) * (sigma / l2)  # σ·h/(d·l2)
+    p = (1.0 - ad) * (1.0 / l2)  # (d − a)/(d·l2)
+    nx = p * dx + q * dy
+    ny = p * dy - q * dx
+    m = rxs * ny - rys * nx
+    g = q * d2
+    return nx, ny, m, g, ok
+
+
+def _value(rows, gs, fx, fy, fm):
+    """Σ τ_i² from Σ t_i a_i = F by Cramer's rule, and the leg forces.
+
+    Args:
+        rows: three (nx, ny, m) triples, arrays broadcasting together.
+        gs: τ_i / t_i per leg.
+        fx, fy, fm: scaled wrench [F_x, F_y, M_z/R] [N], broadcasting; ``None`` for a component that
+            is zero everywhere (its terms are skipped).
+
+    Returns:
+        (value, t, regular): Σ τ_i² [N²·m²], the leg forces (t1, t2, t3) [N], and where
+        |det| > SINGULAR_DET (elsewhere the numbers are meaningless).
+    """
+    (x1, y1, m1), (x2, y2, m2), (x3, y3, m3) = rows
+    # c_jk = a_j × a_k; t_i = F·c_jk / det with (i, j, k) cyclic.
+    c23 = (y2 * m3 - m2 * y3, m2 * x3 - x2 * m3, x2 * y3 - y2 * x3)
+    det = x1 * c23[0] + y1 * c23[1] + m1 * c23[2]
+    regular = np.abs(det) > SINGULAR_DET
+    inv = 1.0 / det
+    parts = {
+        0: (fx, lambda: (y3 * m1 - m3 * y1, y1 * m2 - m1 * y2)),
+        1: (fy, lambda: (m3 * x1 - x3 * m1, m1 * x2 - x1 * m2)),
+        2: (fm, lambda: (x3 * y1 - y3 * x1, x1 * y2 - y1 * x2)),
+    }
+    num = [None, None, None]
+    for comp, (fc, other) in parts.items():
+        if fc is None:
+            continue
+        c31, c12 = other()
+        for i, c in enumerate((c23[comp], c31, c12)):
+            term = fc * c
+            num[i] = term if num[i] is None else num[i] + term
+    if num[0] is None:  # no load at all
+        zero = np.zeros_like(det)
+        return zero, (zero, zero, zero), regular
+    t = tuple(n * inv for n in num)
+    tau = [t[i] * gs[i] for i in range(3)]
+    value = tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]
+    return value, t, regular
+
+
+def _check_kind(kind: str) -> None:
+    if kind not in OBJECTIVES:
+        raise ConfigError(f"objective must be one of {OBJECTIVES}, got {kind!r}")
+
+
+def fast_objective_values(
+    manip: Manipulator,
+    pose: np.ndarray,
+    rho: np.ndarray,
+    wrench: np.ndarray,
+    kind: str = "revolute",
+    length: float = 0.2,
+) -> np.ndarray:
+    """Drop-in for :func:`prrr.statics.objective_values`, without trigonometry of the legs.
+
+    Args:
+        pose: shape (..., 3) [m, m, rad]; rho: full rail vectors, shape (..., 3) [m];
+            wrench: applied wrench [F_x, F_y, M_z], shape (..., 3) [N, N, N·m]; all broadcasting.
+        kind: ``revolute`` (Σ τ_i² [N²·m²]) or ``all`` (+ L²·Σ f_i² over the redundant legs).
+        length: characteristic length L [m] for ``all``.
+
+    Returns:
+        shape (...) (the broadcast batch shape); ``inf`` where a leg cannot reach or J_x is singular.
+    """
+    _check_kind(kind)
+    pose = np.asarray(pose, dtype=float)
+    rho = np.asarray(rho, dtype=float)
+    wrench = np.asarray(wrench, dtype=float)
+    c, s = np.cos(pose[..., 2]), np.sin(pose[..., 2])
+    local = manip.platform_points
+    base, u = manip.base_points, manip.rail_directions
+    l1, l2, sig = manip.l1, manip.l2, manip.elbow_signs
+    inv_r = 1.0 / manip.platform_radius
+    with np.errstate(all="ignore"):
+        rows, gs, ok = [], [], True
+        for i in range(3):
+            rx = c * local[i, 0] - s * local[i, 1]
+            ry = s * local[i, 0] + c * local[i, 1]
+            dx = pose[..., 0] + rx - base[i, 0] - rho[..., i] * u[i, 0]
+            dy = pose[..., 1] + ry - base[i, 1] - rho[..., i] * u[i, 1]
+            nx, ny, m, g, ok_i = _leg(dx, dy, l1[i], l2[i], sig[i], rx * inv_r, ry * inv_r)
+            rows.append((nx, ny, m))
+            gs.append(g)
+            ok = ok & ok_i
+        value, t, regular = _value(rows, gs, wrench[..., 0], wrench[..., 1], wrench[..., 2] * inv_r)
+        if kind == "all":
+            for i in manip.redundant_index:
+                fi = t[i] * (rows[i][0] * u[i, 0] + rows[i][1] * u[i, 1])
+                value = value + length**2 * fi * fi
+        good = ok & regular & np.isfinite(value)
+    return np.where(good, value, np.inf)
+
+
+def fast_rail_objective(
+    manip: Manipulator, poses: np.ndarray, wrench: np.ndarray, kind: str = "revolute", length: float = 0.2
+) -> ObjectiveFn:
+    """Same signature and semantics as :func:`prrr.optim.base.rail_objective`, evaluated fast.
+
+    Everything that does not depend on the candidate rail positions (platform joints, the legs
+    without a rail, the scaled wrench) is computed once here, per trajectory point.
+
+    Args:
+        manip: a :class:`prrr.geometry.Manipulator` with k ≥ 0 redundant legs.
+        poses: trajectory poses, shape (P, 3) [m, m, rad].
+        wrench: applied wrench per point, shape (P, 3) or (3,) [N, N, N·m].
+        kind: ``revolute`` or ``all``.
+        length: characteristic length for ``all`` [m].
+
+    Returns:
+        ``f(rho, idx)``: rho shape (P', N, k) [m], idx int shape (P',) -> shape (P', N); ``inf`` for
+        infeasible candidates.
+    """
+    _check_kind(kind)
+    poses = np.asarray(poses, dtype=float)
+    if poses.ndim != 2 or poses.shape[1] != 3:
+        raise ConfigError(f"poses must have shape (P, 3) [m, m, rad], got {poses.shape}")
+    wrench = np.broadcast_to(np.asarray(wrench, dtype=float), poses.shape)
+    inv_r = 1.0 / manip.platform_radius
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    local = manip.platform_points
+    base, u = manip.base_points, manip.rail_directions
+    l1, l2, sig = manip.l1, manip.l2, manip.elbow_signs
+    k = manip.dokr
+    red = [int(i) for i in manip.redundant_index]
+    # Scaled wrench per point; a component that is zero everywhere is skipped.
+    F = [wrench[:, 0], wrench[:, 1], wrench[:, 2] * inv_r]
+    F = [None if not np.any(fc) else np.ascontiguousarray(fc)[:, None] for fc in F]
+    # Per point and leg: r/R and C − O, shape (P, 1); whole leg solutions for legs without a rail.
+    rs, co, fixed = [], [], {}
+    with np.errstate(all="ignore"):
+        for i in range(3):
+            rx = c * local[i, 0] - s * local[i, 1]
+            ry = s * local[i, 0] + c * local[i, 1]
+            cox = (poses[:, 0] + rx - base[i, 0])[:, None]
+            coy = (poses[:, 1] + ry - base[i, 1])[:, None]
+            rs.append(((rx * inv_r)[:, None], (ry * inv_r)[:, None]))
+            co.append((cox, coy))
+            if i not in red:  # ρ_i = 0: d = C − O
+                fixed[i] = _leg(cox, coy, l1[i], l2[i], sig[i], *rs[i])
+    fixed_ok = np.ones((poses.shape[0], 1), dtype=bool)
+    for i in fixed:
+        fixed_ok &= fixed[i][4]
+    length2 = float(length) ** 2
+
+    def f(rho: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        rho = np.asarray(rho, dtype=float)
+        idx = np.asarray(idx)
+        if rho.ndim != 3 or rho.shape[0] != idx.shape[0] or rho.shape[2] != k:
+            raise ConfigError(
+                f"{manip.name}: candidates must have shape (P', N, {k}) with P' = len(idx) = {idx.shape[0]}, "
+                f"got {rho.shape}"
+            )
+        rows, gs = [None] * 3, [None] * 3
+        ok = fixed_ok[idx]
+        with np.errstate(all="ignore"):
+            for i in range(3):
+                if i in fixed:
+                    nx, ny, m, g, _ = (a[idx] for a in fixed[i])
+                else:
+                    rj = rho[..., red.index(i)]
+                    dx = co[i][0][idx] - rj * u[i, 0]
+                    dy = co[i][1][idx] - rj * u[i, 1]
+                    nx, ny, m, g, ok_i = _leg(dx, dy, l1[i], l2[i], sig[i], rs[i][0][idx], rs[i][1][idx])
+                    ok = ok & ok_i
+                rows[i], gs[i] = (nx, ny, m), g
+            value, t, regular = _value(rows, gs, *(None if fc is None else fc[idx] for fc in F))
+            if kind == "all":
+                for i in red:
+                    fi = t[i] * (rows[i][0] * u[i, 0] + rows[i][1] * u[i, 1])
+                    value = value + length2 * fi * fi
+            good = ok & regular & np.isfinite(value)
+        out = np.where(good, value, np.inf)
+        return out if out.shape == rho.shape[:2] else np.broadcast_to(out, rho.shape[:2]).copy()
+
+    return f

@@ -1,0 +1,216 @@
+"""The reference optimiser: a lattice over the rail box, then local refinement.
+
+At every trajectory point, the objective is evaluated on a regular lattice of ``resolution`` points
+per rail axis (end points included exactly). The lattice's local minima (no axis neighbour lower)
+are ranked and the best ``starts`` of them — filled up with the best remaining lattice points when
+there are fewer — are refined independently by a shrinking pattern search: each round evaluates a
+``stencil``^k grid spanning ±w around the incumbent (clipped to the box); if its best point is
+strictly better it moves there and doubles w, otherwise it halves w. w starts at one lattice
+spacing. The answer is the best refined point.
+
+The objective of the paper has near-singular spikes (maxima) inside the box, which split it into
+basins, and at some points the optimum lies on the box boundary; the lattice finds the basins, the
+multiple starts keep a runner-up basin alive, and the clipped stencil lands on the boundary exactly.
+tests/test_exhaustive.py checks that a finer lattice and more rounds do not improve the answer by
+more than 1e-6 relative.
+
+Everything is vectorised over trajectory points (chunked to bound memory) and starts.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from prrr.errors import ConfigError
+from prrr.optim.base import ObjectiveFn, OptimResult
+
+__all__ = ["ExhaustiveSettings", "exhaustive_minimize", "DEFAULT_RESOLUTION", "lattice"]
+
+#: Lattice points per rail axis when ``ExhaustiveSettings.resolution`` is ``None``, by k: about
+#: 2000, 40 000 and 69 000 candidates per point (spacings 25 µm, 0.25 mm and 1.25 mm on the paper's
+#: 50 mm rails). On the paper problem, lattices of 20 001, 401 and 81 points per axis with more
+#: starts and rounds find nothing better (tests/test_exhaustive.py checks a subset).
+DEFAULT_RESOLUTION = {1: 2001, 2: 201, 3: 41}
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, int | np.integer) and not isinstance(value, bool)
+
+
+@dataclass(frozen=True)
+class ExhaustiveSettings:
+    """Settings of :func:`exhaustive_minimize`.
+
+    Attributes:
+        resolution: lattice points per rail axis (≥ 2), or ``None`` for :data:`DEFAULT_RESOLUTION`
+            of the number of rails k (11 for k > 3).
+        refine_rounds: pattern-search rounds after the lattice (≥ 0). A round that finds a
+            strictly better stencil point moves there and doubles the stencil (by ``expand``, at
+            most to half the box), so that a refinement can travel along a narrow valley; a round
+            that does not halves it. 100 rounds leave the stencil far below what float64 rail
+            positions resolve at every point of the paper problem.
+        starts: lattice local minima refined independently (≥ 1).
+        stencil: stencil points per axis in a refinement round (odd, ≥ 3), spanning ±w.
+        chunk: most candidate evaluations in one objective call (≥ 1): bounds memory, and keeps
+            the temporaries of the objective in cache (16 384 is about the fastest).
+        expand: factor on the stencil half-width after a successful round, in [1, 4].
+    """
+
+    resolution: int | None = None
+    refine_rounds: int = 100
+    starts: int = 4
+    stencil: int = 3
+    chunk: int = 16_384
+    expand: float = 2.0
+
+    def __post_init__(self) -> None:
+        if self.resolution is not None and (not _is_int(self.resolution) or self.resolution < 2):
+            raise ConfigError(
+                f"resolution must be an integer >= 2 (lattice points per rail axis) or None, got {self.resolution!r}"
+            )
+        if not _is_int(self.refine_rounds) or self.refine_rounds < 0:
+            raise ConfigError(f"refine_rounds must be an integer >= 0, got {self.refine_rounds!r}")
+        if not _is_int(self.starts) or self.starts < 1:
+            raise ConfigError(f"starts must be an integer >= 1, got {self.starts!r}")
+        if not _is_int(self.stencil) or self.stencil < 3 or self.stencil % 2 == 0:
+            raise ConfigError(f"stencil must be an odd integer >= 3, got {self.stencil!r}")
+        if not (isinstance(self.expand, int | float) and 1.0 <= self.expand <= 4.0):
+            raise ConfigError(f"expand must be a number in [1, 4], got {self.expand!r}")
+        if not _is_int(self.chunk) or self.chunk < 1:
+            raise ConfigError(f"chunk must be an integer >= 1, got {self.chunk!r}")
+
+    def resolution_for(self, k: int) -> int:
+        """Lattice points per axis used for k rails."""
+        if self.resolution is not None:
+            return int(self.resolution)
+        return DEFAULT_RESOLUTION.get(k, 11)
+
+
+def _check_bounds(lower, upper) -> tuple[np.ndarray, np.ndarray]:
+    lower = np.asarray(lower, dtype=float)
+    upper = np.asarray(upper, dtype=float)
+    if lower.ndim != 1 or lower.shape != upper.shape:
+        raise ConfigError(f"lower and upper must both have shape (k,), got {lower.shape} and {upper.shape}")
+    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(lower <= upper)):
+        raise ConfigError(f"bounds must be finite with lower <= upper, got {lower.tolist()} and {upper.tolist()}")
+    return lower, upper
+
+
+def lattice(lower: np.ndarray, upper: np.ndarray, resolution: int) -> np.ndarray:
+    """All lattice points of the box, shape (resolution^k, k), in C order (last rail fastest) [m].
+
+    The end points are exact: a coordinate is lower·(1 − s) + upper·s with s = j/(resolution − 1).
+    """
+    k = lower.shape[0]
+    s = np.arange(resolution) / (resolution - 1)
+    axes = lower[:, None] * (1.0 - s) + upper[:, None] * s  # (k, M)
+    if k == 0:
+        return np.zeros((1, 0))
+    mesh = np.meshgrid(*axes, indexing="ij")
+    return np.stack([m.ravel() for m in mesh], axis=-1)
+
+
+def _local_minima(values: np.ndarray, k: int, res: int) -> np.ndarray:
+    """Lattice points no axis neighbour of which is lower, shape like ``values`` (P', M^k) bool."""
+    grid = values.reshape((values.shape[0],) + (res,) * k)
+    is_min = np.isfinite(grid)
+    for ax in range(1, k + 1):
+        lo = [slice(None)] * (k + 1)
+        hi = [slice(None)] * (k + 1)
+        lo[ax], hi[ax] = slice(0, -1), slice(1, None)
+        lo_t, hi_t = tuple(lo), tuple(hi)
+        # grid[j] <= grid[j + 1] and grid[j + 1] <= grid[j] for interior neighbours.
+        is_min[lo_t] &= grid[lo_t] <= grid[hi_t]
+        is_min[hi_t] &= grid[hi_t] <= grid[lo_t]
+    return is_min.reshape(values.shape)
+
+
+def exhaustive_minimize(
+    f: ObjectiveFn,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    n_points: int,
+    settings: ExhaustiveSettings = ExhaustiveSettings(),
+    progress: Callable[[int], None] | None = None,
+) -> OptimResult:
+    """Minimise the objective at every trajectory point by lattice search and pattern refinement.
+
+    Args:
+        f: the objective, see :data:`prrr.optim.base.ObjectiveFn`.
+        lower, upper: rail limits, shape (k,) [m].
+        n_points: number P of trajectory points.
+        settings: :class:`ExhaustiveSettings`.
+        progress: called with 1 after the lattice stage and after each refinement round
+            (``1 + refine_rounds`` calls in all).
+
+    Returns:
+        :class:`OptimResult` with rho (P, k) [m], value (P,), evaluations, and iterations =
+        refinement rounds done.
+    """
+    lower, upper = _check_bounds(lower, upper)
+    k = lower.shape[0]
+    P = int(n_points)
+    if P < 1:
+        raise ConfigError(f"n_points must be >= 1, got {n_points!r}")
+    all_idx = np.arange(P)
+    if k == 0:
+        value = np.asarray(f(np.zeros((P, 1, 0)), all_idx), dtype=float)[:, 0]
+        if progress is not None:
+            progress(1 + settings.refine_rounds)
+        return OptimResult(np.zeros((P, 0)), value, P, 0)
+
+    res = settings.resolution_for(k)
+    grid = lattice(lower, upper, res)  # (G, k)
+    G = grid.shape[0]
+    S = min(settings.starts, G)
+    per_call = max(1, settings.chunk // G)  # points per objective call
+    per_slice = min(G, settings.chunk)  # lattice points per objective call
+    x = np.empty((P, S, k))
+    fx = np.empty((P, S))
+    evaluations = 0
+    for start in range(0, P, per_call):
+        idx = all_idx[start : start + per_call]
+        vals = np.empty((idx.size, G))
+        for g0 in range(0, G, per_slice):
+            sub = grid[g0 : g0 + per_slice]
+            vals[:, g0 : g0 + per_slice] = f(np.broadcast_to(sub, (idx.size,) + sub.shape), idx)
+        evaluations += vals.size
+        # Rank lattice local minima first, then everything else, each by value (stable: ties by index).
+        key = np.where(_local_minima(vals, k, res), 0, 1)
+        order = np.lexsort((vals, key), axis=-1)[:, :S]
+        x[idx] = grid[order]
+        fx[idx] = np.take_along_axis(vals, order, axis=1)
+    if progress is not None:
+        progress(1)
+
+    span = upper - lower
+    m = settings.stencil
+    offsets = lattice(-np.ones(k), np.ones(k), m)  # (m^k, k) in [-1, 1]^k
+    n_off = offsets.shape[0]
+    w = np.full((P, S), 1.0 / (res - 1))  # half-width as a fraction of the box
+    per_call = max(1, settings.chunk // (S * n_off))
+    for _ in range(settings.refine_rounds):
+        cand = x[:, :, None, :] + (w[:, :, None, None] * offsets) * span  # (P, S, m^k, k)
+        cand = np.clip(cand, lower, upper)
+        vals = np.empty((P, S, n_off))
+        for start in range(0, P, per_call):
+            idx = all_idx[start : start + per_call]
+            flat = cand[idx].reshape(idx.size, S * n_off, k)
+            vals[idx] = np.asarray(f(flat, idx), dtype=float).reshape(idx.size, S, n_off)
+        evaluations += vals.size
+        j = np.argmin(vals, axis=-1)
+        best = np.take_along_axis(vals, j[..., None], axis=-1)[..., 0]
+        moved = best < fx
+        x = np.where(moved[..., None], np.take_along_axis(cand, j[..., None, None], axis=2)[:, :, 0], x)
+        fx = np.where(moved, best, fx)
+        w = np.where(moved, np.minimum(settings.expand * w, 0.5), 0.5 * w)
+        if progress is not None:
+            progress(1)
+
+    b = np.argmin(fx, axis=1)
+    rho = x[all_idx, b]
+    value = fx[all_idx, b]
+    return OptimResult(rho, value, int(evaluations), settings.refine_rounds)
