@@ -4,9 +4,12 @@ Each check stores a dict in ``VariantResult.sim`` (arrays of shape (P, 3) and a 
 
 - ``static``: efforts recovered from MuJoCo's equations of motion at the analytic configuration;
   summary ``max_error`` = max |e_mj − e| / max(1, |e|) over every effort and point, and where.
-- ``replay``: the quasi-static forward simulation; ``tau_ref`` are the analytic efforts at the pose
-  and rails MuJoCo actually reached, and ``max_rel_error`` = max over points with cond(J_x) ≤ cond_max of
-  ‖e_sim − e_ref‖∞ / ‖e_ref‖∞ (the revolute torques and, for rails, the forces times L).
+- ``replay``: the quasi-static forward simulation; ``tau_ref`` are the analytic efforts of the
+  configuration MuJoCo actually reached (its pose, rails and elbows, even where it left the working mode
+  or the line), and ``max_rel_error`` = max over settled points with cond(J_x) ≤ cond_max of
+  ‖e_sim − e_ref‖∞ / ‖e_ref‖∞ (the revolute torques and, for rails, the forces times L). Where the
+  simulated platform left the line or the working mode is counted and reported separately: that is the
+  mechanism failing to do what the analysis assumes, not a disagreement of the two computations.
 - ``dynamics``: efforts including inertia along a timed traversal, and how far they are from the static ones.
 """
 
@@ -16,7 +19,6 @@ import sys
 
 import numpy as np
 
-from prrr.kinematics import inverse_kinematics
 from prrr.singularity import indicators
 from prrr.statics import efforts
 
@@ -44,13 +46,15 @@ def static_summary(x: np.ndarray, tau, force, tau_mj, force_mj) -> dict:
     }
 
 
-def replay_summary(x, sim_tau, sim_force, ref_tau, ref_force, cond, cond_max: float, length: float, rr) -> dict:
+def replay_summary(
+    x, sim_tau, sim_force, ref_tau, ref_force, cond, cond_max: float, length: float, rr, track_tol: float = 1e-3
+) -> dict:
     """Relative disagreement of the replay with the analytic efforts at the reached pose."""
     sim = np.concatenate([sim_tau, length * sim_force], axis=1)
     ref = np.concatenate([ref_tau, length * ref_force], axis=1)
     scale = np.max(np.abs(ref), axis=1)
     rel = np.max(np.abs(sim - ref), axis=1) / np.maximum(scale, 1e-12)
-    regular = np.isfinite(rel) & (cond <= cond_max)
+    regular = np.isfinite(rel) & (cond <= cond_max) & rr.settled
     i = int(np.nanargmax(np.where(regular, rel, -1.0))) if regular.any() else 0
     out = {
         "stable": bool(rr.stable),
@@ -67,6 +71,10 @@ def replay_summary(x, sim_tau, sim_force, ref_tau, ref_force, cond, cond_max: fl
         "unsettled_points": int(np.count_nonzero(~rr.settled)),
         "mode_changes": int(np.count_nonzero(~rr.same_mode)),
         "max_tracking_error": float(np.nanmax(rr.tracking_error)) if np.isfinite(rr.tracking_error).any() else None,
+        "off_line_points": int(np.count_nonzero(rr.tracking_error > track_tol)),
+        "first_off_line_x": (
+            float(x[np.argmax(rr.tracking_error > track_tol)]) if np.any(rr.tracking_error > track_tol) else None
+        ),
     }
     return out
 
@@ -88,7 +96,7 @@ def simulate_variant(exp, res, progress=None) -> None:
             "summary": static_summary(x, res.efforts.tau, res.efforts.force, mj.tau, mj.force),
         }
     if spec.replay:
-        from prrr.sim.replay import ReplaySettings, replay
+        from prrr.sim.replay import ReplaySettings, reached_legs, replay
 
         settings = spec.replay_settings or ReplaySettings()
         label = f"{name} replay"
@@ -98,9 +106,10 @@ def simulate_variant(exp, res, progress=None) -> None:
                 progress(label, done, total)
 
         rr = replay(manip, res.poses, res.rho, wrench, settings, progress=tick)
-        legs = inverse_kinematics(manip, rr.pose, rr.rho)
-        ref = efforts(manip, legs, res.wrench)
-        cond = indicators(manip, legs, exp.thresholds).cond
+        with np.errstate(all="ignore"):
+            legs, _ = reached_legs(manip, rr)
+            ref = efforts(manip, legs, res.wrench)
+            cond = indicators(manip, legs, exp.thresholds).cond
         summary = replay_summary(
             x,
             rr.tau,
@@ -111,6 +120,7 @@ def simulate_variant(exp, res, progress=None) -> None:
             exp.thresholds.cond_max,
             res.variant.optimizer.characteristic_length,
             rr,
+            settings.track_tol,
         )
         res.sim["replay"] = {
             "pose": rr.pose,
