@@ -287,6 +287,29 @@ def test_deterministic_and_sweep_matches_single_runs():
     assert totals[0] >= totals[1] >= totals[2]
 
 
+def test_chunk_size_does_not_change_the_result():
+    f, lower, upper, P = paper_objective((1, 2), every=8)
+    a = path_minimize(f, lower, upper, P, PathSettings(0.004, resolution=9, chunk=1))
+    b = path_minimize(f, lower, upper, P, PathSettings(0.004, resolution=9, chunk=5))
+    np.testing.assert_allclose(a.value, b.value, rtol=1e-12)
+    np.testing.assert_allclose(a.rho, b.rho, rtol=0, atol=1e-15)
+
+
+def test_degenerate_rail_is_the_one_rail_problem():
+    # 2-DOKR with rail 2 held at 0.07 m (lower == upper) against a 1-rail problem built by hand.
+    f2, lower, upper, P = paper_objective((1, 2), every=8)
+
+    def f1(rho, idx):
+        return f2(np.concatenate([rho, np.full(rho.shape, 0.07)], axis=-1), idx)
+
+    s = PathSettings(0.003, resolution=15)
+    two = path_minimize(f2, np.array([lower[0], 0.07]), np.array([upper[0], 0.07]), P, s)
+    one = path_minimize(f1, lower[:1], upper[:1], P, s)
+    assert np.all(two.rho[:, 1] == 0.07)
+    np.testing.assert_allclose(two.rho[:, 0], one.rho[:, 0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(two.value, one.value, rtol=1e-12)
+
+
 def test_progress_counts_points():
     f, lower, upper, P = paper_objective((1,), every=10)
     seen = []

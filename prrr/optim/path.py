@@ -14,12 +14,14 @@ exactly on a lattice over the rail box, by dynamic programming over the trajecto
 with c_p the objective at point p on every lattice node and box(i, w) the nodes within w lattice
 steps of node i along every axis, w = ⌊max_rail_step / spacing + 1e-9⌋ (per axis). The box is a
 product of intervals, so the minimum over it is separable: a running (sliding-window) minimum of
-half-width w along each axis in turn (:func:`running_min`, van Herk/Gil-Werman, O(lattice size) per
-axis whatever w). The argmin of every axis pass is kept as a back-pointer, and the optimal lattice
-path is recovered backwards from the best final node. Then each ρ(p) is refined locally in
-continuous ρ (coordinate-wise pattern search, even and odd points alternately), accepting only
-moves that lower f_p, stay in the box and keep the step bound to both neighbours, so the criterion
-never increases.
+half-width w along each axis in turn (:func:`running_min`, by repeated doubling: log2(2w+1) + 1
+vector operations per axis, one reduction when the window spans the axis), never a minimum over
+pairs of nodes. Every D_p is kept (float64), and the optimal lattice path is recovered backwards
+from the best final node, each predecessor being the argmin of D_{p−1} over the box around the
+current node (the forward pass keeps no argmin: on this hardware the index bookkeeping cost
+several times the filter itself). Then each ρ(p) is refined locally in continuous ρ
+(coordinate-wise pattern search, even and odd points alternately), accepting only moves that lower
+f_p, stay in the box and keep the step bound to both neighbours, so the criterion never increases.
 
 If every lattice schedule meets an infeasible node (``inf``) somewhere, the DP is solved again with
 infeasible nodes priced above any finite schedule: the schedule with the fewest infeasible points
@@ -28,7 +30,9 @@ is returned, ties broken by the smallest sum of the finite values (for both crit
 
 Note: when max_rail_step is below the lattice spacing (upper − lower)/(resolution − 1), w = 0 and
 the lattice admits only constant schedules; the refinement then moves the points only locally.
-Choose ``resolution`` so that the spacing is at most max_rail_step.
+Choose ``resolution`` so that the spacing is at most max_rail_step (for 3-DOKR on the paper line
+with a 1 mm bound, resolution 41 (1.25 mm) ends at a sum of τᵀτ of 16705 after refinement,
+resolution 51 (1 mm) at 16327).
 """
 
 from __future__ import annotations
@@ -80,7 +84,7 @@ class PathSettings:
     resolution: int = 41
     criterion: str = "sum"
     refine: bool = True
-    chunk: int = 4
+    chunk: int = 1
 
     def __post_init__(self) -> None:
         d = self.max_rail_step
@@ -444,7 +448,8 @@ def path_minimize(
         evaluations (lattice nodes × points, plus refinement); iterations = P (DP stages).
 
     The lattice costs are consumed point by point; memory is ``chunk`` × lattice size for the
-    objective plus k bytes per lattice node and point for the back-pointers (k·P·resolution^k).
+    objective plus the value function D, 8 bytes per lattice node and point (P·resolution^k·8:
+    127 MB for 41³ nodes over 231 points).
     If no lattice schedule avoids infeasible nodes, the objective is evaluated a second time for
     the fallback described in the module docstring.
     """
