@@ -1,0 +1,51 @@
+"""Benchmark of the path optimiser: 3-DOKR, 41³ lattice, the 231-point paper line.
+
+Run: ``.venv/bin/python benchmarks/bench_path.py [max_rail_step ...]``. Prints the wall time split
+into objective evaluation (the fastest objective available) and the rest (DP, refinement, glue).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from prrr.geometry import Manipulator
+from prrr.optim.path import PathSettings, path_minimize, schedule_stats
+
+try:
+    from prrr.fastobjective import fast_rail_objective as factory
+except ImportError:  # pragma: no cover
+    from prrr.optim.base import rail_objective as factory
+
+
+def main(steps: list[float]) -> None:
+    x = np.round(0.25 + 0.001 * np.arange(231), 12)
+    poses = np.stack([x, np.full_like(x, 0.144), np.zeros_like(x)], axis=-1)
+    manip = Manipulator(redundant_legs=(1, 2, 3))
+    f = factory(manip, poses, np.array([-46.46, 0.0, 0.0]))
+    spent = [0.0]
+
+    def timed(rho: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        t = time.perf_counter()
+        out = f(rho, idx)
+        spent[0] += time.perf_counter() - t
+        return out
+
+    for d in steps:
+        for refine in (False, True):
+            spent[0] = 0.0
+            t = time.perf_counter()
+            r = path_minimize(timed, manip.rho_lower, manip.rho_upper, 231, PathSettings(d, refine=refine))
+            total = time.perf_counter() - t
+            s = schedule_stats(r.rho)
+            print(
+                f"{factory.__name__} max_rail_step={d} refine={refine}: total {total:.2f} s = objective "
+                f"{spent[0]:.2f} s + DP/refine/glue {total - spent[0]:.2f} s; sum {r.value.sum():.3f}, "
+                f"peak {r.value.max():.3f}, travel {s['total_travel']:.4f} m, largest step {s['max_step']:.5f} m"
+            )
+
+
+if __name__ == "__main__":
+    main([float(a) for a in sys.argv[1:]] or [0.0025, 0.02])
