@@ -39,7 +39,7 @@ optimizer:
   seed: 0
   path:
     max_rail_step: 0.001    # m per trajectory point (1 mm of rail per 1 mm of platform travel)
-    resolution: 41          # lattice points per rail axis
+    resolution: 51          # lattice points per rail axis: 1 mm spacing, so a step of 1 mm is one lattice step
 singularity:
   cond_max: 100.0           # Type II near-singular when cond(J_x) > cond_max (J_x made dimensionless)
   type1_min: 0.01           # Type I near-singular when a leg's indicator < type1_min

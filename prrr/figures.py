@@ -244,6 +244,31 @@ def fig_path(study, path: Path) -> Path | None:
     return _save(fig, path)
 
 
+def fig_tradeoff(study, path: Path) -> Path | None:
+    """Peak and mean torque norm of the path-continuous schedule against the rail-step bound."""
+    rows = [r for r in study.variants if r.tradeoff]
+    if not rows:
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    for j, res in enumerate(rows):
+        pts = [t for t in res.tradeoff if t["max_rail_step"] > 0 and np.isfinite(t["max_rail_step"])]
+        steps = np.array([t["max_rail_step"] for t in pts]) * 1e3
+        color = VARIANT_COLORS[(j + 1) % len(VARIANT_COLORS)]
+        for ax, key in zip(axes, ("peak_torque_norm", "mean_torque_norm"), strict=True):
+            ax.plot(steps, [t[key] for t in pts], "o-", color=color, lw=1.3, ms=4, label=res.variant.name)
+            free = next((t[key] for t in res.tradeoff if not np.isfinite(t["max_rail_step"])), None)
+            if free is not None:
+                ax.axhline(free, color=color, ls=":", lw=1.0)
+    for ax, what in zip(axes, ("peak", "mean"), strict=True):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("max rail step between points [mm]")
+        ax.set_ylabel(f"{what} ‖τ‖ along the line [N·m]")
+        ax.set_title(f"{what.capitalize()} torque vs rail-step bound (dotted: unbounded)", fontsize=9)
+        ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
 def write_figures(study, folder: Path) -> list[Path]:
     """Write every figure of a study into ``folder``; returns the paths written."""
     _style()
@@ -260,6 +285,7 @@ def write_figures(study, folder: Path) -> list[Path]:
     out.append(fig_optimised(study, red_ga[1:3], folder / "fig6_optimised_torques_2_3dokr.png"))
     out.append(fig_comparison(study, folder / "fig7_torque_norm_comparison.png"))
     out.append(fig_path(study, folder / "fig8_path_vs_per_point.png"))
+    out.append(fig_tradeoff(study, folder / "fig9_path_tradeoff.png"))
     for res in study.variants:
         slug = res.variant.name.replace(" ", "_").replace("/", "_")
         out.append(fig_sim(res, folder / f"mujoco_{slug}.png"))

@@ -31,10 +31,12 @@ class TqdmProgress:
                 total=total or None, desc=f"{label:>14}", unit="it", file=sys.stderr, leave=True, dynamic_ncols=True
             )
             self.bars[label] = bar
-        bar.update(done)  # type: ignore[attr-defined]
+        bar.update(done - bar.n)  # type: ignore[attr-defined]
 
     def close(self) -> None:
         for bar in self.bars.values():
+            if bar.total:  # type: ignore[attr-defined]
+                bar.update(bar.total - bar.n)  # type: ignore[attr-defined]  # an early stop is a finish
             bar.close()  # type: ignore[attr-defined]
         self.bars.clear()
 
@@ -48,6 +50,8 @@ def summary_dict(study: StudyResult) -> dict:
         s.pop("seconds", None)
         for name, sim in res.sim.items():
             s[f"mujoco_{name}"] = sim.get("summary", {})
+        if res.tradeoff is not None:
+            s["tradeoff"] = res.tradeoff
         variants.append(s)
     return {
         "experiment": exp.name,

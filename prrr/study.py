@@ -18,10 +18,14 @@ from prrr.optim.base import OptimResult, rail_objective
 from prrr.singularity import TYPE_II, Indicators, indicators
 from prrr.statics import Efforts, efforts, objective
 
-__all__ = ["VariantResult", "StudyResult", "optimise_rails", "run_variant", "run_study"]
+__all__ = ["VariantResult", "StudyResult", "optimise_rails", "run_variant", "run_study", "TRADEOFF_STEPS"]
+
+#: Rail-step bounds [m] of the path optimiser's trade-off curve (the experiment's own bound is added).
+TRADEOFF_STEPS = (0.0, 0.0005, 0.001, 0.002, 0.005, 0.01, 0.02, float("inf"))
 
 Progress = Callable[[str, int, int], None]
-"""progress(label, done, total): called as work advances (the CLI feeds a tqdm bar)."""
+"""progress(label, done, total): ``done`` of ``total`` units of work finished so far (a running count);
+called as work advances (the CLI feeds a tqdm bar)."""
 
 
 class VariantResult(NamedTuple):
@@ -39,6 +43,9 @@ class VariantResult(NamedTuple):
         optim: the optimiser's own result (None for the 3-RRR).
         seconds: wall time of the optimisation [s].
         sim: MuJoCo results by name (``static``, ``replay``, ``dynamics``), filled by the runner.
+        tradeoff: for the ``path`` method, one dict per rail-step bound of :data:`TRADEOFF_STEPS`
+            (``max_rail_step`` [m], ``peak_torque_norm``, ``mean_torque_norm`` [N·m], ``rail_travel``,
+            ``largest_rail_step`` [m]); None otherwise.
     """
 
     variant: Variant
@@ -52,6 +59,7 @@ class VariantResult(NamedTuple):
     optim: OptimResult | None
     seconds: float
     sim: dict
+    tradeoff: list | None = None
 
     @property
     def torque_norm(self) -> np.ndarray:
@@ -122,11 +130,19 @@ def _objective_factory():
 
 def optimise_rails(
     variant: Variant, poses: np.ndarray, wrench: np.ndarray, progress: Callable[[int], None] | None = None
-) -> OptimResult:
-    """Optimal redundant rail positions along the trajectory for one variant (P, k)."""
+) -> tuple[OptimResult, list[tuple[float, OptimResult]] | None]:
+    """Optimal redundant rail positions along the trajectory for one variant.
+
+    Returns:
+        (result, sweep): the optimiser's result (rho of shape (P, k)); for the ``path`` method also the
+        schedules for every bound of :data:`TRADEOFF_STEPS` as (max_rail_step, result), from one
+        lattice evaluation; None for the other methods.
+    """
+    import dataclasses
+
     from prrr.optim.exhaustive import exhaustive_minimize
     from prrr.optim.ga import ga_minimize
-    from prrr.optim.path import path_minimize
+    from prrr.optim.path import path_sweep
 
     manip, spec = variant.manipulator, variant.optimizer
     f = _objective_factory()(manip, poses, wrench, spec.objective, spec.characteristic_length)
@@ -134,10 +150,13 @@ def optimise_rails(
     lower, upper = manip.rho_lower[k], manip.rho_upper[k]
     n = len(poses)
     if spec.method == "ga":
-        return ga_minimize(f, lower, upper, n, spec.ga, np.random.default_rng(spec.seed), progress)
+        return ga_minimize(f, lower, upper, n, spec.ga, np.random.default_rng(spec.seed), progress), None
     if spec.method == "exhaustive":
-        return exhaustive_minimize(f, lower, upper, n, spec.exhaustive, progress)
-    return path_minimize(f, lower, upper, n, spec.path, progress)
+        return exhaustive_minimize(f, lower, upper, n, spec.exhaustive, progress), None
+    steps = sorted(set(TRADEOFF_STEPS) | {spec.path.max_rail_step})
+    sweep = path_sweep(f, lower, upper, n, steps, dataclasses.replace(spec.path), progress)
+    chosen = sweep[steps.index(spec.path.max_rail_step)]
+    return chosen, list(zip(steps, sweep, strict=True))
 
 
 def run_variant(exp: Experiment, variant: Variant, progress: Callable[[int], None] | None = None) -> VariantResult:
@@ -145,8 +164,9 @@ def run_variant(exp: Experiment, variant: Variant, progress: Callable[[int], Non
     poses, wrench = exp.poses(), exp.wrench()
     manip = variant.manipulator
     t0 = time.perf_counter()
+    sweep = None
     if manip.dokr:
-        opt = optimise_rails(variant, poses, wrench, progress)
+        opt, sweep = optimise_rails(variant, poses, wrench, progress)
         rho = manip.full_rho(opt.rho)
     else:
         opt, rho = None, np.zeros((len(poses), 3))
@@ -155,7 +175,23 @@ def run_variant(exp: Experiment, variant: Variant, progress: Callable[[int], Non
     eff = efforts(manip, legs, wrench)
     obj = objective(manip, eff, variant.optimizer.objective, variant.optimizer.characteristic_length)
     ind = indicators(manip, legs, exp.thresholds)
-    return VariantResult(variant, poses, wrench, rho, legs, eff, obj, ind, opt, seconds, {})
+    tradeoff = None
+    if sweep is not None:
+        tradeoff = []
+        for step, result in sweep:
+            r = manip.full_rho(result.rho)
+            tn = np.linalg.norm(efforts(manip, inverse_kinematics(manip, poses, r), wrench).tau, axis=-1)
+            moves = np.abs(np.diff(result.rho, axis=0))
+            tradeoff.append(
+                {
+                    "max_rail_step": step,
+                    "peak_torque_norm": float(np.nanmax(tn)),
+                    "mean_torque_norm": float(np.nanmean(tn)),
+                    "rail_travel": float(moves.sum()),
+                    "largest_rail_step": float(moves.max()) if moves.size else 0.0,
+                }
+            )
+    return VariantResult(variant, poses, wrench, rho, legs, eff, obj, ind, opt, seconds, {}, tradeoff)
 
 
 def run_study(exp: Experiment, progress: Progress | None = None, mujoco: bool = True) -> StudyResult:
@@ -169,11 +205,15 @@ def run_study(exp: Experiment, progress: Progress | None = None, mujoco: bool = 
     t0 = time.perf_counter()
     results = []
     for variant in exp.variants:
-        total = _iterations(variant)
+        total = _iterations(variant, len(exp.poses()))
+        cumulative = variant.optimizer.method == "path"
+        count = [0]
 
-        def tick(done: int, _name=variant.name, _total=total) -> None:
+        def tick(n: int, _name=variant.name, _total=total, _cumulative=cumulative, _count=count) -> None:
+            # GA and exhaustive report increments, the path optimiser a running count.
+            _count[0] = n if _cumulative else _count[0] + n
             if progress is not None:
-                progress(_name, done, _total)
+                progress(_name, _count[0], _total)
 
         results.append(run_variant(exp, variant, tick))
     if mujoco:
@@ -184,7 +224,8 @@ def run_study(exp: Experiment, progress: Progress | None = None, mujoco: bool = 
     return StudyResult(exp, tuple(results), time.perf_counter() - t0)
 
 
-def _iterations(variant: Variant) -> int:
+def _iterations(variant: Variant, n_points: int) -> int:
+    """The total the optimiser's progress counts to (generations, rounds or points)."""
     spec = variant.optimizer
     if not variant.manipulator.dokr:
         return 0
@@ -192,4 +233,4 @@ def _iterations(variant: Variant) -> int:
         return spec.ga.generations
     if spec.method == "exhaustive":
         return spec.exhaustive.refine_rounds + 1
-    return 0
+    return n_points
