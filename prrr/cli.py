@@ -5,8 +5,11 @@
     prrr report [--results DIR] [--out REPRODUCTION.md]
     prrr models [--out models/]
 
-Errors the user can fix print one line on stderr and exit 2; unexpected internal errors exit 1 with
-a hint to rerun with ``--debug`` for the traceback.
+Exit status: 0 done; 2 an error the user can fix (a bad experiment file, a results folder that
+would be overwritten, a bad command line, a file that cannot be read or written), printed as one
+line on stderr without a traceback; 1 an unexpected internal error, printed as one line with a hint
+to rerun with ``--debug`` for the traceback; 130 interrupted (nothing half-written is left).
+Notes on a valid but unusual experiment (e.g. a zero load) go to stderr as ``prrr: note: ...``.
 """
 
 from __future__ import annotations
@@ -16,8 +19,11 @@ import sys
 from pathlib import Path
 
 from prrr.errors import PrrrError
+from prrr.schema import one_line
 
-__all__ = ["main", "default_experiment", "REPO_ROOT"]
+__all__ = ["main", "default_experiment", "REPO_ROOT", "EXIT_OK", "EXIT_INTERNAL", "EXIT_USER", "EXIT_INTERRUPTED"]
+
+EXIT_OK, EXIT_INTERNAL, EXIT_USER, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
@@ -28,10 +34,23 @@ def default_experiment() -> Path:
     return local if local.is_file() else REPO_ROOT / "experiments" / "paper.yaml"
 
 
+class _UsageError(Exception):
+    """A bad command line (raised instead of argparse's two-line usage message and exit)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # type: ignore[override]
+        raise _UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def _note(message: str) -> None:
+    print(one_line(f"prrr: note: {message}"), file=sys.stderr)
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="prrr", description="3-RRR / 3-PRRR analysis, optimisation and simulation")
+    p = _Parser(prog="prrr", description="3-RRR / 3-PRRR analysis, optimisation and simulation")
     p.add_argument("--debug", action="store_true", help="show tracebacks")
-    sub = p.add_subparsers(dest="command", required=True)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     run = sub.add_parser("run", help="run an experiment (default: experiments/paper.yaml)")
     run.add_argument("experiment", nargs="?", type=Path, help="experiment YAML file")
@@ -69,6 +88,8 @@ def _cmd_run(args) -> int:
 
     path = args.experiment or default_experiment()
     exp = load_experiment(path)
+    for note in exp.notes:
+        _note(note)
     out = args.out or Path("results") / exp.name
     study = run_experiment(
         exp,
@@ -89,6 +110,8 @@ def _cmd_render(args) -> int:
     from prrr.render import render_cli
 
     exp = load_experiment(args.experiment or default_experiment())
+    for note in exp.notes:
+        _note(note)
     for path in render_cli(exp, args.variant, args.out, progress=not args.quiet):
         print(path)
     return 0
@@ -111,26 +134,39 @@ def _cmd_models(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``prrr`` console script; returns the exit status."""
-    args = _parser().parse_args(argv)
+    """Entry point of the ``prrr`` console script; returns the exit status (see the module docstring)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv
+    try:
+        args = _parser().parse_args(argv)
+    except _UsageError as exc:
+        print(one_line(f"prrr: error: {exc}"), file=sys.stderr)
+        return EXIT_USER
     commands = {"run": _cmd_run, "render": _cmd_render, "report": _cmd_report, "models": _cmd_models}
     try:
         return commands[args.command](args)
     except PrrrError as exc:
-        if args.debug:
+        if debug:
             raise
-        print(f"prrr: error: {exc}", file=sys.stderr)
-        return 2
+        print(one_line(f"prrr: error: {exc}"), file=sys.stderr)
+        return EXIT_USER
+    except OSError as exc:  # a file the user named cannot be read or written: permissions, full disk...
+        if debug:
+            raise
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(one_line(f"prrr: error: {where}{exc.strerror or exc}"), file=sys.stderr)
+        return EXIT_USER
     except KeyboardInterrupt:
         print("prrr: interrupted; no results were written", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except Exception as exc:  # noqa: BLE001 - the one place that turns surprises into a hint
-        if args.debug:
+        if debug:
             raise
         print(
-            f"prrr: internal error: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)", file=sys.stderr
+            one_line(f"prrr: internal error: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)"),
+            file=sys.stderr,
         )
-        return 1
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

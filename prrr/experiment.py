@@ -20,10 +20,22 @@ import yaml
 
 from prrr.errors import ConfigError
 from prrr.geometry import DEFAULT_WORKING_MODE, Manipulator
+from prrr.kinematics import platform_points
 from prrr.optim.exhaustive import ExhaustiveSettings
 from prrr.optim.ga import GASettings
 from prrr.optim.path import PathSettings
-from prrr.schema import Context, boolean, check_keys, choice, from_mapping, integer, number, number_list, string
+from prrr.schema import (
+    Context,
+    boolean,
+    check_keys,
+    choice,
+    from_mapping,
+    integer,
+    number,
+    number_list,
+    one_line,
+    string,
+)
 from prrr.singularity import Thresholds
 from prrr.statics import OBJECTIVES
 
@@ -37,10 +49,19 @@ __all__ = [
     "Experiment",
     "load_experiment",
     "parse_experiment",
+    "check_feasible",
+    "leg_distance_range",
+    "reachable_somewhere",
     "METHODS",
+    "MAX_POINTS",
 ]
 
 METHODS = ("ga", "exhaustive", "path")
+
+#: Most trajectory points an experiment may ask for (a step far too small for the path is refused).
+MAX_POINTS = 1_000_000
+#: Longest experiment or variant name [characters]; names become folder and file names.
+MAX_NAME = 100
 
 
 @dataclass(frozen=True)
@@ -84,9 +105,19 @@ class Trajectory:
         return int(math.floor(self.length / self.step + 1e-9)) + 1
 
     def poses(self) -> np.ndarray:
-        """Poses (x, y, φ) along the line, shape (P, 3) [m, m, rad]; coordinates rounded to 1e-12 m."""
+        """Poses (x, y, φ) along the line, shape (P, 3) [m, m, rad].
+
+        Point k is start + k·step·u. A coordinate within round-off (8 ulp of the terms summed) of a
+        multiple of 1e-12 m is snapped to it, so that 0.25 + 0.001·k is written 0.253, not
+        0.25300000000000006; any other coordinate is kept as computed, so that a start given to full
+        float64 precision (e.g. a point exactly on a singularity locus) is the first pose bit for bit.
+        """
         s = self.step * np.arange(self.count)
-        xy = np.round(np.array(self.start) + s[:, None] * self.direction, 12)
+        start, u = np.array(self.start), self.direction
+        xy = start + s[:, None] * u
+        snapped = np.round(xy, 12)
+        tol = 8.0 * np.finfo(float).eps * (np.abs(start) + s[:, None] * np.abs(u))
+        xy = np.where(np.abs(snapped - xy) <= tol, snapped, xy)
         return np.column_stack([xy, np.full(self.count, self.phi)])
 
 
@@ -174,7 +205,11 @@ class VideoSpec:
 
 @dataclass(frozen=True)
 class Experiment:
-    """A whole experiment file, checked."""
+    """A whole experiment file, checked.
+
+    ``notes`` are one-line remarks about a valid but unusual set-up (e.g. a zero load), found by
+    :func:`check_feasible`; the CLI prints them on stderr as ``prrr: note: ...``.
+    """
 
     name: str
     manipulator: Manipulator
@@ -187,6 +222,7 @@ class Experiment:
     video: VideoSpec
     source: str = "<memory>"
     raw: Any = None
+    notes: tuple[str, ...] = ()
 
     def poses(self) -> np.ndarray:
         """Trajectory poses, shape (P, 3)."""
@@ -216,6 +252,23 @@ DEFAULT_VARIANTS = [
     {"name": "2-DOKR", "redundant_legs": [1, 2]},
     {"name": "3-DOKR", "redundant_legs": [1, 2, 3]},
 ]
+
+
+def _file_name(ctx: Context, value: Any) -> str:
+    """A name that can become a folder or file name: printable, no slashes, not ``.``/``..``, not too long."""
+    name = string(ctx, value)
+    if (
+        any(ch in name for ch in "/\\")
+        or not name.isprintable()
+        or name.strip() != name
+        or name in (".", "..")
+        or len(name) > MAX_NAME
+    ):
+        raise ctx.error(
+            f"expected a name usable as a folder name (printable, no slashes, no leading or trailing spaces, "
+            f"at most {MAX_NAME} characters), got {name[:MAX_NAME]!r}"
+        )
+    return name
 
 
 def _lengths(ctx: Context, value: Any) -> float | list[float]:
@@ -249,11 +302,25 @@ def _manipulator(ctx: Context, data: Any) -> dict:
             pairs = [number_list(c.at(i), p, 2, low=0.0) for i, p in enumerate(lim)]
         else:
             pairs = [number_list(c, lim, 2, low=0.0)]
+        side = kw.get("base_side", Manipulator.base_side)
         for i, (lo, hi) in enumerate(pairs):
             where = c.at(i) if len(pairs) == 3 else c
             if lo > hi:
                 raise where.error(f"expected (rho_min, rho_max) with rho_min <= rho_max, got ({lo}, {hi})")
+            if hi > side:
+                raise where.error(
+                    f"expected rail limits within [0, {side}] m (a rail runs along a base side of {side} m), "
+                    f"got ({lo}, {hi})"
+                )
         kw["rail_limits"] = pairs[0] if len(pairs) == 1 else pairs
+    else:
+        side = kw.get("base_side", Manipulator.base_side)
+        default = Manipulator.rail_limits
+        if default[1] > side:
+            raise ctx.at("rail_limits").error(
+                f"the default rail limits {default} m do not fit on a base side of {side} m; "
+                f"expected rail_limits within [0, {side}] m, given explicitly"
+            )
     try:
         Manipulator(**kw)
     except ConfigError as exc:
@@ -264,16 +331,23 @@ def _manipulator(ctx: Context, data: Any) -> dict:
 def _trajectory(ctx: Context, data: Any) -> Trajectory:
     data = check_keys(ctx, data, ("start", "end", "step", "phi_deg"))
     d = Trajectory()
-    try:
-        return Trajectory(
-            start=tuple(number_list(ctx.at("start"), data["start"], 2)) if "start" in data else d.start,
-            end=tuple(number_list(ctx.at("end"), data["end"], 2)) if "end" in data else d.end,
-            step=number(ctx.at("step"), data["step"], low=0.0, strict_low=True) if "step" in data else d.step,
-            phi=math.radians(number(ctx.at("phi_deg"), data["phi_deg"])) if "phi_deg" in data else d.phi,
+    start = tuple(number_list(ctx.at("start"), data["start"], 2)) if "start" in data else d.start
+    end = tuple(number_list(ctx.at("end"), data["end"], 2)) if "end" in data else d.end
+    step = number(ctx.at("step"), data["step"], low=0.0, strict_low=True) if "step" in data else d.step
+    phi = math.radians(number(ctx.at("phi_deg"), data["phi_deg"])) if "phi_deg" in data else d.phi
+    length = math.dist(start, end)
+    if not length > 0:
+        raise ctx.at("end").error(f"expected an end point other than the start {list(start)}, got {list(end)}")
+    if step > length:
+        raise ctx.at("step").error(f"expected a step no longer than the path ({length:.6g} m), got {step} m")
+    if length / step + 1 > MAX_POINTS:
+        raise ctx.at("step").error(
+            f"expected at most {MAX_POINTS} trajectory points, got {length / step + 1:.3g} "
+            f"({length:.6g} m in steps of {step} m)"
         )
+    try:
+        return Trajectory(start=start, end=end, step=step, phi=phi)
     except ConfigError as exc:
-        if str(exc).startswith(ctx.file):
-            raise
         raise ctx.error(str(exc)) from None
 
 
@@ -338,7 +412,7 @@ def _variants(ctx: Context, data: Any, manip_kw: dict, optimizer: OptimizerSpec)
     for i, item in enumerate(data):
         c = ctx.at(i)
         item = check_keys(c, item, ("name", "redundant_legs", "optimizer"), required=("name",))
-        name = string(c.at("name"), item["name"])
+        name = _file_name(c.at("name"), item["name"])
         if name in names:
             raise c.at("name").error(f"variant name {name!r} is used twice")
         names.add(name)
@@ -388,9 +462,9 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
     """
     root = Context(source)
     data = check_keys(root, data, TOP_KEYS, required=("name",))
-    name = string(root.at("name"), data["name"])
-    if any(ch in name for ch in "/\\") or name in (".", ".."):
-        raise root.at("name").error(f"expected a name usable as a folder name (no slashes), got {name!r}")
+    name = _file_name(root.at("name"), data["name"])
+    if "description" in data:
+        string(root.at("description"), data["description"])
     manip_kw = _manipulator(root.at("manipulator"), data.get("manipulator"))
     trajectory = _trajectory(root.at("trajectory"), data.get("trajectory"))
     load = _load(root.at("load"), data.get("load"))
@@ -399,7 +473,7 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
     thresholds = from_mapping(root.at("singularity"), Thresholds, data.get("singularity"))
     mujoco = _mujoco(root.at("mujoco"), data.get("mujoco"))
     video = _video(root.at("video"), data.get("video"))
-    return Experiment(
+    exp = Experiment(
         name=name,
         manipulator=Manipulator(**manip_kw),
         trajectory=trajectory,
@@ -412,6 +486,110 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
         source=source,
         raw=copy.deepcopy(data),
     )
+    return dataclasses.replace(exp, notes=check_feasible(exp))
+
+
+def leg_distance_range(manip: Manipulator, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Range of |A_i C_i| over the rail positions each leg may take.
+
+    A redundant leg's base joint A_i runs over the segment ρ_i ∈ [ρ_min, ρ_max] of its rail; any
+    other leg's sits at ρ_i = 0. The distance from C_i to a point moving along a segment is a
+    continuous convex function of ρ_i, so it takes every value between its minimum (C_i's
+    projection onto the segment, clipped to it) and its maximum (at an end). Leg i can then reach
+    C_i for some ρ_i in its box exactly when [dmin, dmax] meets [|l1 − l2|, l1 + l2] at d > 0 (the
+    working mode only picks the elbow side and does not change reachability).
+
+    Args:
+        manip: the manipulator (its ``redundant_legs`` decide which rails move).
+        poses: platform poses, shape (P, 3) [m, m, rad].
+
+    Returns:
+        (dmin, dmax), each of shape (P, 3) [m]. For a leg without a rail both equal the
+        |A_i C_i| that :func:`prrr.kinematics.inverse_kinematics` computes at ρ_i = 0.
+    """
+    C, _ = platform_points(manip, poses)  # (P, 3, 2)
+    lo = np.where(manip.redundant_mask, manip.rho_lower, 0.0)
+    hi = np.where(manip.redundant_mask, manip.rho_upper, 0.0)
+    origin, u = manip.base_points, manip.rail_directions
+
+    def dist(rho: np.ndarray) -> np.ndarray:
+        d = C - manip.rail_points(rho)
+        return np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
+
+    w = C - origin
+    along = np.clip(w[..., 0] * u[:, 0] + w[..., 1] * u[:, 1], lo, hi)
+    shape = along.shape
+    dmin = dist(along)
+    dmax = np.maximum(dist(np.broadcast_to(lo, shape)), dist(np.broadcast_to(hi, shape)))
+    return dmin, dmax
+
+
+def reachable_somewhere(manip: Manipulator, poses: np.ndarray) -> np.ndarray:
+    """Whether each leg reaches each pose for some rail position in its box, shape (P, 3) bool.
+
+    See :func:`leg_distance_range`; for the 3-RRR (no redundant leg) this is exactly the
+    ``reachable`` of :func:`prrr.kinematics.inverse_kinematics` at ρ = 0.
+    """
+    dmin, dmax = leg_distance_range(manip, poses)
+    lo_r, hi_r = np.abs(manip.l1 - manip.l2), manip.l1 + manip.l2
+    return (dmin <= hi_r) & (dmax >= lo_r) & (dmax > 0)
+
+
+def check_feasible(exp: Experiment, shown: int = 3) -> tuple[str, ...]:
+    """Physical checks of an experiment before any work; returns its notes.
+
+    Refuses (with the file, the key path, what was given and what was expected) a trajectory with a
+    point that some variant cannot reach in its working mode for any rail position in its box: for
+    the 3-RRR at ρ = 0, for a redundant variant anywhere in [ρ_min, ρ_max] of each redundant rail
+    (exactly, see :func:`leg_distance_range`). The message lists the first ``shown`` unreachable
+    points (x, y) and, for each, the first leg that fails and the distance it would have to span.
+
+    The other physical checks (positive lengths, rail limits ordered and on the base side, a step no
+    longer than the path) are made where each key is read.
+
+    Returns:
+        Notes on a valid but unusual set-up, one line each: a zero load (every effort and every
+        objective is then 0, so the optimisation has nothing to choose).
+
+    Raises:
+        ConfigError: naming ``exp.source``.
+    """
+    root = Context(exp.source)
+    poses = exp.poses()
+    for j, variant in enumerate(exp.variants):
+        manip = variant.manipulator
+        ok = reachable_somewhere(manip, poses)
+        bad = np.flatnonzero(~np.all(ok, axis=-1))
+        if bad.size == 0:
+            continue
+        dmin, dmax = leg_distance_range(manip, poses[bad[:shown]])
+        lo_r, hi_r = np.abs(manip.l1 - manip.l2), manip.l1 + manip.l2
+        parts = []
+        for row, p in enumerate(bad[:shown]):
+            leg = int(np.flatnonzero(~ok[p])[0])
+            n = leg + 1
+            if manip.redundant_mask[leg]:
+                lo, hi = manip.rail_limits[leg]
+                span = f"|A{n}C{n}| spans [{dmin[row, leg]:.6g}, {dmax[row, leg]:.6g}] m for rho{n} in [{lo}, {hi}] m"
+            else:
+                span = f"|A{n}C{n}| = {dmin[row, leg]:.6g} m"
+            parts.append(
+                f"(x, y) = ({poses[p, 0]:.6g}, {poses[p, 1]:.6g}) m: leg {n} cannot reach it, {span}, "
+                f"expected within [{lo_r[leg]:.6g}, {hi_r[leg]:.6g}] m"
+            )
+        more = f"; and {bad.size - shown} more" if bad.size > shown else ""
+        raise root.at("trajectory").error(
+            f"{bad.size} of {len(poses)} points are out of reach of variant {variant.name!r} "
+            f"(variants[{j}], working mode {manip.working_mode!r}): {'; '.join(parts)}{more}"
+        )
+    notes = []
+    wrench = exp.wrench()
+    if not np.any(wrench):
+        notes.append(
+            f"{exp.source}: load: the load is zero (force {exp.load.force:g} N, moment {exp.load.moment:g} N·m): "
+            "every actuator effort and every objective is 0, so the rail optimisation has nothing to choose"
+        )
+    return tuple(notes)
 
 
 def load_experiment(path: str | Path) -> Experiment:
@@ -424,14 +602,18 @@ def load_experiment(path: str | Path) -> Experiment:
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ConfigError(f"{path}: no such experiment file") from None
+        raise ConfigError(one_line(f"{path}: no such experiment file")) from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(one_line(f"{path}: not a UTF-8 text file (byte {exc.start})")) from None
     except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+        raise ConfigError(one_line(f"{path}: cannot read: {exc.strerror or exc}")) from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"{path}:{where}: YAML syntax error: {problem}") from None
+        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+        where = f" line {mark.line + 1}, column {mark.column + 1}:" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or (str(exc).splitlines() or ["invalid YAML"])[0]
+        raise ConfigError(one_line(f"{path}:{where} YAML syntax error: {problem}")) from None
+    except (ValueError, RecursionError) as exc:  # e.g. an integer of more than 4300 digits
+        raise ConfigError(one_line(f"{path}: YAML value cannot be read: {exc}")) from None
     return parse_experiment(data, source=str(path))

@@ -25,7 +25,17 @@ import numpy as np
 from prrr.errors import PrrrError
 from prrr.singularity import CLASS_NAMES
 
-__all__ = ["BASE_COLUMNS", "trajectory_rows", "write_csv", "write_summary", "atomic_folder", "versions", "fmt"]
+__all__ = [
+    "BASE_COLUMNS",
+    "ANALYTIC_COLUMNS",
+    "trajectory_rows",
+    "write_csv",
+    "write_summary",
+    "atomic_folder",
+    "is_prrr_results",
+    "versions",
+    "fmt",
+]
 
 BASE_COLUMNS = (
     "variant", "x", "y", "phi",
@@ -33,6 +43,10 @@ BASE_COLUMNS = (
     "tau1", "tau2", "tau3", "f1", "f2", "f3",
     "objective", "det_jx", "cond_jx", "singular", "singularity",
 )  # fmt: skip
+#: The analytic columns: every one is a finite number or empty-by-design (f of a leg without a rail),
+#: unless the row is flagged in ``singular``.
+ANALYTIC_COLUMNS = BASE_COLUMNS[1:-2]
+FLAG = BASE_COLUMNS.index("singular")
 SIM_COLUMNS = {
     "static": ("tau1_mj", "tau2_mj", "tau3_mj", "f1_mj", "f2_mj", "f3_mj"),
     "replay": (
@@ -74,6 +88,10 @@ def trajectory_rows(result) -> tuple[list[str], list[list[Any]]]:
         row: list[Any] = [result.variant.name, *result.poses[p], *result.rho[p], *result.legs.theta[p], *e.tau[p]]
         row += [e.force[p, i] if mask[i] else None for i in range(3)]
         row += [result.objective[p], ind.det[p], ind.cond[p], bool(kind != 0 or e.singular[p]), label]
+        if not row[FLAG] and not all(v is None or math.isfinite(v) for v in row[1:FLAG]):
+            # Never an unflagged inf/NaN: a non-finite analytic value marks its row (a safety net;
+            # the statics makes efforts NaN only at flagged poses).
+            row[FLAG], row[FLAG + 1] = True, "non-finite"
         for name in sims:
             sim = result.sim[name]
             if name == "replay":
@@ -140,30 +158,65 @@ def write_summary(path: Path, summary: dict) -> None:
     path.write_text(json.dumps(_jsonable(summary), indent=2, allow_nan=False) + "\n", encoding="utf-8")
 
 
+def is_prrr_results(folder: Path) -> bool:
+    """Whether ``folder`` holds a complete earlier ``prrr run``: a ``summary.json`` that prrr wrote.
+
+    Written last but for figures and videos, and only inside the temporary folder, ``summary.json``
+    with prrr's version in it marks a folder that :func:`atomic_folder` renamed into place.
+    """
+    try:
+        summary = json.loads((Path(folder) / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(summary, dict) and isinstance(summary.get("versions"), dict) and "prrr" in summary["versions"]
+
+
+def _remove(path: Path) -> None:
+    """Remove a folder tree, a file or a link, whichever ``path`` is; quietly if it is gone."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        with contextlib.suppress(FileNotFoundError):
+            path.unlink()
+
+
 @contextlib.contextmanager
 def atomic_folder(target: Path, force: bool = False) -> Iterator[Path]:
     """Write a results folder completely or not at all.
 
-    Yields a temporary folder beside ``target``; on success it replaces ``target`` by a rename, on any
-    exception it is removed and ``target`` is left as it was. An existing ``target`` is replaced only
-    with ``force`` or when it holds a complete earlier run (it has ``summary.json`` written by prrr).
+    Yields a temporary folder beside ``target`` (``.<name>.XXXX.partial``); on success it replaces
+    ``target`` by a rename, on any exception (KeyboardInterrupt included) it is removed and
+    ``target`` is left as it was. An existing ``target`` is replaced only with ``force`` or when it
+    holds a complete earlier prrr run (:func:`is_prrr_results`); this is checked before the body
+    runs, so a refused run does no work.
+
+    Raises:
+        PrrrError: ``target`` exists, is not a complete prrr run and ``force`` is off.
     """
     target = Path(target)
-    if target.exists() and not force and not (target / "summary.json").is_file():
+    if (target.exists() or target.is_symlink()) and not force and not is_prrr_results(target):
+        what = "a folder" if target.is_dir() else "a file"
         raise PrrrError(
-            f"{target} exists and is not a complete prrr results folder; choose another --out or pass --force"
+            f"{target} exists and is {what}, not a complete prrr results folder; "
+            "choose another --out or pass --force to replace it"
         )
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".partial", dir=target.parent))
     try:
         yield tmp
         old = None
-        if target.exists():
-            old = target.parent / f".{target.name}.old.{os.getpid()}"
+        if target.exists() or target.is_symlink():
+            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent))
+            old.rmdir()
             os.replace(target, old)
-        os.replace(tmp, target)
+        try:
+            os.replace(tmp, target)
+        except BaseException:
+            if old is not None:
+                os.replace(old, target)
+            raise
         if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
+            _remove(old)
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        _remove(tmp)
         raise

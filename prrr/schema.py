@@ -17,7 +17,23 @@ from typing import Any
 
 from prrr.errors import ConfigError
 
-__all__ = ["Context", "check_keys", "number", "integer", "boolean", "string", "choice", "number_list", "from_mapping"]
+__all__ = [
+    "one_line",
+    "Context",
+    "check_keys",
+    "number",
+    "integer",
+    "boolean",
+    "string",
+    "choice",
+    "number_list",
+    "from_mapping",
+]
+
+
+def one_line(text: str) -> str:
+    """``text`` with line breaks replaced by spaces, so that an error prints as one line."""
+    return " ".join(text.splitlines())
 
 
 @dataclasses.dataclass(frozen=True)
@@ -36,12 +52,25 @@ class Context:
     def error(self, message: str) -> ConfigError:
         """A :class:`ConfigError` prefixed with the file and key path."""
         where = f"{self.file}: {self.path}" if self.path else self.file
-        return ConfigError(f"{where}: {message}")
+        return ConfigError(one_line(f"{where}: {message}"))
 
 
 def _show(value: Any) -> str:
-    text = repr(value)
+    """A short one-line rendering of a given value for an error message."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 200:
+        return f"an integer of {value.bit_length()} bits"
+    try:
+        text = repr(value)
+    except (ValueError, RecursionError):  # an integer too long to print, a pathological nesting
+        text = f"<{type(value).__name__}>"
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _key_label(key: Any) -> str:
+    """A key as it appears in a key path: plain names bare, anything else by ``repr``."""
+    if isinstance(key, str) and key.isprintable() and key.strip() == key and key and len(key) <= 60:
+        return key
+    return _show(key)
 
 
 def check_keys(ctx: Context, mapping: Any, allowed: typing.Iterable[str], required: typing.Iterable[str] = ()) -> dict:
@@ -53,9 +82,9 @@ def check_keys(ctx: Context, mapping: Any, allowed: typing.Iterable[str], requir
     allowed = list(allowed)
     for key in mapping:
         if not isinstance(key, str) or key not in allowed:
-            near = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
+            near = difflib.get_close_matches(str(key) if isinstance(key, str) else "", allowed, n=1, cutoff=0.6)
             hint = f"; did you mean {near[0]!r}?" if near else f"; valid keys: {', '.join(allowed)}"
-            raise ctx.at(str(key)).error(f"unknown key {key!r}{hint}")
+            raise ctx.at(_key_label(key)).error(f"unknown key {_show(key)}{hint}")
     for key in required:
         if key not in mapping:
             raise ctx.at(key).error("missing required key")
@@ -74,7 +103,10 @@ def number(
     """A real number, optionally bounded (``low < value`` when ``strict_low``)."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ctx.error(f"expected a number, got {_show(value)}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ctx.error(f"expected a finite number, got {_show(value)}") from None
     if math.isnan(value) or (math.isinf(value) and not allow_inf):
         raise ctx.error(f"expected a finite number, got {value}")
     if low is not None and (value <= low if strict_low else value < low):
@@ -89,9 +121,9 @@ def integer(ctx: Context, value: Any, *, low: int | None = None, high: int | Non
     if isinstance(value, bool) or not isinstance(value, int):
         raise ctx.error(f"expected an integer, got {_show(value)}")
     if low is not None and value < low:
-        raise ctx.error(f"expected an integer >= {low}, got {value}")
+        raise ctx.error(f"expected an integer >= {low}, got {_show(value)}")
     if high is not None and value > high:
-        raise ctx.error(f"expected an integer <= {high}, got {value}")
+        raise ctx.error(f"expected an integer <= {high}, got {_show(value)}")
     return int(value)
 
 
