@@ -1,0 +1,298 @@
+"""Offline video: short clips rendered headless (EGL), decoded back and checked pixel by pixel.
+
+Expected pixels come from geometry computed here (inverse kinematics and the camera's world -> pixel
+map written out in this file), not from the renderer: a clip passes only if MuJoCo's orthographic
+camera really shows each leg's links, in its colour, where the kinematics puts them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import imageio_ffmpeg
+import numpy as np
+import pytest
+
+from prrr import render
+from prrr.errors import ConfigError, RenderError
+from prrr.experiment import VideoSpec, parse_experiment
+from prrr.kinematics import inverse_kinematics
+from prrr.study import run_variant
+
+ROOT = Path(__file__).resolve().parent.parent
+
+#: Ten points of the paper's line across the 3-RRR's Type II singularity (x = 0.400 ... 0.409 m).
+EXPERIMENT = {
+    "name": "clip",
+    "trajectory": {"start": [0.40, 0.144], "end": [0.409, 0.144], "step": 0.001},
+    "variants": [
+        {"name": "3-RRR", "redundant_legs": []},
+        {"name": "1-DOKR path", "redundant_legs": [1], "optimizer": {"method": "path"}},
+    ],
+    "mujoco": {"static_check": False, "replay": True, "dynamics": False},
+    "video": {"width": 400, "height": 300, "fps": 10},
+}
+SMALL = VideoSpec(width=400, height=300, fps=10, stride=1)
+
+
+def _gl_available() -> bool:
+    try:
+        render._gl_context(16, 16)
+    except RenderError:
+        return False
+    return True
+
+
+needs_gl = pytest.mark.skipif(not _gl_available(), reason="no OpenGL backend (install libegl1 libegl-mesa0)")
+
+
+@pytest.fixture(scope="module")
+def exp():
+    return parse_experiment(EXPERIMENT)
+
+
+@pytest.fixture(scope="module")
+def rrr(exp):
+    """The 3-RRR along the ten points, without the replay (inverse-kinematic configurations)."""
+    return run_variant(exp, exp.variants[0])
+
+
+@pytest.fixture(scope="module")
+def clip(rrr, tmp_path_factory):
+    """The 3-RRR clip, rendered once, decoded: (path, meta, frames (F, H, W, 3) uint8)."""
+    path = render.render_variant(rrr, tmp_path_factory.mktemp("clip") / "rrr.mp4", SMALL, progress=False)
+    return (path, *decode(path))
+
+
+def decode(path: Path):
+    gen = imageio_ffmpeg.read_frames(str(path))
+    meta = next(gen)
+    w, h = meta["size"]
+    frames = np.stack([np.frombuffer(b, dtype=np.uint8).reshape(h, w, 3) for b in gen])
+    return meta, frames
+
+
+def own_pixels(centre, scale, width, height, xy):
+    """World (x, y) [m] -> (column, row) of an orthographic top view, written out independently."""
+    xy = np.asarray(xy, dtype=float)
+    return np.stack(
+        [width / 2 + (xy[..., 0] - centre[0]) * scale, height / 2 - (xy[..., 1] - centre[1]) * scale], axis=-1
+    )
+
+
+def nearest_colour(rgb, palette):
+    """Index of the palette colour nearest to each RGB sample, shape (...)."""
+    d = np.linalg.norm(rgb[..., None, :].astype(float) - palette[None, :, :], axis=-1)
+    return np.argmin(d, axis=-1)
+
+
+@needs_gl
+def test_clip_decodes_with_the_right_frames_size_and_codec(clip, rrr):
+    path, meta, frames = clip
+    assert meta["codec"] == "h264" and meta["pix_fmt"].startswith("yuv420p")
+    assert tuple(meta["size"]) == (400, 300)
+    assert meta["fps"] == pytest.approx(10.0)
+    assert frames.shape == (10, 300, 400, 3)
+    # Every frame differs from the next: the mechanism moves and the numbers change.
+    diff = np.abs(np.diff(frames.astype(np.int16), axis=0)).reshape(len(frames) - 1, -1)
+    assert np.all(diff.max(axis=1) > 100)
+    assert np.all(np.count_nonzero(diff > 30, axis=1) > 50)
+
+
+@needs_gl
+def test_each_legs_links_are_in_frame_in_its_colour(clip, rrr):
+    """Along both links of every leg, the decoded pixels are that leg's colour, in every frame."""
+    _, _, frames = clip
+    manip = rrr.variant.manipulator
+    legs = inverse_kinematics(manip, rrr.poses, rrr.rho)  # (10, 3, 2) joints, computed again here
+    fr = render.framing(manip, rrr.poses, 400, 300, arrow=0.12)
+    # The framing's map is the one this file writes out; the pixels below check it against MuJoCo.
+    np.testing.assert_allclose(fr.to_pixels(legs.B), own_pixels(fr.centre, fr.scale, 400, 300, legs.B))
+    light = render.LEG_COLOURS + 0.55 * (1 - render.LEG_COLOURS)  # the distal links' lighter shade
+    floor = np.array([[0.975, 0.975, 0.965]])
+    grey = np.array([[0.22, 0.22, 0.25], [0.85, 0.05, 0.10]])  # platform, and platform when near-singular
+    palette = 255 * np.concatenate([render.LEG_COLOURS, light, floor, grey])
+    t = np.linspace(0.3, 0.7, 5)  # sample points along each link, away from the joints
+    for link, (P0, P1) in enumerate(((legs.A, legs.B), (legs.B, legs.C))):
+        pts = P0[:, :, None, :] + t[None, None, :, None] * (P1 - P0)[:, :, None, :]  # (F, 3, 5, 2)
+        px = np.rint(own_pixels(fr.centre, fr.scale, 400, 300, pts)).astype(int)
+        assert np.all((px[..., 0] >= 0) & (px[..., 0] < 400 - fr.panel) & (px[..., 1] >= 0) & (px[..., 1] < 300))
+        f_idx = np.arange(len(frames))[:, None, None]
+        samples = frames[f_idx, px[..., 1], px[..., 0]]  # (F, 3, 5, 3)
+        got = nearest_colour(samples, palette)
+        want = np.arange(3)[None, :, None] + 3 * link
+        hit = got == want
+        # Each link is covered by other parts (the platform, the path, another link) at a few samples at most.
+        assert hit.mean(axis=2).min() >= 0.6, (link, got)
+        assert hit.mean() > 0.9
+
+
+@needs_gl
+def test_near_singular_flag_and_platform_follow_the_indicators(clip, rrr):
+    _, _, frames = clip
+    kind = np.asarray(rrr.indicators.kind)
+    near = kind != 0
+    assert near.any() and (~near).any()  # the clip crosses the Type II singularity near x = 0.405 m
+    manip = rrr.variant.manipulator
+    fr = render.framing(manip, rrr.poses, 400, 300, arrow=0.12)
+    # The platform's edge midpoints turn red where near-singular, dark grey elsewhere.
+    C = inverse_kinematics(manip, rrr.poses, rrr.rho).C
+    mid = 0.5 * (C + np.roll(C, -1, axis=1))
+    px = np.rint(own_pixels(fr.centre, fr.scale, 400, 300, mid)).astype(int)
+    rgb = frames[np.arange(len(frames))[:, None], px[..., 1], px[..., 0]].astype(float)
+    red = (rgb[..., 0] > 150) & (rgb[..., 1] < 90)
+    dark = np.all(rgb < 110, axis=-1)
+    assert np.all(red.sum(axis=1)[near] >= 2) and np.all(dark.sum(axis=1)[~near] >= 2)
+    # Somewhere in the panel a block of alert red shows exactly when near-singular.
+    panel = frames[:, :, 400 - fr.panel :].astype(int)
+    alert = (panel[..., 0] > 180) & (panel[..., 1] < 60) & (panel[..., 2] < 70)
+    assert np.all(alert.sum(axis=(1, 2))[near] > 500)
+    assert np.all(alert.sum(axis=(1, 2))[~near] < 100)
+
+
+@needs_gl
+def test_same_input_same_bytes_and_stride(rrr, tmp_path, clip):
+    again = render.render_variant(rrr, tmp_path / "again.mp4", SMALL, progress=False)
+    assert hashlib.sha256(again.read_bytes()).digest() == hashlib.sha256(clip[0].read_bytes()).digest()
+    odd = VideoSpec(width=331, height=251, fps=5, stride=3)
+    meta, frames = decode(render.render_variant(rrr, tmp_path / "odd.mp4", odd, progress=False))
+    assert tuple(meta["size"]) == (330, 250)  # yuv420p needs even sizes
+    assert len(frames) == 4  # points 0, 3, 6, 9
+    assert not list(tmp_path.glob(".*part*"))
+
+
+def test_frame_qpos_prefers_the_replay_and_falls_back_to_inverse_kinematics(rrr):
+    from prrr.sim.model import build_model
+
+    q_ik, pose, used = render.frame_qpos(rrr)
+    assert not used.any()
+    # The model placed at these coordinates puts the elbows where the inverse kinematics does.
+    import mujoco
+
+    model = build_model(rrr.variant.manipulator, rrr.rho[0], rrr.poses[0])
+    data = mujoco.MjData(model)
+    legs = inverse_kinematics(rrr.variant.manipulator, rrr.poses, rrr.rho)
+    for k in (0, 5, 9):
+        data.qpos[:] = q_ik[k]
+        mujoco.mj_kinematics(model, data)
+        B = np.array([data.xpos[model.body(f"distal{i}").id, :2] for i in (1, 2, 3)])
+        np.testing.assert_allclose(B, legs.B[k], atol=1e-12)
+    np.testing.assert_allclose(pose, rrr.poses, atol=1e-12)
+    # A replay that reached points 0..6 and then went unstable: its qpos there, IK after.
+    fake = q_ik + 1e-3
+    fake[7:] = np.nan
+    res = rrr._replace(sim={"replay": {"qpos": fake}})
+    q, pose, used = render.frame_qpos(res)
+    np.testing.assert_array_equal(used, np.arange(10) < 7)
+    np.testing.assert_array_equal(q[:7], fake[:7])
+    np.testing.assert_array_equal(q[7:], q_ik[7:])
+
+
+@needs_gl
+def test_replay_clip_and_run_experiment_writes_one_video_per_variant(exp, tmp_path):
+    from prrr.run import run_experiment
+
+    notes = []
+    run_experiment(exp, tmp_path / "out", progress=False, figures=False, video=True, log=notes.append)
+    out = tmp_path / "out"
+    assert (out / "trajectory.csv").is_file() and (out / "summary.json").is_file()
+    assert notes == []
+    for name in ("3-RRR", "1-DOKR_path"):
+        meta, frames = decode(out / f"{name}.mp4")
+        assert frames.shape == (10, 300, 400, 3)
+    assert not list(out.glob(".*"))
+
+
+def _fail_context(*args, **kwargs):
+    raise ImportError("Unable to load EGL library")
+
+
+def test_missing_gl_gives_one_line_naming_the_packages(monkeypatch, rrr, tmp_path):
+    monkeypatch.setattr(render, "_CONTEXTS", {})
+    monkeypatch.setattr(render, "_context_class", lambda backend: _fail_context)
+    with pytest.raises(RenderError) as err:
+        render.render_variant(rrr, tmp_path / "x.mp4", SMALL, progress=False)
+    msg = str(err.value)
+    assert "\n" not in msg and "EGL" in msg
+    for pkg in render.GL_PACKAGES:
+        assert pkg in msg
+    assert not list(tmp_path.iterdir())  # nothing half-written
+
+
+def test_run_experiment_goes_on_without_the_video(monkeypatch, tmp_path):
+    from prrr.run import run_experiment
+
+    monkeypatch.setattr(render, "_CONTEXTS", {})
+    monkeypatch.setattr(render, "_context_class", lambda backend: _fail_context)
+    exp = parse_experiment({**EXPERIMENT, "variants": EXPERIMENT["variants"][:1], "mujoco": {"static_check": False}})
+    notes = []
+    run_experiment(exp, tmp_path / "out", progress=False, mujoco=False, figures=False, video=True, log=notes.append)
+    files = sorted(p.name for p in (tmp_path / "out").iterdir())
+    assert "trajectory.csv" in files and "summary.json" in files
+    assert not any(f.endswith(".mp4") for f in files)
+    assert len(notes) == 1 and "video skipped" in notes[0] and "libegl1" in notes[0]
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["experiment"] == "clip"
+
+
+def test_real_egl_without_a_driver_fails_in_one_line(tmp_path):
+    """A process whose EGL finds no vendor driver (as without libegl-mesa0) gets the one-line RenderError."""
+    code = (
+        "import sys\n"
+        "from prrr import render\n"
+        "from prrr.errors import RenderError\n"
+        "try:\n"
+        "    render._gl_context(64, 64)\n"
+        "except RenderError as e:\n"
+        "    print(e); sys.exit(3)\n"
+    )
+    env = {
+        "PATH": "/usr/bin:/bin",
+        "HOME": str(tmp_path),
+        "MUJOCO_GL": "egl",
+        "__EGL_VENDOR_LIBRARY_FILENAMES": str(tmp_path / "none.json"),
+    }
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 3, proc.stderr
+    line = proc.stdout.strip()
+    assert "\n" not in line and "libegl1 libegl-mesa0 libgl1-mesa-dri" in line and "MUJOCO_GL=egl" in line
+
+
+def test_backend_defaults_to_egl_and_respects_the_user(monkeypatch):
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+    assert render.gl_backend() == "egl"
+    import os
+
+    assert os.environ["MUJOCO_GL"] == "egl"
+    monkeypatch.setenv("MUJOCO_GL", "OSMesa")
+    assert render.gl_backend() == "osmesa"
+    monkeypatch.setenv("MUJOCO_GL", "disable")
+    monkeypatch.setattr(render, "_CONTEXTS", {})
+    with pytest.raises(RenderError, match="MUJOCO_GL=disable"):
+        render._gl_context(16, 16)
+
+
+def test_render_cli_checks_the_variant_and_the_output(exp, tmp_path):
+    with pytest.raises(ConfigError) as err:
+        render.render_cli(exp, "4-DOKR", tmp_path, progress=False)
+    assert "3-RRR" in str(err.value) and "1-DOKR path" in str(err.value)
+    with pytest.raises(ConfigError, match="--variant"):
+        render.render_cli(exp, None, tmp_path / "one.mp4", progress=False)
+
+
+@needs_gl
+def test_render_cli_one_variant_to_a_file(exp, tmp_path):
+    from prrr.cli import main
+
+    yaml_path = tmp_path / "clip.yaml"
+    import yaml
+
+    yaml_path.write_text(yaml.safe_dump(EXPERIMENT))
+    out = tmp_path / "v" / "dokr.mp4"
+    assert main(["render", str(yaml_path), "--variant", "1-DOKR path", "--out", str(out), "--quiet"]) == 0
+    meta, frames = decode(out)
+    assert frames.shape == (10, 300, 400, 3)
+    assert main(["render", str(yaml_path), "--variant", "nope", "--quiet"]) == 2
