@@ -4,9 +4,16 @@ At every trajectory point, the objective is evaluated on a regular lattice of ``
 per rail axis (end points included exactly). The lattice's local minima (no axis neighbour lower)
 are ranked and the best ``starts`` of them — filled up with the best remaining lattice points when
 there are fewer — are refined independently by a shrinking pattern search: each round evaluates a
-``stencil``^k grid spanning ±w around the incumbent (clipped to the box); if its best point is
-strictly better it moves there and doubles w, otherwise it halves w. w starts at one lattice
-spacing. The answer is the best refined point.
+``stencil``^k grid spanning ±w around the incumbent x, plus the pattern moves x + 2^j·Δ
+(j = 0..3) along the last accepted move Δ (Hooke–Jeeves), all clipped to the box; if the best of
+them is strictly better it moves there and grows w by ``expand``, otherwise it halves w and Δ. w starts at
+one lattice spacing. The pattern moves let a refinement travel along a narrow valley, where the
+stencil alone would creep. The answer is the best refined point.
+
+Limits: a pattern search is local. A valley that the lattice does not see at all is not found, and
+one that is very narrow compared with its slant to the axes (width/slant ≲ 1e-3) is followed only
+slowly. On the paper problem the narrowest valley (≈ 10 µm wide in ρ2 at x = 0.35 m, slanted by
+~1e-3 against ρ3) is followed to the end.
 
 The objective of the paper has near-singular spikes (maxima) inside the box, which split it into
 basins, and at some points the optimum lies on the box boundary; the lattice finds the basins, the
@@ -35,6 +42,9 @@ __all__ = ["ExhaustiveSettings", "exhaustive_minimize", "DEFAULT_RESOLUTION", "l
 #: starts and rounds find nothing better (tests/test_exhaustive.py checks a subset).
 DEFAULT_RESOLUTION = {1: 2001, 2: 201, 3: 41}
 
+#: Pattern moves per refinement round: x + Δ, x + 2Δ, x + 4Δ, x + 8Δ along the last accepted move Δ.
+_LEAPS = 4
+
 
 def _is_int(value) -> bool:
     return isinstance(value, int | np.integer) and not isinstance(value, bool)
@@ -48,23 +58,24 @@ class ExhaustiveSettings:
         resolution: lattice points per rail axis (≥ 2), or ``None`` for :data:`DEFAULT_RESOLUTION`
             of the number of rails k (11 for k > 3).
         refine_rounds: pattern-search rounds after the lattice (≥ 0). A round that finds a
-            strictly better stencil point moves there and doubles the stencil (by ``expand``, at
-            most to half the box), so that a refinement can travel along a narrow valley; a round
-            that does not halves it. 100 rounds leave the stencil far below what float64 rail
-            positions resolve at every point of the paper problem.
+            strictly better point moves there and grows the stencil by ``expand`` (at most to half
+            the box); a round that does not halves the stencil and the pattern step. 150 rounds
+            leave every refinement of the paper problem converged to round-off.
         starts: lattice local minima refined independently (≥ 1).
         stencil: stencil points per axis in a refinement round (odd, ≥ 3), spanning ±w.
         chunk: most candidate evaluations in one objective call (≥ 1): bounds memory, and keeps
             the temporaries of the objective in cache (16 384 is about the fastest).
-        expand: factor on the stencil half-width after a successful round, in [1, 4].
+        expand: factor on the stencil half-width after a successful round, in [1, 4]. 1 is
+            classic Hooke–Jeeves (the pattern step alone carries the search); 1.5 also follows
+            valleys slanted to the axes that 1 creeps along (tests/test_exhaustive.py).
     """
 
     resolution: int | None = None
-    refine_rounds: int = 100
+    refine_rounds: int = 150
     starts: int = 4
     stencil: int = 3
     chunk: int = 16_384
-    expand: float = 2.0
+    expand: float = 1.5
 
     def __post_init__(self) -> None:
         if self.resolution is not None and (not _is_int(self.resolution) or self.resolution < 2):
@@ -189,22 +200,29 @@ def exhaustive_minimize(
     span = upper - lower
     m = settings.stencil
     offsets = lattice(-np.ones(k), np.ones(k), m)  # (m^k, k) in [-1, 1]^k
-    n_off = offsets.shape[0]
+    leaps = 2.0 ** np.arange(_LEAPS)  # pattern moves x + 2^j·Δ
+    n_cand = 2 * offsets.shape[0] + _LEAPS
     w = np.full((P, S), 1.0 / (res - 1))  # half-width as a fraction of the box
-    per_call = max(1, settings.chunk // (S * n_off))
+    delta = np.zeros((P, S, k))  # the last accepted move [m]
+    per_call = max(1, settings.chunk // (S * n_cand))
     for _ in range(settings.refine_rounds):
-        cand = x[:, :, None, :] + (w[:, :, None, None] * offsets) * span  # (P, S, m^k, k)
-        cand = np.clip(cand, lower, upper)
-        vals = np.empty((P, S, n_off))
+        step = (w[:, :, None, None] * offsets) * span
+        around_x = x[:, :, None, :] + step
+        around_p = (x + delta)[:, :, None, :] + step
+        leap = x[:, :, None, :] + leaps[:, None] * delta[:, :, None, :]
+        cand = np.clip(np.concatenate([around_x, around_p, leap], axis=2), lower, upper)  # (P, S, n_cand, k)
+        vals = np.empty((P, S, n_cand))
         for start in range(0, P, per_call):
             idx = all_idx[start : start + per_call]
-            flat = cand[idx].reshape(idx.size, S * n_off, k)
-            vals[idx] = np.asarray(f(flat, idx), dtype=float).reshape(idx.size, S, n_off)
+            flat = cand[idx].reshape(idx.size, S * n_cand, k)
+            vals[idx] = np.asarray(f(flat, idx), dtype=float).reshape(idx.size, S, n_cand)
         evaluations += vals.size
         j = np.argmin(vals, axis=-1)
         best = np.take_along_axis(vals, j[..., None], axis=-1)[..., 0]
         moved = best < fx
-        x = np.where(moved[..., None], np.take_along_axis(cand, j[..., None, None], axis=2)[:, :, 0], x)
+        x_new = np.where(moved[..., None], np.take_along_axis(cand, j[..., None, None], axis=2)[:, :, 0], x)
+        delta = np.where(moved[..., None], x_new - x, 0.5 * delta)
+        x = x_new
         fx = np.where(moved, best, fx)
         w = np.where(moved, np.minimum(settings.expand * w, 0.5), 0.5 * w)
         if progress is not None:
