@@ -63,27 +63,29 @@ class GASettings:
     The defaults are tuned on the paper problem (1-, 2- and 3-DOKR, 231 points, rails in
     [0.05, 0.10] m, the objective of :func:`prrr.optim.base.rail_objective`) to meet both targets of
     the project: the objective within 0.1 % of the exhaustive optimum at ≥ 99 % of the points
-    (tests/test_ga_quality.py; with seeds 0–9 the defaults miss it at no point at all), and the
-    whole paper study in well under 2 s on two cores (about 0.6 s). Why these values:
+    (tests/test_ga_quality.py), and the whole paper study in well under 2 s on two cores (about
+    0.5–0.8 s with :func:`prrr.fastobjective.fast_rail_objective`). Measured with seeds 0–4 (the
+    defaults also miss at no point with seeds 0–9), changing one setting at a time:
 
-    - ``gray = True``: with plain binary coding, neighbouring rail positions can differ in many
-      bits (Hamming cliffs), and the GA stalls one step short of the optimum; with Gray coding a
-      single bit flip moves one step. Plain binary at 16 bits misses 0.1 % at up to 10 of 231
-      points; Gray at 16 bits at none.
+    - ``gray = True``: with plain binary coding neighbouring rail positions can differ in many bits
+      (Hamming cliffs) and the GA stalls a step short of the optimum: it misses 0.1 % at up to 13
+      of 231 points. Gray-coded, one bit flip moves one step; no point is missed.
     - ``bits = 16``: a rail step of 50 mm/65535 ≈ 0.8 µm. Most optima sit on a rail end, which the
-      coding hits exactly; but where the paper's line passes x ≈ 0.35 m, the rail of leg 2 sweeps its
-      base joint A2 right past the platform joint C2 (|A2 C2| → 0), and the objective has a valley
-      only ~10 µm wide in ρ2 there, so that 0.1 % needs a step under ~1 µm. 13 and 14 bits miss at
-      that point; 15 and 16 bits do not.
-    - ``population = 30``, ``elite = 2``, tournament of 2, uniform crossover at 0.9 and the
-      default mutation rate 1/(k·bits): smaller populations (20) need more generations and miss
-      more often at the stall criterion below; 40 costs ~20 % more time for no measured gain.
-      Single- and two-point crossover reach the target as well (Gray-coded) but are slower to
-      converge; roulette selection (windowing) loses selection pressure next to the objective's
-      near-singular spikes and misses at up to 35 points.
+      coding hits exactly; but where the paper's line passes x ≈ 0.35 m, the rail of leg 2 sweeps
+      its base joint A2 right past the platform joint C2 (|A2 C2| → 0), and the objective has a
+      valley only ~10 µm wide in ρ2 there, so that 0.1 % needs a step of ~1 µm. 14 bits miss that
+      point for 2- and 3-DOKR; 15 and 16 bits miss nothing, 16 with more margin (fewer points
+      between 0.01 % and 0.1 %).
+    - ``population = 30``, ``elite = 2``, tournament of 2, the default mutation rate 1/(k·bits):
+      20 individuals also pass but need up to 280 generations, close to the cap; 40 cost ~30 %
+      more time for no gain. Roulette selection (windowing) loses selection pressure next to the
+      objective's near-singular spikes: up to 20 points missed, and runs to the cap.
+    - ``crossover = "uniform"`` at 0.9: single- and two-point crossover pass too but take 45–75 %
+      longer to converge.
     - ``tolerance = 1e-9``, ``stall_generations = 25``, cap ``generations = 300``: a point stops
-      once 25 generations have not improved it, which on this problem happens after 60–230
-      generations; 10–15 stalled generations stop too early at a few points.
+      once 25 generations have not improved it, after 60–220 generations here. 15 stalled
+      generations leave less margin (one point missed in 2 of 30 runs with seeds 0–9), 10 miss up
+      to 4 points.
 
     Attributes:
         bits: bits per rail (1 to 52).
