@@ -70,6 +70,7 @@ _PATH = (90, 40, 140)
 _LOAD = (200, 20, 30)
 _PANEL_FRACTION = 0.31  # share of the frame width taken by the side panel
 _MARGIN = 0.02  # [m] around the framed region
+_TRACK_TOL = 1e-3  # [m] replay tracking error beyond which the panel says the platform left the line
 _OFFSAMPLES = 4  # multisampling of the offscreen buffer (anti-aliased edges)
 
 
@@ -467,6 +468,13 @@ class _Overlay:
         self.mj_tau = None if replay is None else np.asarray(replay["tau"], dtype=float)
         self.mj_force = None if replay is None else np.asarray(replay["force"], dtype=float)
         self.near = np.asarray(res.indicators.kind != 0) | np.asarray(res.efforts.singular)
+        # Where the replay's mechanism is not the analysed one: off the line, or in another working mode.
+        n = len(res.poses)
+        rr = None if replay is None else replay.get("result")
+        track = getattr(rr, "tracking_error", None)
+        self.off_line = np.full(n, np.nan) if track is None else np.asarray(track, dtype=float)
+        same = getattr(rr, "same_mode", None)
+        self.other_mode = np.zeros(n, dtype=bool) if same is None else ~np.asarray(same, dtype=bool)
         self.path_px = frame.to_pixels(pose[:, :2])
         self.plan_px = frame.to_pixels(res.poses[[0, -1], :2])
         w = np.asarray(res.wrench, dtype=float)
@@ -636,8 +644,13 @@ class _Overlay:
         d.text(
             (self.x0, self.y_x), f"x = {res.poses[k, 0]:.3f} m   {k + 1}/{len(res.poses)}", font=self.font, fill=dark
         )
-        src = "MuJoCo replay" if self.from_replay[k] else "inverse kinematics"
-        d.text((self.x0, self.y_source), f"pose: {src}", font=self.small, fill=(110, 110, 110))
+        src = "pose: MuJoCo replay" if self.from_replay[k] else "pose: inverse kinematics"
+        fill = (110, 110, 110)
+        if self.from_replay[k] and self.off_line[k] > _TRACK_TOL:
+            src, fill = f"replay {1000 * self.off_line[k]:.0f} mm off the line", _rgb255(_ALERT)
+        elif self.from_replay[k] and self.other_mode[k]:
+            src, fill = "replay in another mode", _rgb255(_ALERT)
+        d.text((self.x0, self.y_source), src, font=self.small, fill=fill)
         for i, y in enumerate(self.y_tau):
             colour = _rgb255(0.8 * LEG_COLOURS[i])
             value(y, res.efforts.tau[k, i], self.col_statics, colour)
@@ -715,7 +728,7 @@ def render_variant(res, path: Path, video: VideoSpec, progress: bool = True) -> 
     manip = res.variant.manipulator
     qpos, pose, from_replay = frame_qpos(res)
     arrow = 0.12  # [m] length of the load arrow
-    frame = framing(manip, np.concatenate([res.poses, pose]), width, height, arrow=arrow)
+    frame = framing(manip, res.poses, width, height, arrow=arrow)
     model = _render_model(manip, res.rho[0], res.poses[0], frame)
     scene = _Scene(model, frame)
     overlay = _Overlay(res, frame, pose, from_replay, arrow)
