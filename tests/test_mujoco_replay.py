@@ -64,8 +64,9 @@ def test_replay_matches_statics_at_the_reached_pose(stem):
     assert np.max(np.abs(res.frames_qpos[-1] - res.qpos[-1])) < 1e-3
 
 
-def test_instability_is_reported_not_hidden():
+def test_instability_is_reported_not_hidden(tmp_path, monkeypatch):
     """A timestep far too long for the servos: the run says it went unstable and leaves NaN behind."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working directory
     manip = paper_manipulator((1,))
     poses = LINE[:5]
     rho = manip.full_rho(np.full((5, 1), 0.075))
