@@ -1,0 +1,98 @@
+"""The generated reproduction report: its verdicts and counts agree with the results files it reads."""
+
+from __future__ import annotations
+
+import csv
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from prrr.report import REPORT_EXPERIMENTS, write_report
+
+ROOT = Path(__file__).resolve().parent.parent
+SHORT = {"start": [0.395, 0.144], "end": [0.415, 0.144], "step": 0.001}
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    """The report of the four shipped experiments, each cut to 21 points around the 3-RRR singularity."""
+    tmp = tmp_path_factory.mktemp("report")
+    exps = tmp / "experiments"
+    exps.mkdir()
+    for name in REPORT_EXPERIMENTS:
+        data = yaml.safe_load((ROOT / "experiments" / f"{name}.yaml").read_text())
+        data["trajectory"] = SHORT
+        data["mujoco"] = {"static_check": False, "replay": False}
+        (exps / f"{name}.yaml").write_text(yaml.safe_dump(data))
+    out = write_report(tmp / "results", tmp / "REPRODUCTION.md", progress=False, experiments=exps)
+    return out.read_text(), tmp / "results"
+
+
+def _columns(folder: Path) -> dict[str, dict[str, np.ndarray]]:
+    with open(folder / "trajectory.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    out: dict[str, dict[str, list]] = {}
+    for r in rows:
+        d = out.setdefault(r["variant"], {})
+        for k, v in r.items():
+            d.setdefault(k, []).append(v)
+    return {
+        name: {
+            k: np.array([float(x) if x else np.nan for x in v])
+            for k, v in d.items()
+            if k not in ("variant", "singularity")
+        }
+        for name, d in out.items()
+    }
+
+
+def test_every_claim_has_a_verdict(report):
+    text, _ = report
+    for n in (1, 2, 3):
+        m = re.search(rf"^## Claim {n}:.* — \*\*(holds|holds in part|does not hold)\*\*$", text, re.M)
+        assert m, f"claim {n} has no verdict"
+
+
+def test_claim3_counts_match_the_csv(report):
+    text, results = report
+    paper = _columns(results / "paper")
+    zero = _columns(results / "paper-rails-from-zero")
+    n = len(paper["3-RRR"]["x"])
+    for a, b in (("1-DOKR", "2-DOKR"), ("2-DOKR", "3-DOKR"), ("1-DOKR", "3-DOKR")):
+        pa, pb = paper[a]["objective"], paper[b]["objective"]
+        za, zb = zero[a]["objective"], zero[b]["objective"]
+        n_p = int(np.sum(pb <= pa * (1 + 1e-6)))
+        n_z = int(np.sum(zb <= za * (1 + 1e-6)))
+        row = re.search(rf"^\| {b} vs {a} \| (\d+) of {n} \| .* \| (\d+) of {n} \|$", text, re.M)
+        assert row, f"no row for {b} vs {a}"
+        assert (int(row.group(1)), int(row.group(2))) == (n_p, n_z)
+
+
+def test_claim2_counts_match_the_csv(report):
+    text, results = report
+    paper = _columns(results / "paper")
+    t0 = np.sqrt(sum(paper["3-RRR"][f"tau{i}"] ** 2 for i in (1, 2, 3)))
+    for name in ("1-DOKR", "2-DOKR", "3-DOKR"):
+        t = np.sqrt(sum(paper[name][f"tau{i}"] ** 2 for i in (1, 2, 3)))
+        row = re.search(rf"^\| {name} \| (\d+) \|", text, re.M)
+        assert row and int(row.group(1)) == int(np.sum(t < t0))
+
+
+def test_singular_crossing_lies_where_the_csv_det_changes_sign(report):
+    text, results = report
+    rrr = _columns(results / "paper")["3-RRR"]
+    flips = np.nonzero(np.sign(rrr["det_jx"][1:]) != np.sign(rrr["det_jx"][:-1]))[0]
+    assert flips.size
+    x_star = float(re.search(r"x\* = ([0-9.]+) m", text).group(1))
+    assert rrr["x"][flips[0]] <= x_star <= rrr["x"][flips[0] + 1]
+    # The torque grows like 1/distance: the tabulated products agree to 2 % at the three smallest distances.
+    products = [float(v) for v in re.findall(r"^\| 1e-0[5-7] \| [^|]+ \| ([0-9.e+-]+) \|$", text, re.M)]
+    assert len(products) == 3 and max(products) / min(products) < 1.02
+
+
+def test_working_mode_table_marks_the_default(report):
+    text, _ = report
+    assert re.search(r"^\| `\+\+\+` \(default\) \| True \| 0\.405", text, re.M)
