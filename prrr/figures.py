@@ -191,6 +191,21 @@ def fig_sim(res, path: Path) -> Path | None:
             axes[0].plot(x, res.sim["static"]["tau"][:, i], "--", color=c, lw=1.0, label=f"τ{i + 1} MuJoCo static")
         if "replay" in res.sim:
             axes[0].plot(x, res.sim["replay"]["tau"][:, i], ":", color="k", lw=0.9)
+    if "replay" in res.sim:
+        rr = res.sim["replay"]["result"]
+        off = np.asarray(rr.tracking_error > 1e-3)
+        if off.any():
+            dx = np.median(np.diff(x)) if len(x) > 1 else 0.001
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], off.astype(int), [0]])))
+            for j, (a, b) in enumerate(zip(edges[::2], edges[1::2], strict=True)):
+                axes[0].axvspan(
+                    x[a] - dx / 2,
+                    x[b - 1] + dx / 2,
+                    color="#ff7f0e",
+                    alpha=0.10,
+                    lw=0,
+                    label="replay left the line" if j == 0 else None,
+                )
     axes[0].set_xlabel("platform x [m]")
     axes[0].set_ylabel("actuator torque [N·m]")
     axes[0].set_title(f"{res.variant.name}: analytic vs MuJoCo (dotted: replay)", fontsize=9)
