@@ -712,6 +712,10 @@ def render_variant(res, path: Path, video: VideoSpec, progress: bool = True) -> 
             ``stride`` trajectory points) and camera (``top``).
         progress: a tqdm bar on stderr.
 
+    The view is :func:`framing` of the planned poses, so every variant of one geometry and trajectory
+    is framed alike; the panel's efforts are the statics at the planned pose (and MuJoCo's replay
+    efforts beside them), and it says when the replayed platform has left the line by more than 1 mm.
+
     Returns:
         ``path``.
 
