@@ -86,7 +86,7 @@ class Trajectory:
             raise ConfigError(f"trajectory step must be positive [m], got {self.step}")
         if length <= 0:
             raise ConfigError("trajectory start and end are the same point")
-        if self.step > length:
+        if self.step > length + 1e-9 * self.step:
             raise ConfigError(f"trajectory step {self.step} m is longer than the path ({length:.6g} m)")
 
     @property
@@ -338,7 +338,7 @@ def _trajectory(ctx: Context, data: Any) -> Trajectory:
     length = math.dist(start, end)
     if not length > 0:
         raise ctx.at("end").error(f"expected an end point other than the start {list(start)}, got {list(end)}")
-    if step > length:
+    if step > length + 1e-9 * step:  # a step equal to the length, to round-off, is one step
         raise ctx.at("step").error(f"expected a step no longer than the path ({length:.6g} m), got {step} m")
     if length / step + 1 > MAX_POINTS:
         raise ctx.at("step").error(
@@ -514,7 +514,8 @@ def leg_distance_range(manip: Manipulator, poses: np.ndarray) -> tuple[np.ndarra
 
     def dist(rho: np.ndarray) -> np.ndarray:
         d = C - manip.rail_points(rho)
-        return np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
+        with np.errstate(over="ignore", invalid="ignore"):  # absurd sizes: an infinite distance is out of reach
+            return np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
 
     w = C - origin
     along = np.clip(w[..., 0] * u[:, 0] + w[..., 1] * u[:, 1], lo, hi)

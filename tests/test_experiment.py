@@ -134,3 +134,115 @@ def test_trajectory_not_whole_number_of_steps_stops_before_end():
     exp = parse_experiment({"name": "x", "trajectory": {"start": [0.25, 0.144], "end": [0.2525, 0.144], "step": 0.001}})
     x = exp.poses()[:, 0]
     assert len(x) == 3 and math.isclose(x[-1], 0.252)
+
+
+# --------------------------------------------------------------------------------------------------
+# Key paths, given values and expectations of the physical checks (issue 8).
+
+
+@pytest.mark.parametrize(
+    ("doc", "path", "expect"),
+    [
+        (
+            {"name": "x", "manipulator": {"rail_limits": [0.0, 0.9]}},
+            "manipulator.rail_limits",
+            "within [0, 0.5] m (a rail runs along a base side of 0.5 m), got (0.0, 0.9)",
+        ),
+        (
+            {"name": "x", "manipulator": {"rail_limits": [[0, 0.1], [0, 0.6], [0, 0.1]]}},
+            "manipulator.rail_limits[1]",
+            "within [0, 0.5] m",
+        ),
+        (
+            {"name": "x", "manipulator": {"base_side": 0.08}},
+            "manipulator.rail_limits",
+            "the default rail limits (0.05, 0.1) m do not fit on a base side of 0.08 m",
+        ),
+        ({"name": "x", "manipulator": {"distal": [0.2, 0, 0.2]}}, "manipulator.distal[1]", "> 0.0, got 0.0"),
+        ({"name": "x", "manipulator": {"platform_side": 0}}, "manipulator.platform_side", "> 0.0, got 0.0"),
+        ({"name": "x", "manipulator": {"base_side": 10**400}}, "manipulator.base_side", "finite number"),
+        ({"name": "x", "manipulator": {"base_side": float("nan")}}, "manipulator.base_side", "finite number"),
+        ({"name": "x", "manipulator": {"proximal": "0.2"}}, "manipulator.proximal", "expected a number, got '0.2'"),
+        ({"name": "x", "trajectory": {"end": [0.25, 0.144]}}, "trajectory.end", "other than the start"),
+        ({"name": "x", "trajectory": {"step": 1.0}}, "trajectory.step", "no longer than the path (0.23 m), got 1.0"),
+        ({"name": "x", "trajectory": {"step": 1e-12}}, "trajectory.step", "at most 1000000 trajectory points"),
+        ({"name": "x", "trajectory": {"start": [0.25]}}, "trajectory.start", "list of 2 numbers, got [0.25]"),
+        ({"name": "x", "trajectory": {"stepp": 0.1}}, "trajectory.stepp", "did you mean 'step'"),
+        ({"name": "x", "load": {"forse": 1}}, "load.forse", "did you mean 'force'"),
+        ({"name": "x", "load": {"force": -1}}, "load.force", ">= 0.0, got -1.0"),
+        ({"name": "x", "optimizer": {"ga": {"populaton": 9}}}, "optimizer.ga.populaton", "did you mean 'population'"),
+        ({"name": "x", "optimizer": {"ga": {"elite": 50}}}, "optimizer.ga", "elite"),
+        ({"name": "x", "optimizer": {"ga": []}}, "optimizer.ga", "mapping"),
+        ({"name": "x", "variants": [{"name": "a/b"}]}, "variants[0].name", "folder name"),
+        ({"name": "x", "variants": [{"redundant_legs": [1]}]}, "variants[0].name", "missing required key"),
+        ({"name": "x", "variants": [{"name": "a", "redundant_legs": [1, 1]}]}, "variants[0].redundant_legs", "[1, 1]"),
+        ({"name": "x", "variants": [{"name": "a", "redundant_legs": [True]}]}, "variants[0].redundant_legs", "True"),
+        ({"name": "x", "variants": []}, "variants", "non-empty list"),
+        ({"name": "x", "description": 3}, "description", "string, got 3"),
+        ({"name": "two\nlines"}, "name", "folder name"),
+        ({"name": " padded"}, "name", "folder name"),
+        ({"name": "x" * 101}, "name", "at most 100 characters"),
+        ({"name": "x", 7: 1}, "7", "unknown key 7"),
+        ({"name": "x", "new\nkey": 1}, "'new\\nkey'", "unknown key 'new\\nkey'"),
+        ({"name": "x", "mujoco": {"replay_settings": {"timestep": -1.0}}}, "mujoco.replay_settings", "timestep"),
+    ],
+)
+def test_errors_name_key_given_and_expected(doc, path, expect):
+    with pytest.raises(ConfigError) as info:
+        parse_experiment(doc, source="exp.yaml")
+    message = str(info.value)
+    assert message.startswith(f"exp.yaml: {path}:"), message
+    assert expect in message, message
+    assert "\n" not in message
+
+
+def test_yaml_errors_and_unreadable_files(tmp_path):
+    bad = tmp_path / "tab.yaml"
+    bad.write_text("name: x\ntrajectory:\n\tstep: 0.1\n")
+    with pytest.raises(ConfigError, match=r"tab\.yaml: line 3, column 1: YAML syntax error: found character '\\t'"):
+        load_experiment(bad)
+    two = tmp_path / "two.yaml"
+    two.write_text("name: x\n---\nname: y\n")
+    with pytest.raises(ConfigError, match=r"two\.yaml: line 2, column 1: YAML syntax error"):
+        load_experiment(two)
+    huge = tmp_path / "huge.yaml"
+    huge.write_text("name: x\noptimizer: {seed: " + "9" * 5000 + "}\n")
+    with pytest.raises(ConfigError, match=r"huge\.yaml: YAML value cannot be read"):
+        load_experiment(huge)
+    binary = tmp_path / "bin.yaml"
+    binary.write_bytes(b"name: x\n\xff\xfe\n")
+    with pytest.raises(ConfigError, match=r"bin\.yaml: not a UTF-8 text file \(byte 8\)"):
+        load_experiment(binary)
+    with pytest.raises(ConfigError, match="cannot read"):
+        load_experiment(tmp_path)
+    empty = tmp_path / "empty.yaml"
+    empty.write_text("")
+    with pytest.raises(ConfigError, match=r"empty\.yaml: name: missing required key"):
+        load_experiment(empty)
+
+
+def test_step_equal_to_the_length_up_to_round_off_is_one_step():
+    """A step written as the path length, computed another way, may exceed math.dist by an ulp."""
+    start, end = [0.25, 0.144], [0.33, 0.2]
+    step = float(np.nextafter(math.dist(start, end), 1.0))
+    exp = parse_experiment({"name": "x", "trajectory": {"start": start, "end": end, "step": step}})
+    assert exp.poses().shape == (2, 3)
+
+
+def test_poses_keep_an_exact_start_and_clean_decimal_steps():
+    x_exact = 0.40538377026083555  # 17 significant digits: not a multiple of 1e-12
+    exp = parse_experiment({"name": "x", "trajectory": {"start": [x_exact, 0.144], "end": [x_exact + 0.002, 0.144]}})
+    x = exp.poses()[:, 0]
+    assert x[0] == x_exact
+    assert x[1] == x_exact + 0.001  # no rounding of non-decimal coordinates
+    # Decimal inputs give decimal points (no 0.25300000000000006), exactly the conftest's paper line.
+    paper = parse_experiment({"name": "x"}).poses()
+    np.testing.assert_array_equal(paper[:, 0], np.round(0.25 + 0.001 * np.arange(231), 12))
+    assert repr(float(paper[3, 0])) == "0.253"
+    # A diagonal line: both coordinates on their decimal grid.
+    diag = parse_experiment(
+        {"name": "x", "trajectory": {"start": [0.2, 0.1], "end": [0.23, 0.14], "step": 0.005}}
+    ).poses()
+    np.testing.assert_array_equal(
+        diag[:, :2], np.column_stack([0.2 + 0.003 * np.arange(11), 0.1 + 0.004 * np.arange(11)]).round(12)
+    )
