@@ -48,7 +48,7 @@ mujoco:
   replay: true              # quasi-static forward simulation with position servos under the load
   dynamics: false           # inverse dynamics along a timed traversal (see experiments/dynamics.yaml)
 video:
-  enabled: false            # `prrr run --video` or `prrr render` writes one MP4 per variant
+  enabled: true             # one MP4 per variant (`prrr run --no-video` skips them; `prrr render` makes one)
   width: 640
   height: 480
   fps: 30

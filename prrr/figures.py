@@ -179,20 +179,25 @@ def fig_comparison(study, path: Path) -> Path:
 
 
 def fig_sim(res, path: Path) -> Path | None:
-    """Analytic vs MuJoCo torques along the line for one variant (static check and replay)."""
-    if not res.sim:
+    """Analytic vs MuJoCo efforts along the line for one variant (static check, replay, dynamics)."""
+    sims = {k: v for k, v in res.sim.items() if "tau" in v}
+    if not sims:
         return None
     x = res.poses[:, 0]
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
     for i in range(3):
         c = COLORS[f"tau{i + 1}"]
         axes[0].plot(x, res.efforts.tau[:, i], color=c, lw=2.2, alpha=0.45, label=f"τ{i + 1} analytic")
-        if "static" in res.sim:
-            axes[0].plot(x, res.sim["static"]["tau"][:, i], "--", color=c, lw=1.0, label=f"τ{i + 1} MuJoCo static")
-        if "replay" in res.sim:
-            axes[0].plot(x, res.sim["replay"]["tau"][:, i], ":", color="k", lw=0.9)
-    if "replay" in res.sim:
-        rr = res.sim["replay"]["result"]
+        if "static" in sims:
+            axes[0].plot(x, sims["static"]["tau"][:, i], "--", color=c, lw=1.0, label=f"τ{i + 1} MuJoCo static")
+        if "replay" in sims:
+            axes[0].plot(
+                x, sims["replay"]["tau"][:, i], ":", color="k", lw=0.9, label="MuJoCo replay" if i == 0 else None
+            )
+        if "dynamics" in sims:
+            axes[0].plot(x, sims["dynamics"]["tau"][:, i], "-.", color=c, lw=0.9, label=f"τ{i + 1} with inertia")
+    if "replay" in sims:
+        rr = sims["replay"]["result"]
         off = np.asarray(rr.tracking_error > 1e-3)
         if off.any():
             dx = np.median(np.diff(x)) if len(x) > 1 else 0.001
@@ -208,21 +213,24 @@ def fig_sim(res, path: Path) -> Path | None:
                 )
     axes[0].set_xlabel("platform x [m]")
     axes[0].set_ylabel("actuator torque [N·m]")
-    axes[0].set_title(f"{res.variant.name}: analytic vs MuJoCo (dotted: replay)", fontsize=9)
+    axes[0].set_title(f"{res.variant.name}: analytic vs MuJoCo", fontsize=9)
     axes[0].legend(loc="best", ncol=2, fontsize=6)
     scale = np.maximum(1.0, np.abs(res.efforts.tau))
-    if "static" in res.sim:
-        err = np.max(np.abs(res.sim["static"]["tau"] - res.efforts.tau) / scale, axis=1)
+    if "static" in sims:
+        err = np.max(np.abs(sims["static"]["tau"] - res.efforts.tau) / scale, axis=1)
         axes[1].semilogy(x, np.maximum(err, 1e-17), color="#1f77b4", lw=1.2, label="static check / max(1,|τ|)")
-    if "replay" in res.sim:
-        ref = res.sim["replay"]["tau_ref"]
-        rel = np.max(np.abs(res.sim["replay"]["tau"] - ref) / np.maximum(np.abs(ref), 1e-9), axis=1)
+        axes[1].axhline(1e-6, color="#1f77b4", ls="--", lw=0.8)
+    if "replay" in sims:
+        ref = sims["replay"]["tau_ref"]
+        rel = np.max(np.abs(sims["replay"]["tau"] - ref), axis=1) / np.maximum(np.max(np.abs(ref), axis=1), 1e-12)
         axes[1].semilogy(x, np.maximum(rel, 1e-17), color="#ff7f0e", lw=1.2, label="replay (relative, reached pose)")
         axes[1].axhline(0.02, color="#ff7f0e", ls="--", lw=0.8)
-    axes[1].axhline(1e-6, color="#1f77b4", ls="--", lw=0.8)
+    if "dynamics" in sims:
+        d = np.max(np.abs(sims["dynamics"]["tau"] - res.efforts.tau), axis=1)
+        axes[1].semilogy(x, np.maximum(d, 1e-17), color="#2ca02c", lw=1.2, label="|τ with inertia − τ static| [N·m]")
     _shade_singular(axes[1], res)
     axes[1].set_xlabel("platform x [m]")
-    axes[1].set_ylabel("error")
+    axes[1].set_ylabel("difference")
     axes[1].set_title("MuJoCo vs analytic (dashed: tolerances)", fontsize=9)
     axes[1].legend(loc="best", fontsize=7)
     return _save(fig, path)

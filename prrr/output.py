@@ -77,7 +77,7 @@ def trajectory_rows(result) -> tuple[list[str], list[list[Any]]]:
     manip = result.variant.manipulator
     mask = manip.redundant_mask
     header = list(BASE_COLUMNS)
-    sims = [name for name in SIM_COLUMNS if name in result.sim]
+    sims = [name for name in SIM_COLUMNS if "tau" in result.sim.get(name, {})]  # failed checks: no columns
     for name in sims:
         header += SIM_COLUMNS[name]
     rows = []

@@ -6,7 +6,8 @@
 - ``experiments/paper_exhaustive.yaml`` — the same problem solved by the exhaustive reference;
 - ``experiments/paper_rails_from_zero.yaml`` — rails in [0, 0.10] m, so that each redundant set of
   configurations contains the non-redundant one;
-- ``experiments/paper_objective_all.yaml`` — the ``all`` objective (prismatic forces counted).
+- ``experiments/paper_objective_all.yaml`` — the ``all`` objective (prismatic forces counted);
+- ``experiments/paper_dynamics.yaml`` — MuJoCo inverse dynamics along the line traversed in 2.3 s.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from prrr.statics import efforts
 
 __all__ = ["write_report", "REPORT_EXPERIMENTS", "working_mode_scan", "singular_approach"]
 
-REPORT_EXPERIMENTS = ("paper", "paper_exhaustive", "paper_rails_from_zero", "paper_objective_all")
+REPORT_EXPERIMENTS = ("paper", "paper_exhaustive", "paper_rails_from_zero", "paper_objective_all", "paper_dynamics")
 EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
 
 
@@ -128,7 +129,7 @@ def write_report(
     """
     results_root, experiments = Path(results_root), Path(experiments)
     res = {name: _ensure(results_root, name, progress, experiments) for name in REPORT_EXPERIMENTS}
-    paper, exh, zero, obj_all = (res[n] for n in REPORT_EXPERIMENTS)
+    paper, exh, zero, obj_all, dyn = (res[n] for n in REPORT_EXPERIMENTS)
     exp = load_experiment(experiments / "paper.yaml")
     poses, wrench = exp.poses(), exp.wrench()
     L: list[str] = []
@@ -382,6 +383,32 @@ def write_report(
             w("the physical face of the unbounded torques above. The per-variant figures `results/paper/mujoco_*.png`")
             w("show analytic against simulated efforts.")
             w("")
+
+    # --- dynamics -------------------------------------------------------------------------------------------
+    dyns = [v for v in dyn.summary["variants"] if "traversal_time" in v.get("mujoco_dynamics", {})]
+    if dyns:
+        t = dyns[0]["mujoco_dynamics"]["traversal_time"]
+        w("## Beyond statics: inertia")
+        w("")
+        w(f"MuJoCo inverse dynamics along the line traversed in {t:g} s (`experiments/paper_dynamics.yaml`,")
+        w("aluminium links), against the static torques at the same points:")
+        w("")
+        w(
+            "| variant | median \\|τ_dyn − τ\\| [N·m] | median relative (regular points) "
+            "| max \\|τ_dyn − τ\\| [N·m] | at x [m] |"
+        )
+        w("|---|---|---|---|---|")
+        for v in dyns:
+            d = v["mujoco_dynamics"]
+            w(
+                f"| {v['name']} | {_fmt(d['median_abs_difference_from_static'], 3)} | "
+                f"{_fmt(d['median_rel_difference_from_static'], 3)} | {_fmt(d['max_abs_difference_from_static'], 3)} | "
+                f"{d['max_abs_difference_at_x']:.3f} |"
+            )
+        w("")
+        w("The median column is what inertia changes at the paper's scale; the largest differences sit where a")
+        w("joint must turn fast (last column: near a singularity, or where the optimal schedule swings a leg).")
+        w("")
 
     # --- path --------------------------------------------------------------------------------------------------
     paths = [v for v in paper.summary["variants"] if v["method"] == "path"]

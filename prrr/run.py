@@ -58,6 +58,7 @@ def summary_dict(study: StudyResult) -> dict:
         "source": exp.source,
         "settings": exp.raw,
         "seed": exp.optimizer.seed,
+        "notes": list(getattr(exp, "notes", ())),
         "objective": exp.optimizer.objective,
         "wrench": exp.wrench(),
         "points": len(exp.poses()),

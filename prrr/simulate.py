@@ -19,6 +19,10 @@ import sys
 
 import numpy as np
 
+from prrr.errors import SimulationError
+from prrr.sim.dynamics import DynamicsSettings, inverse_dynamics
+from prrr.sim.replay import ReplaySettings, reached_legs, replay
+from prrr.sim.static_check import static_efforts
 from prrr.singularity import indicators
 from prrr.statics import efforts
 
@@ -80,78 +84,105 @@ def replay_summary(
 
 
 def simulate_variant(exp, res, progress=None) -> None:
-    """Run the MuJoCo checks that ``exp.mujoco`` enables for one variant; fills ``res.sim`` in place."""
+    """Run the MuJoCo checks that ``exp.mujoco`` enables for one variant; fills ``res.sim`` in place.
+
+    A model that fails to compile, or a check that fails in MuJoCo, is reported for that variant (one line
+    on stderr, and ``{"summary": {"error": ...}}`` in ``res.sim``); the other variants and checks go on.
+    """
+    for check in ("static", "replay", "dynamics"):
+        if not getattr(exp.mujoco, {"static": "static_check"}.get(check, check)):
+            continue
+        try:
+            _CHECKS[check](exp, res, progress)
+        except SimulationError as exc:
+            print(f"prrr: {res.variant.name}: MuJoCo {check} failed: {exc}", file=sys.stderr)
+            res.sim[check] = {"summary": {"error": str(exc)}}
+
+
+def _static(exp, res, progress=None) -> None:
+    manip = res.variant.manipulator
+    wrench = np.broadcast_to(res.wrench, res.poses.shape)
+    mj = static_efforts(manip, res.poses, res.rho, wrench)
+    res.sim["static"] = {
+        "tau": mj.tau,
+        "force": mj.force,
+        "summary": static_summary(res.poses[:, 0], res.efforts.tau, res.efforts.force, mj.tau, mj.force),
+    }
+
+
+def _replay(exp, res, progress=None) -> None:
     spec = exp.mujoco
     manip = res.variant.manipulator
     x = res.poses[:, 0]
     wrench = np.broadcast_to(res.wrench, res.poses.shape)
     name = res.variant.name
-    if spec.static_check:
-        from prrr.sim.static_check import static_efforts
+    settings = spec.replay_settings or ReplaySettings()
+    label = f"{name} replay"
 
-        mj = static_efforts(manip, res.poses, res.rho, wrench)
-        res.sim["static"] = {
-            "tau": mj.tau,
-            "force": mj.force,
-            "summary": static_summary(x, res.efforts.tau, res.efforts.force, mj.tau, mj.force),
-        }
-    if spec.replay:
-        from prrr.sim.replay import ReplaySettings, reached_legs, replay
+    def tick(done: int, total: int) -> None:
+        if progress is not None:
+            progress(label, done, total)
 
-        settings = spec.replay_settings or ReplaySettings()
-        label = f"{name} replay"
-
-        def tick(done: int, total: int) -> None:
-            if progress is not None:
-                progress(label, done, total)
-
-        rr = replay(manip, res.poses, res.rho, wrench, settings, progress=tick)
-        with np.errstate(all="ignore"):
-            legs, _ = reached_legs(manip, rr)
-            ref = efforts(manip, legs, res.wrench)
-            cond = indicators(manip, legs, exp.thresholds).cond
-        summary = replay_summary(
-            x,
-            rr.tau,
-            rr.force,
-            ref.tau,
-            ref.force,
-            cond,
-            exp.thresholds.cond_max,
-            res.variant.optimizer.characteristic_length,
-            rr,
-            settings.track_tol,
+    rr = replay(manip, res.poses, res.rho, wrench, settings, progress=tick)
+    with np.errstate(all="ignore"):
+        legs, _ = reached_legs(manip, rr)
+        ref = efforts(manip, legs, res.wrench)
+        cond = indicators(manip, legs, exp.thresholds).cond
+    summary = replay_summary(
+        x,
+        rr.tau,
+        rr.force,
+        ref.tau,
+        ref.force,
+        cond,
+        exp.thresholds.cond_max,
+        res.variant.optimizer.characteristic_length,
+        rr,
+        settings.track_tol,
+    )
+    res.sim["replay"] = {
+        "pose": rr.pose,
+        "tau": rr.tau,
+        "force": rr.force,
+        "tau_ref": ref.tau,
+        "force_ref": ref.force,
+        "qpos": rr.qpos,
+        "frames_qpos": rr.frames_qpos,
+        "result": rr,
+        "summary": summary,
+    }
+    if not rr.stable:
+        print(
+            f"prrr: {name}: MuJoCo replay went unstable: {'; '.join(rr.warnings) or 'non-finite state'}",
+            file=sys.stderr,
         )
-        res.sim["replay"] = {
-            "pose": rr.pose,
-            "tau": rr.tau,
-            "force": rr.force,
-            "tau_ref": ref.tau,
-            "force_ref": ref.force,
-            "qpos": rr.qpos,
-            "frames_qpos": rr.frames_qpos,
-            "result": rr,
-            "summary": summary,
-        }
-        if not rr.stable:
-            print(
-                f"prrr: {name}: MuJoCo replay went unstable: {'; '.join(rr.warnings) or 'non-finite state'}",
-                file=sys.stderr,
-            )
-    if spec.dynamics:
-        from prrr.sim.dynamics import DynamicsSettings, inverse_dynamics
 
-        settings = spec.dynamics_settings or DynamicsSettings()
-        dyn = inverse_dynamics(manip, res.poses, res.rho, wrench, settings)
-        tau, force = dyn[0], dyn[1]
-        diff = np.abs(tau - res.efforts.tau)
-        res.sim["dynamics"] = {
-            "tau": tau,
-            "force": force,
-            "summary": {
-                "max_abs_difference_from_static": float(np.nanmax(diff)),
-                "max_rel_difference_from_static": float(
-                    np.nanmax(diff / np.maximum(np.abs(res.efforts.tau), 1e-9).max(axis=1, keepdims=True))
-                ),
-            },
-        }
+
+def _dynamics(exp, res, progress=None) -> None:
+    spec = exp.mujoco
+    manip = res.variant.manipulator
+    wrench = np.broadcast_to(res.wrench, res.poses.shape)
+    settings = spec.dynamics_settings or DynamicsSettings()
+    dyn = inverse_dynamics(manip, res.poses, res.rho, wrench, settings)
+    tau, force = dyn[0], dyn[1]
+    diff = np.abs(tau - res.efforts.tau)
+    per_point = np.nanmax(diff, axis=1)
+    scale = np.nanmax(np.abs(res.efforts.tau), axis=1)
+    regular = ~res.singular & np.isfinite(per_point)
+    i = int(np.nanargmax(per_point))
+    res.sim["dynamics"] = {
+        "tau": tau,
+        "force": force,
+        "summary": {
+            "traversal_time": settings.traversal_time,
+            "max_abs_difference_from_static": float(per_point[i]),
+            "max_abs_difference_at_x": float(res.poses[i, 0]),
+            "median_abs_difference_from_static": float(np.nanmedian(per_point)),
+            "median_rel_difference_from_static": float(np.nanmedian(per_point[regular] / scale[regular]))
+            if regular.any()
+            else None,
+        },
+    }
+
+
+_CHECKS = {"static": _static, "replay": _replay, "dynamics": _dynamics}

@@ -25,7 +25,9 @@ def report(tmp_path_factory):
     for name in REPORT_EXPERIMENTS:
         data = yaml.safe_load((ROOT / "experiments" / f"{name}.yaml").read_text())
         data["trajectory"] = SHORT
-        data["mujoco"] = {"static_check": False, "replay": False}
+        dynamics = bool(data.get("mujoco", {}).get("dynamics", False))
+        data["mujoco"] = {"static_check": False, "replay": False, "dynamics": dynamics}
+        data["video"] = {"enabled": False}
         (exps / f"{name}.yaml").write_text(yaml.safe_dump(data))
     out = write_report(tmp / "results", tmp / "REPRODUCTION.md", progress=False, experiments=exps)
     return out.read_text(), tmp / "results"
@@ -96,3 +98,15 @@ def test_singular_crossing_lies_where_the_csv_det_changes_sign(report):
 def test_working_mode_table_marks_the_default(report):
     text, _ = report
     assert re.search(r"^\| `\+\+\+` \(default\) \| True \| 0\.405", text, re.M)
+
+
+def test_dynamics_section_matches_its_summary(report):
+    text, results = report
+    import json
+
+    summary = json.loads((results / "paper-dynamics" / "summary.json").read_text())
+    for v in summary["variants"]:
+        d = v["mujoco_dynamics"]
+        row = re.search(rf"^\| {re.escape(v['name'])} \| ([^|]+) \| [^|]+ \| ([^|]+) \| ([0-9.]+) \|$", text, re.M)
+        assert row, v["name"]
+        assert float(row.group(2)) == pytest.approx(d["max_abs_difference_from_static"], rel=5e-3)  # 3 significant digits
