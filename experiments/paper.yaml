@@ -36,7 +36,24 @@ optimizer:
   method: ga                # ga | exhaustive | path
   objective: revolute       # revolute (sum of squared revolute torques) | all (adds (L*f)^2 of the rails)
   characteristic_length: 0.2  # m, L for `objective: all`
-  seed: 0
+  seed: 0                   # of the numpy.random.Generator: the same file gives the same numbers, bit for bit
+  ga:                       # the paper's binary-coded GA, run at every point (all points evolved together)
+    bits: 16                # per rail: 0.05 m / 2^16 = 0.8 um resolution
+    gray: true              # Gray coding of each rail's string
+    population: 30
+    generations: 300        # cap
+    selection: tournament   # tournament | roulette
+    tournament_size: 2
+    crossover: uniform      # single | two_point | uniform
+    crossover_rate: 0.9
+    mutation_rate: null     # per bit; null = 1 / (bits * redundant rails)
+    elite: 2                # best strings carried over unchanged
+    tolerance: 1.0e-9       # a point stops when its best improves by less than this (relative) ...
+    stall_generations: 25   # ... for this many generations in a row
+  exhaustive:               # the reference: lattice over the rail box, then local pattern search
+    resolution: null        # lattice points per rail axis; null = 2001 (1 rail), 201 (2), 41 (3)
+    refine_rounds: 150
+    starts: 4               # best lattice local minima refined
   path:
     max_rail_step: 0.001    # m per trajectory point (1 mm of rail per 1 mm of platform travel)
     resolution: 51          # lattice points per rail axis: 1 mm spacing, so a step of 1 mm is one lattice step

@@ -372,7 +372,7 @@ def _load(ctx: Context, data: Any) -> Load:
     )
 
 
-def _optimizer(ctx: Context, data: Any, base: OptimizerSpec | None = None) -> OptimizerSpec:
+def _optimizer(ctx: Context, data: Any, base: OptimizerSpec | None = None, n_points: int = 2) -> OptimizerSpec:
     data = check_keys(ctx, data, ("method", "objective", "characteristic_length", "seed", "ga", "exhaustive", "path"))
     base = base or OptimizerSpec()
     kw: dict[str, Any] = {}
@@ -389,10 +389,28 @@ def _optimizer(ctx: Context, data: Any, base: OptimizerSpec | None = None) -> Op
     for key, cls in (("ga", GASettings), ("exhaustive", ExhaustiveSettings), ("path", PathSettings)):
         if key in data:
             merged = {f: getattr(getattr(base, key), f) for f in _field_names(cls)}
-            sub = check_keys(ctx.at(key), data[key], list(merged))
+            extra = ("rail_speed", "traversal_time") if key == "path" else ()
+            sub = check_keys(ctx.at(key), data[key], list(merged) + list(extra))
+            if key == "path" and ("rail_speed" in sub or "traversal_time" in sub):
+                sub = _rail_speed(ctx.at(key), sub, n_points)
             merged.update(sub)
             kw[key] = from_mapping(ctx.at(key), cls, merged)
     return _replace(base, **kw)
+
+
+def _rail_speed(ctx: Context, sub: dict, n_points: int) -> dict:
+    """``rail_speed`` [m/s] with ``traversal_time`` [s] instead of ``max_rail_step``: the bound per point."""
+    from prrr.optim.path import max_step_from_speed
+
+    for key in ("rail_speed", "traversal_time"):
+        if key not in sub:
+            raise ctx.at(key).error("rail_speed and traversal_time go together (or give max_rail_step)")
+    if "max_rail_step" in sub:
+        raise ctx.at("max_rail_step").error("give either max_rail_step or rail_speed with traversal_time, not both")
+    speed = number(ctx.at("rail_speed"), sub.pop("rail_speed"), low=0.0, allow_inf=True)
+    time = number(ctx.at("traversal_time"), sub.pop("traversal_time"), low=0.0, strict_low=True)
+    sub["max_rail_step"] = max_step_from_speed(speed, time, max(n_points, 2))
+    return sub
 
 
 def _field_names(cls: type) -> list[str]:
@@ -403,7 +421,9 @@ def _replace(obj: Any, **kw: Any) -> Any:
     return dataclasses.replace(obj, **kw)
 
 
-def _variants(ctx: Context, data: Any, manip_kw: dict, optimizer: OptimizerSpec) -> tuple[Variant, ...]:
+def _variants(
+    ctx: Context, data: Any, manip_kw: dict, optimizer: OptimizerSpec, n_points: int = 2
+) -> tuple[Variant, ...]:
     if data is None:
         data = DEFAULT_VARIANTS
     if not isinstance(data, list) or not data:
@@ -421,7 +441,9 @@ def _variants(ctx: Context, data: Any, manip_kw: dict, optimizer: OptimizerSpec)
             raise c.at("redundant_legs").error(f"expected a list of leg numbers from 1, 2, 3, got {legs!r}")
         if any(v not in (1, 2, 3) for v in legs) or len(set(legs)) != len(legs):
             raise c.at("redundant_legs").error(f"expected distinct leg numbers from 1, 2, 3, got {legs!r}")
-        opt = _optimizer(c.at("optimizer"), item["optimizer"], optimizer) if "optimizer" in item else optimizer
+        opt = (
+            _optimizer(c.at("optimizer"), item["optimizer"], optimizer, n_points) if "optimizer" in item else optimizer
+        )
         out.append(Variant(name, Manipulator(**manip_kw, redundant_legs=legs), opt))
     return tuple(out)
 
@@ -468,8 +490,8 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
     manip_kw = _manipulator(root.at("manipulator"), data.get("manipulator"))
     trajectory = _trajectory(root.at("trajectory"), data.get("trajectory"))
     load = _load(root.at("load"), data.get("load"))
-    optimizer = _optimizer(root.at("optimizer"), data.get("optimizer"))
-    variants = _variants(root.at("variants"), data.get("variants"), manip_kw, optimizer)
+    optimizer = _optimizer(root.at("optimizer"), data.get("optimizer"), n_points=trajectory.count)
+    variants = _variants(root.at("variants"), data.get("variants"), manip_kw, optimizer, trajectory.count)
     thresholds = from_mapping(root.at("singularity"), Thresholds, data.get("singularity"))
     mujoco = _mujoco(root.at("mujoco"), data.get("mujoco"))
     video = _video(root.at("video"), data.get("video"))

@@ -246,3 +246,25 @@ def test_poses_keep_an_exact_start_and_clean_decimal_steps():
     np.testing.assert_array_equal(
         diag[:, :2], np.column_stack([0.2 + 0.003 * np.arange(11), 0.1 + 0.004 * np.arange(11)]).round(12)
     )
+
+
+def test_rail_speed_with_traversal_time_sets_the_step_bound():
+    # 231 points in 2.3 s: 0.01 s per point; 0.1 m/s of rail is 1 mm per point.
+    exp = parse_experiment({"name": "x", "optimizer": {"path": {"rail_speed": 0.1, "traversal_time": 2.3}}})
+    assert exp.optimizer.path.max_rail_step == pytest.approx(0.001, rel=1e-12)
+    with pytest.raises(ConfigError, match=r"optimizer\.path\.traversal_time: rail_speed and traversal_time go"):
+        parse_experiment({"name": "x", "optimizer": {"path": {"rail_speed": 0.1}}}, source="e.yaml")
+    with pytest.raises(ConfigError, match="not both"):
+        parse_experiment(
+            {"name": "x", "optimizer": {"path": {"rail_speed": 0.1, "traversal_time": 1.0, "max_rail_step": 0.1}}}
+        )
+
+
+def test_paper_file_states_the_optimizer_defaults():
+    """The ga and exhaustive sections of paper.yaml repeat the built-in defaults (they document them)."""
+    from prrr.optim.exhaustive import ExhaustiveSettings
+    from prrr.optim.ga import GASettings
+
+    full = load_experiment(PAPER)
+    assert full.optimizer.ga == GASettings()
+    assert full.optimizer.exhaustive == ExhaustiveSettings()
