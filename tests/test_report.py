@@ -109,4 +109,5 @@ def test_dynamics_section_matches_its_summary(report):
         d = v["mujoco_dynamics"]
         row = re.search(rf"^\| {re.escape(v['name'])} \| ([^|]+) \| [^|]+ \| ([^|]+) \| ([0-9.]+) \|$", text, re.M)
         assert row, v["name"]
-        assert float(row.group(2)) == pytest.approx(d["max_abs_difference_from_static"], rel=5e-3)  # 3 significant digits
+        # The report prints 3 significant digits.
+        assert float(row.group(2)) == pytest.approx(d["max_abs_difference_from_static"], rel=5e-3)
