@@ -71,7 +71,7 @@ def summary_dict(study: StudyResult) -> dict:
 def summary_table(study: StudyResult) -> str:
     """One screen of text: per variant the peak and mean torque norm, where the peak is, singular points."""
     head = f"{'variant':<16}{'method':<11}{'peak ‖τ‖ [N·m]':>16}{'at x [m]':>10}{'mean ‖τ‖':>11}{'near-sing.':>11}"
-    head += f"{'max|f| [N]':>12}{'MuJoCo static':>15}"
+    head += f"{'max|f| [N]':>12}{'MJ static':>11}{'replay (at x)':>17}{'off line':>9}"
     lines = [
         f"{study.experiment.name}: {len(study.experiment.poses())} points, "
         f"load {study.experiment.load.force:g} N, objective {study.experiment.optimizer.objective}",
@@ -82,11 +82,23 @@ def summary_table(study: StudyResult) -> str:
         s = res.summary()
         f = f"{s['max_abs_force']:.3g}" if "max_abs_force" in s else "-"
         st = res.sim.get("static", {}).get("summary", {})
-        mj = f"{st['max_error']:.1e}" if "max_error" in st else "-"
+        mj = f"{st['max_error']:.1e}" if st.get("max_error") is not None else ("FAILED" if "error" in st else "-")
+        rp = res.sim.get("replay", {}).get("summary", {})
+        if rp.get("max_rel_error") is not None:
+            replay = f"{rp['max_rel_error']:.1e} ({rp['max_rel_error_at_x']:.3f})"
+            off = str(rp.get("off_line_points", "-"))
+        else:
+            replay, off = ("FAILED" if "error" in rp else "-"), "-"
+        if rp and not rp.get("stable", True):
+            replay = "UNSTABLE"
         lines.append(
             f"{s['name']:<16}{s['method']:<11}{s['peak_torque_norm']:>16.4g}{s['peak_at_x']:>10.3f}"
-            f"{s['mean_torque_norm']:>11.4g}{s['near_singular_points']:>11d}{f:>12}{mj:>15}"
+            f"{s['mean_torque_norm']:>11.4g}{s['near_singular_points']:>11d}{f:>12}{mj:>11}{replay:>17}{off:>9}"
         )
+    lines.append("MJ static: max |e_mj - e| / max(1, |e|) over the points.  replay: max relative error against the")
+    lines.append(
+        "analytic efforts of the configuration reached.  off line: points the simulated platform missed by > 1 mm."
+    )
     lines.append(f"done in {study.seconds:.2f} s")
     return "\n".join(lines)
 
