@@ -101,19 +101,19 @@ def inverse_kinematics(manip: Manipulator, pose: np.ndarray, rho: np.ndarray | N
     d_vec = C - A
     d2 = d_vec[..., 0] ** 2 + d_vec[..., 1] ** 2
     d = np.sqrt(d2)
-    # Law of cosines at A: cos γ = (l1² + d² − l2²) / (2 l1 d).
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cos_g = (l1**2 + d2 - l2**2) / (2.0 * l1 * d)
     reachable = (d >= np.abs(l1 - l2)) & (d <= l1 + l2) & (d > 0)
-    cos_g = np.where(reachable, np.clip(cos_g, -1.0, 1.0), np.nan)
-    psi = np.arctan2(d_vec[..., 1], d_vec[..., 0])
-    theta = psi + manip.elbow_signs * np.arccos(cos_g)
-    theta = np.arctan2(np.sin(theta), np.cos(theta))
-    e = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
-    B = A + l1[:, None] * e
-    n = (C - B) / l2[:, None]
-    # Re-normalise n: C − B has length l2 exactly in theory; this removes round-off.
-    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+    # Law of cosines in vector form: the elbow lies a along A→C and h to its left (+) or right (−),
+    # a = (l1² − l2² + d²) / (2d), h = √(l1² − a²); θ_i = ψ_i ± γ_i without evaluating γ_i.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.where(reachable[..., None], d_vec / d[..., None], np.nan)
+        a = (l1**2 - l2**2 + d2) / (2.0 * d)
+        h = manip.elbow_signs * np.sqrt(np.maximum(l1**2 - a**2, 0.0))
+    B = A + a[..., None] * u + h[..., None] * np.stack([-u[..., 1], u[..., 0]], axis=-1)
+    e = B - A
+    theta = np.arctan2(e[..., 1], e[..., 0])
+    n = C - B
+    # Normalise n: C − B has length l2 exactly in theory; this removes round-off.
+    n = n / np.sqrt(n[..., 0] ** 2 + n[..., 1] ** 2)[..., None]
     return LegSolution(theta, A, B, C, n, r, d, reachable)
 
 
