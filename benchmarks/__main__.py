@@ -65,7 +65,9 @@ def run(quick: bool, out: Path | None, config=None, log=None) -> dict:
     md_path.write_text(markdown(results), encoding="utf-8")
     log(f"wrote {md_path} and {json_path} in {results['wall_seconds']:.0f} s")
     for row in results["summary"]:
-        log(f"  {row['figure']}: {row['measured']} (target {row['target']}: {row['status']})")
+        # Quick mode's sizes are far too small to judge a speed target: it only proves the harness runs.
+        status = "not judged in quick mode" if quick else row["status"]
+        log(f"  {row['figure']}: {row['measured']} (target {row['target']}: {status})")
     return results
 
 
