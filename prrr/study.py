@@ -13,8 +13,12 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from prrr.experiment import Experiment, Variant
+from prrr.fastobjective import fast_rail_objective
 from prrr.kinematics import LegSolution, inverse_kinematics
-from prrr.optim.base import OptimResult, rail_objective
+from prrr.optim.base import OptimResult
+from prrr.optim.exhaustive import exhaustive_minimize
+from prrr.optim.ga import ga_minimize
+from prrr.optim.path import path_sweep
 from prrr.singularity import TYPE_II, Indicators, indicators
 from prrr.statics import Efforts, efforts, objective
 
@@ -119,15 +123,6 @@ class StudyResult(NamedTuple):
     seconds: float
 
 
-def _objective_factory():
-    try:
-        from prrr.fastobjective import fast_rail_objective
-
-        return fast_rail_objective
-    except ImportError:  # pragma: no cover - the fused kernel is optional
-        return rail_objective
-
-
 def optimise_rails(
     variant: Variant, poses: np.ndarray, wrench: np.ndarray, progress: Callable[[int], None] | None = None
 ) -> tuple[OptimResult, list[tuple[float, OptimResult]] | None]:
@@ -138,14 +133,8 @@ def optimise_rails(
         schedules for every bound of :data:`TRADEOFF_STEPS` as (max_rail_step, result), from one
         lattice evaluation; None for the other methods.
     """
-    import dataclasses
-
-    from prrr.optim.exhaustive import exhaustive_minimize
-    from prrr.optim.ga import ga_minimize
-    from prrr.optim.path import path_sweep
-
     manip, spec = variant.manipulator, variant.optimizer
-    f = _objective_factory()(manip, poses, wrench, spec.objective, spec.characteristic_length)
+    f = fast_rail_objective(manip, poses, wrench, spec.objective, spec.characteristic_length)
     k = manip.redundant_index
     lower, upper = manip.rho_lower[k], manip.rho_upper[k]
     n = len(poses)
@@ -154,7 +143,7 @@ def optimise_rails(
     if spec.method == "exhaustive":
         return exhaustive_minimize(f, lower, upper, n, spec.exhaustive, progress), None
     steps = sorted(set(TRADEOFF_STEPS) | {spec.path.max_rail_step})
-    sweep = path_sweep(f, lower, upper, n, steps, dataclasses.replace(spec.path), progress)
+    sweep = path_sweep(f, lower, upper, n, steps, spec.path, progress)
     chosen = sweep[steps.index(spec.path.max_rail_step)]
     return chosen, list(zip(steps, sweep, strict=True))
 
