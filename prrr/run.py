@@ -27,8 +27,10 @@ class TqdmProgress:
 
         bar = self.bars.get(label)
         if bar is None:
+            # One bar at a time: finish the others (an optimiser that stopped early has finished).
+            self.close()
             bar = tqdm(
-                total=total or None, desc=f"{label:>14}", unit="it", file=sys.stderr, leave=True, dynamic_ncols=True
+                total=total or None, desc=f"{label:>18}", unit="it", file=sys.stderr, leave=True, dynamic_ncols=True
             )
             self.bars[label] = bar
         bar.update(done - bar.n)  # type: ignore[attr-defined]
