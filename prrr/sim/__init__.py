@@ -8,7 +8,8 @@
 
 from prrr.sim.dynamics import DynamicEfforts, DynamicsSettings, inverse_dynamics, timed_states
 from prrr.sim.model import Inertia, build_model, build_spec, write_paper_models
-from prrr.sim.replay import ReplayComparison, ReplayResult, ReplaySettings, compare_with_statics, replay
+# The function ``replay`` is not re-exported: it would shadow the module ``prrr.sim.replay``.
+from prrr.sim.replay import ReplayComparison, ReplayResult, ReplaySettings, compare_with_statics
 from prrr.sim.static_check import MjEfforts, static_efforts
 
 __all__ = [
@@ -20,7 +21,6 @@ __all__ = [
     "static_efforts",
     "ReplaySettings",
     "ReplayResult",
-    "replay",
     "ReplayComparison",
     "compare_with_statics",
     "DynamicsSettings",
