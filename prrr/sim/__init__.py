@@ -4,11 +4,12 @@
 - :mod:`prrr.sim.static_check`: actuator efforts from MuJoCo's equations of motion at rest.
 - :mod:`prrr.sim.replay`: quasi-static forward simulation along a trajectory with position servos.
 - :mod:`prrr.sim.dynamics`: inverse dynamics along a timed trajectory (inertia included).
+
+The function :func:`prrr.sim.replay.replay` is not re-exported here: it would shadow its own module.
 """
 
 from prrr.sim.dynamics import DynamicEfforts, DynamicsSettings, inverse_dynamics, timed_states
 from prrr.sim.model import Inertia, build_model, build_spec, write_paper_models
-# The function ``replay`` is not re-exported: it would shadow the module ``prrr.sim.replay``.
 from prrr.sim.replay import ReplayComparison, ReplayResult, ReplaySettings, compare_with_statics
 from prrr.sim.static_check import MjEfforts, static_efforts
 
