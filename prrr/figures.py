@@ -41,16 +41,20 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _shade_singular(ax, res) -> None:
-    """Shade the near-singular points of a variant along the line."""
-    x = res.poses[:, 0]
-    sing = res.singular
-    if not sing.any():
+def _shade(ax, x: np.ndarray, mask: np.ndarray, color: str, label: str | None = None) -> None:
+    """Shade the runs of consecutive points where ``mask`` holds (half a step either side)."""
+    mask = np.asarray(mask, dtype=bool)
+    if not mask.any():
         return
     dx = np.median(np.diff(x)) if len(x) > 1 else 0.001
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], sing.astype(int), [0]])))
-    for a, b in zip(edges[::2], edges[1::2], strict=True):
-        ax.axvspan(x[a] - dx / 2, x[b - 1] + dx / 2, color="#d62728", alpha=0.12, lw=0)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(int), [0]])))
+    for j, (a, b) in enumerate(zip(edges[::2], edges[1::2], strict=True)):
+        ax.axvspan(x[a] - dx / 2, x[b - 1] + dx / 2, color=color, alpha=0.12, lw=0, label=label if j == 0 else None)
+
+
+def _shade_singular(ax, res) -> None:
+    """Shade the near-singular points of a variant along the line."""
+    _shade(ax, res.poses[:, 0], res.singular, "#d62728")
 
 
 def _torques(ax, res, title: str, log: bool = False) -> None:
@@ -197,20 +201,8 @@ def fig_sim(res, path: Path) -> Path | None:
         if "dynamics" in sims:
             axes[0].plot(x, sims["dynamics"]["tau"][:, i], "-.", color=c, lw=0.9, label=f"τ{i + 1} with inertia")
     if "replay" in sims:
-        rr = sims["replay"]["result"]
-        off = np.asarray(rr.tracking_error > 1e-3)
-        if off.any():
-            dx = np.median(np.diff(x)) if len(x) > 1 else 0.001
-            edges = np.flatnonzero(np.diff(np.concatenate([[0], off.astype(int), [0]])))
-            for j, (a, b) in enumerate(zip(edges[::2], edges[1::2], strict=True)):
-                axes[0].axvspan(
-                    x[a] - dx / 2,
-                    x[b - 1] + dx / 2,
-                    color="#ff7f0e",
-                    alpha=0.10,
-                    lw=0,
-                    label="replay left the line" if j == 0 else None,
-                )
+        off = np.asarray(sims["replay"]["result"].tracking_error > 1e-3)
+        _shade(axes[0], x, off, "#ff7f0e", "replay left the line")
     axes[0].set_xlabel("platform x [m]")
     axes[0].set_ylabel("actuator torque [N·m]")
     axes[0].set_title(f"{res.variant.name}: analytic vs MuJoCo", fontsize=9)
