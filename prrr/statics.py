@@ -83,7 +83,6 @@ def efforts(manip: Manipulator, legs: LegSolution, wrench: np.ndarray) -> Effort
     """
     wrench = np.asarray(wrench, dtype=float)
     n, r = legs.n, legs.r
-    l1, l2 = manip.l1, manip.l2
     # Unit-free rows a_i = [n_i, z·(r_i × n_i)/R]; J_x row i = l2_i · a_i with the rotation column × R.
     R = manip.platform_radius
     rows = np.concatenate([n, (cross2(r, n) / R)[..., None]], axis=-1)  # (..., 3, 3)
@@ -97,12 +96,13 @@ def efforts(manip: Manipulator, legs: LegSolution, wrench: np.ndarray) -> Effort
         # Σ_i t_i a_i = F (scaled): t_i is the force along n_i that the platform needs from leg i.
         t = np.stack([_triple(Fs, a2, a3) * inv, _triple(a1, Fs, a3) * inv, _triple(a1, a2, Fs) * inv], axis=-1)
     # v_i = t_i / l2_i solves J_xᵀ v = F; τ_i = λ_i v_i = l1_i t_i (n_i·[sin θ_i, −cos θ_i]).
-    theta = legs.theta
-    tau = l1 * t * (n[..., 0] * np.sin(theta) - n[..., 1] * np.cos(theta))
+    # l1_i (n_i·[sin θ_i, −cos θ_i]) = n_x e_y − n_y e_x with e = B_i − A_i = l1_i [cos θ_i, sin θ_i]:
+    # no trigonometry needed.
+    e = legs.B - legs.A
+    tau = t * (n[..., 0] * e[..., 1] - n[..., 1] * e[..., 0])
     u = manip.rail_directions
     force = np.where(manip.redundant_mask, -t * (n[..., 0] * u[:, 0] + n[..., 1] * u[:, 1]), 0.0)
     force = np.where(singular[..., None], np.nan, force)
-    del l2
     return Efforts(tau, force, t, singular)
 
 
