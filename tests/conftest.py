@@ -45,6 +45,17 @@ class Configs(NamedTuple):
     theta: np.ndarray
 
 
+def own_columns(legs) -> list[tuple[str, int]]:
+    """[(kind, leg index 0-based)] in the order ρ_i, θ_i for a redundant leg, θ_i otherwise (written from the
+    issue's statement of the column order, independently of prrr.jacobians.joint_columns)."""
+    cols = []
+    for i in range(3):
+        if i + 1 in legs:
+            cols.append(("rho", i))
+        cols.append(("theta", i))
+    return cols
+
+
 def own_dimensionless_jx(manip: Manipulator, B: np.ndarray, C: np.ndarray, P: np.ndarray) -> np.ndarray:
     """J_x written from scratch: rows [n_i, z·((C_i − P) × n_i)/R], n_i = (C_i − B_i)/|C_i − B_i|.
 

@@ -16,6 +16,16 @@ ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "experiments" / "paper.yaml"
 
 
+def _assert_refused(doc, prefix: str, expect: str) -> None:
+    """The document is refused with one line that starts with ``prefix`` and contains ``expect``."""
+    with pytest.raises(ConfigError) as info:
+        parse_experiment(doc, source="exp.yaml")
+    message = str(info.value)
+    assert message.startswith(prefix), message
+    assert expect in message, message
+    assert "\n" not in message
+
+
 def test_defaults_are_the_papers_set_up():
     exp = parse_experiment({"name": "x"})
     m = exp.manipulator
@@ -110,12 +120,7 @@ def test_variant_optimizer_override_merges():
     ],
 )
 def test_bad_input_names_file_key_and_expectation(doc, path, expect):
-    with pytest.raises(ConfigError) as info:
-        parse_experiment(doc, source="exp.yaml")
-    message = str(info.value)
-    assert message.startswith(f"exp.yaml: {path}"), message
-    assert expect in message, message
-    assert "\n" not in message
+    _assert_refused(doc, f"exp.yaml: {path}", expect)
 
 
 def test_yaml_syntax_error_gives_the_line(tmp_path):
@@ -188,12 +193,7 @@ def test_trajectory_not_whole_number_of_steps_stops_before_end():
     ],
 )
 def test_errors_name_key_given_and_expected(doc, path, expect):
-    with pytest.raises(ConfigError) as info:
-        parse_experiment(doc, source="exp.yaml")
-    message = str(info.value)
-    assert message.startswith(f"exp.yaml: {path}:"), message
-    assert expect in message, message
-    assert "\n" not in message
+    _assert_refused(doc, f"exp.yaml: {path}:", expect)
 
 
 def test_yaml_errors_and_unreadable_files(tmp_path):

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import ALL_MODES, ALL_REDUNDANCY, sample_configs
+from conftest import ALL_MODES, ALL_REDUNDANCY, own_columns, sample_configs
 
 from prrr.geometry import Manipulator
 from prrr.jacobians import jacobians, joint_columns
@@ -18,16 +18,6 @@ from prrr.kinematics import forward_kinematics, inverse_kinematics, loop_closure
 
 H = 1e-6  # finite-difference step [m] / [rad]
 REL = 1e-6  # required relative accuracy
-
-
-def own_columns(legs: tuple[int, ...]) -> list[tuple[str, int]]:
-    """[(kind, leg index 0-based)] in the order ρ_i, θ_i for a redundant leg, θ_i otherwise."""
-    cols = []
-    for i in range(3):
-        if i + 1 in legs:
-            cols.append(("rho", i))
-        cols.append(("theta", i))
-    return cols
 
 
 def fd_loop_closure(m: Manipulator, pose, theta, rho, scale: float = 1.0):

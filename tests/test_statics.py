@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import ALL_MODES, ALL_REDUNDANCY, PAPER_WRENCH, sample_configs
+from conftest import ALL_MODES, ALL_REDUNDANCY, PAPER_WRENCH, own_columns, sample_configs
 
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
@@ -20,15 +20,6 @@ from prrr.kinematics import inverse_kinematics
 from prrr.statics import efforts, link_forces, objective, objective_values
 
 H = 1e-6
-
-
-def own_columns(legs):
-    cols = []
-    for i in range(3):
-        if i + 1 in legs:
-            cols.append(("rho", i))
-        cols.append(("theta", i))
-    return cols
 
 
 def effort_vector(m: Manipulator, eff) -> np.ndarray:
