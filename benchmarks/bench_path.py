@@ -15,7 +15,7 @@ from prrr.geometry import Manipulator
 from prrr.optim.path import PathSettings, path_minimize, schedule_stats
 
 try:
-    from prrr.fastobjective import fast_rail_objective as factory
+    from prrr.objective import fast_rail_objective as factory
 except ImportError:  # pragma: no cover
     from prrr.optim.base import rail_objective as factory
 

@@ -18,9 +18,9 @@ import time
 from pathlib import Path
 
 from prrr.cli import default_experiment
-from prrr.experiment import load_experiment
-from prrr.render import _Overlay, _render_model, _Scene, frame_indices, frame_qpos, framing, render_variant
-from prrr.study import run_variant
+from prrr.description.experiment import load_experiment
+from prrr.outputs.video import _Overlay, _render_model, _Scene, frame_indices, frame_qpos, framing, render_variant
+from prrr.pipeline import run_variant
 
 
 def main() -> None:

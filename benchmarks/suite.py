@@ -132,7 +132,7 @@ def _target(figure: dict, key: str, value: float, at_least: bool, config: Config
 
 def bench_statics(config: Config, log: Log) -> dict:
     """Candidates per second of the batch statics vs the scalar reference (3-DOKR, paper line)."""
-    from prrr.fastobjective import fast_objective_values, fast_rail_objective
+    from prrr.objective import fast_objective_values, fast_rail_objective
     from prrr.statics import objective_values
 
     manip = Manipulator(redundant_legs=(1, 2, 3))
@@ -206,7 +206,7 @@ def _share(value: np.ndarray, ref: np.ndarray) -> float:
 
 def bench_ga(config: Config, log: Log) -> dict:
     """The prrr GA study vs DEAP, pymoo and SciPy DE per point, at equal quality."""
-    from prrr.fastobjective import fast_rail_objective
+    from prrr.objective import fast_rail_objective
     from prrr.optim.exhaustive import exhaustive_minimize
     from prrr.optim.ga import GASettings, ga_minimize
 
@@ -390,7 +390,7 @@ def _sub_objective(f, which: np.ndarray):
 
 def _paper_experiment(points: int):
     from prrr.cli import default_experiment
-    from prrr.experiment import Trajectory, load_experiment
+    from prrr.description.experiment import Trajectory, load_experiment
 
     exp = load_experiment(default_experiment())
     exp = dataclasses.replace(exp, variants=tuple(v for v in exp.variants if v.optimizer.method == "ga"))
@@ -403,7 +403,7 @@ def _paper_experiment(points: int):
 
 def bench_study(config: Config, log: Log) -> tuple[dict, Any]:
     """Whole paper study (four GA variants, MuJoCo off) wall time."""
-    from prrr.study import run_study
+    from prrr.pipeline import run_study
 
     exp = _paper_experiment(config.study_points)
     log(f"study: {len(exp.variants)} variants x {config.study_points} points, {config.repeats} repeats")
@@ -414,7 +414,7 @@ def bench_study(config: Config, log: Log) -> tuple[dict, Any]:
 
     times = interleaved({"study": run}, config.repeats)
     fig = {
-        "title": "Whole paper study (prrr.study.run_study, GA variants, MuJoCo off)",
+        "title": "Whole paper study (prrr.pipeline.run_study, GA variants, MuJoCo off)",
         "variants": [v.name for v in exp.variants],
         "points": config.study_points,
         "seconds": stats(times["study"]),
@@ -516,13 +516,13 @@ def bench_replay(config: Config, study, log: Log) -> dict:
 
 
 def bench_video(config: Config, study, log: Log) -> dict:
-    """Video frames per second (prrr.render.render_variant: EGL rendering, overlay, H.264 encoding)."""
+    """Video frames per second (prrr.outputs.video.render_variant: EGL rendering, overlay, H.264 encoding)."""
     try:
-        from prrr.render import render_variant
+        from prrr.outputs.video import render_variant
     except ImportError:
-        return {"title": "Video", "skipped": "prrr.render is not available"}
+        return {"title": "Video", "skipped": "prrr.outputs.video is not available"}
+    from prrr.description.experiment import VideoSpec
     from prrr.errors import RenderError
-    from prrr.experiment import VideoSpec
 
     res = study.variants[-1]
     video = VideoSpec(width=640, height=480, fps=30, stride=config.video_stride)
@@ -542,7 +542,7 @@ def bench_video(config: Config, study, log: Log) -> dict:
     fps = [frames / t for t in times["video"]]
     paper_frames = 7 * 231  # the paper experiment's seven variants, stride 1
     fig = {
-        "title": "Video (prrr.render.render_variant) at 640x480: frames per second, whole pipeline",
+        "title": "Video (prrr.outputs.video.render_variant) at 640x480: frames per second, whole pipeline",
         "variant": res.variant.name,
         "frames": frames,
         "backend": _gl_name(),
@@ -562,7 +562,7 @@ def run_again(res, video):
     """A callable rendering the clip once more (for a profile)."""
 
     def run() -> None:
-        from prrr.render import render_variant
+        from prrr.outputs.video import render_variant
 
         with tempfile.TemporaryDirectory() as tmp:
             render_variant(res, Path(tmp) / "p.mp4", video, progress=False)
@@ -578,7 +578,7 @@ def _gl_name() -> str:
 
 def bench_path(config: Config, log: Log) -> dict:
     """The path optimiser on the 41³ lattice for 3-DOKR over the paper line."""
-    from prrr.fastobjective import fast_rail_objective
+    from prrr.objective import fast_rail_objective
     from prrr.optim.path import PathSettings, path_minimize, schedule_stats
 
     manip = Manipulator(redundant_legs=(1, 2, 3))

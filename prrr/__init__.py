@@ -2,7 +2,7 @@
 
 The pipeline reads top to bottom: :mod:`prrr.geometry` (the description) → :mod:`prrr.kinematics`
 (IK/FK) → :mod:`prrr.jacobians` → :mod:`prrr.singularity` → :mod:`prrr.statics` (efforts) →
-:mod:`prrr.optim` (rail positions) → :mod:`prrr.sim` (MuJoCo) → :mod:`prrr.study` and the outputs.
+:mod:`prrr.optim` (rail positions) → :mod:`prrr.sim` (MuJoCo) → :mod:`prrr.pipeline` and the outputs.
 """
 
 from prrr.errors import ConfigError, PrrrError, RenderError, SimulationError, SingularPose, UnreachablePose

@@ -18,8 +18,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from prrr.description.schema import one_line
 from prrr.errors import PrrrError
-from prrr.schema import one_line
 
 __all__ = ["main", "default_experiment", "REPO_ROOT", "EXIT_OK", "EXIT_INTERNAL", "EXIT_USER", "EXIT_INTERRUPTED"]
 
@@ -83,8 +83,9 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _cmd_run(args) -> int:
-    from prrr.experiment import load_experiment
-    from prrr.run import run_experiment, summary_table
+    from prrr.description.experiment import load_experiment
+    from prrr.outputs.summary import summary_table
+    from prrr.pipeline import run_experiment
 
     path = args.experiment or default_experiment()
     exp = load_experiment(path)
@@ -106,21 +107,21 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_render(args) -> int:
-    from prrr.experiment import load_experiment
-    from prrr.render import render_cli
+    from prrr.description.experiment import load_experiment
+    from prrr.pipeline import render_videos
 
     exp = load_experiment(args.experiment or default_experiment())
     for note in exp.notes:
         _note(note)
-    for path in render_cli(exp, args.variant, args.out, progress=not args.quiet):
+    for path in render_videos(exp, args.variant, args.out, progress=not args.quiet):
         print(path)
     return 0
 
 
 def _cmd_report(args) -> int:
-    from prrr.report import write_report
+    from prrr.pipeline import report
 
-    path = write_report(args.results, args.out, progress=not args.quiet)
+    path = report(args.results, args.out, progress=not args.quiet)
     print(path)
     return 0
 

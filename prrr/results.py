@@ -1,60 +1,109 @@
-"""Reading a results folder back: ``summary.json`` and ``trajectory.csv`` as per-variant column arrays."""
+"""Typed results of a study: one variant along the trajectory, and all variants of an experiment.
+
+Built once by :mod:`prrr.pipeline` and passed on, read-only, to the outputs.
+"""
 
 from __future__ import annotations
 
-import csv
-import json
-from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from prrr.errors import PrrrError
+from prrr.description.experiment import Experiment, Variant
+from prrr.kinematics import LegSolution
+from prrr.optim.base import OptimResult
+from prrr.singularity import TYPE_II, Indicators
+from prrr.statics import Efforts
 
-__all__ = ["Results", "load_results"]
+__all__ = ["VariantResult", "StudyResult"]
 
 
-class Results(NamedTuple):
-    """A results folder.
+class VariantResult(NamedTuple):
+    """Everything computed for one variant along the trajectory (P points).
 
     Attributes:
-        folder: where it was read from.
-        summary: the parsed ``summary.json``.
-        columns: per variant name, a dict of column name to array (float; NaN for empty cells, except
-            the text columns ``variant`` and ``singularity``).
+        variant: the variant (name, manipulator, optimiser settings).
+        poses: shape (P, 3) [m, m, rad].
+        wrench: applied wrench, shape (3,) [N, N, N·m].
+        rho: full rail vectors, shape (P, 3) [m] (0 for legs without a rail).
+        legs: inverse kinematics at (poses, rho).
+        efforts: actuator efforts there.
+        objective: τᵀτ of the experiment's objective, shape (P,).
+        indicators: singularity indicators, with the classification.
+        optim: the optimiser's own result (None for the 3-RRR).
+        seconds: wall time of the optimisation [s].
+        sim: MuJoCo results by name (``static``, ``replay``, ``dynamics``), filled by the runner.
+        tradeoff: for the ``path`` method, one dict per rail-step bound of :data:`TRADEOFF_STEPS`
+            (``max_rail_step`` [m], ``peak_torque_norm``, ``mean_torque_norm`` [N·m], ``rail_travel``,
+            ``largest_rail_step`` [m]); None otherwise.
     """
 
-    folder: Path
-    summary: dict
-    columns: dict[str, dict[str, np.ndarray]]
+    variant: Variant
+    poses: np.ndarray
+    wrench: np.ndarray
+    rho: np.ndarray
+    legs: LegSolution
+    efforts: Efforts
+    objective: np.ndarray
+    indicators: Indicators
+    optim: OptimResult | None
+    seconds: float
+    sim: dict
+    tradeoff: list | None = None
 
-    def variant(self, name: str) -> dict[str, np.ndarray]:
-        """Columns of one variant, with a helpful error for an unknown name."""
-        if name not in self.columns:
-            raise PrrrError(f"{self.folder}: no variant {name!r}; variants: {', '.join(self.columns)}")
-        return self.columns[name]
+    @property
+    def torque_norm(self) -> np.ndarray:
+        """‖τ‖ over the three revolute torques, shape (P,) [N·m]."""
+        return np.linalg.norm(self.efforts.tau, axis=-1)
+
+    @property
+    def singular(self) -> np.ndarray:
+        """Near-singular (Type I or II) points, shape (P,) bool."""
+        return self.indicators.kind != 0
+
+    def summary(self) -> dict[str, Any]:
+        """Per-variant figures for the summary table and ``summary.json`` (SI units)."""
+        tn = self.torque_norm
+        x = self.poses[:, 0]
+        finite = np.isfinite(tn)
+        peak_i = int(np.nanargmax(np.where(finite, tn, -np.inf))) if finite.any() else 0
+        det = self.indicators.det
+        flips = np.nonzero(np.sign(det[1:]) * np.sign(det[:-1]) < 0)[0]
+        out: dict[str, Any] = {
+            "name": self.variant.name,
+            "redundant_legs": list(self.variant.manipulator.redundant_legs),
+            "method": self.variant.optimizer.method if self.variant.manipulator.dokr else "none",
+            "points": int(len(tn)),
+            "peak_torque_norm": float(tn[peak_i]),
+            "peak_at_x": float(x[peak_i]),
+            "mean_torque_norm": float(np.nanmean(tn)),
+            "max_abs_torque": float(np.nanmax(np.abs(self.efforts.tau))),
+            "peak_objective": float(np.nanmax(self.objective)),
+            "mean_objective": float(np.nanmean(self.objective)),
+            "near_singular_points": int(np.count_nonzero(self.singular)),
+            "type2_points": int(np.count_nonzero(self.indicators.kind == TYPE_II)),
+            "exactly_singular_points": int(np.count_nonzero(self.efforts.singular)),
+            "det_sign_changes_at_x": [float(0.5 * (x[i] + x[i + 1])) for i in flips],
+            "min_abs_det": float(np.nanmin(np.abs(det))),
+            "max_cond": float(np.nanmax(self.indicators.cond)),
+            "seconds": round(self.seconds, 6),
+        }
+        if self.variant.manipulator.dokr:
+            k = self.variant.manipulator.redundant_index
+            r = self.rho[:, k]
+            steps = np.abs(np.diff(r, axis=0))
+            out["rail_travel"] = float(steps.sum())
+            out["largest_rail_step"] = float(steps.max()) if steps.size else 0.0
+            out["max_abs_force"] = float(np.nanmax(np.abs(self.efforts.force[:, k])))
+            if self.optim is not None:
+                out["evaluations"] = int(self.optim.evaluations)
+                out["iterations"] = int(self.optim.iterations)
+        return out
 
 
-TEXT = {"variant", "singularity"}
+class StudyResult(NamedTuple):
+    """All variants of one experiment."""
 
-
-def load_results(folder: str | Path) -> Results:
-    """Read a folder written by ``prrr run``."""
-    folder = Path(folder)
-    try:
-        summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
-        with open(folder / "trajectory.csv", encoding="utf-8", newline="") as fh:
-            rows = list(csv.DictReader(fh))
-    except FileNotFoundError as exc:
-        raise PrrrError(f"{folder}: not a complete results folder ({exc.filename} missing)") from None
-    grouped: dict[str, list[dict]] = {}
-    for row in rows:
-        grouped.setdefault(row["variant"], []).append(row)
-    columns = {}
-    for name, group in grouped.items():
-        cols = {}
-        for key in group[0]:
-            values = [r[key] for r in group]
-            cols[key] = np.array(values) if key in TEXT else np.array([float(v) if v else np.nan for v in values])
-        columns[name] = cols
-    return Results(folder, summary, columns)
+    experiment: Experiment
+    variants: tuple[VariantResult, ...]
+    seconds: float

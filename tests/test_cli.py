@@ -14,8 +14,7 @@ from pathlib import Path
 
 import pytest
 
-import prrr.run
-import prrr.study
+import prrr.pipeline
 from prrr.cli import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_USER, main
 from prrr.errors import ConfigError
 
@@ -60,8 +59,8 @@ def no_work(monkeypatch):
     def boom(*args, **kwargs):
         raise AssertionError("the study ran although the input was refused")
 
-    monkeypatch.setattr(prrr.study, "run_study", boom)
-    monkeypatch.setattr(prrr.run, "run_study", boom)
+    monkeypatch.setattr(prrr.pipeline, "run_study", boom)
+    monkeypatch.setattr(prrr.pipeline, "run_study", boom)
 
 
 @pytest.mark.parametrize(
@@ -117,7 +116,7 @@ def test_internal_error_exit_1_with_debug_hint(tmp_path, capsys, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("something inside broke\nover two lines")
 
-    monkeypatch.setattr(prrr.run, "run_experiment", broken)
+    monkeypatch.setattr(prrr.pipeline, "run_experiment", broken)
     path = write(tmp_path, TINY)
     code, out, err = run_cli(capsys, "run", path, "--out", tmp_path / "out", "--quiet")
     assert code == EXIT_INTERNAL and out == ""
@@ -130,13 +129,13 @@ def test_internal_error_exit_1_with_debug_hint(tmp_path, capsys, monkeypatch):
 
 
 def test_interrupt_exit_130_nothing_written(tmp_path, capsys, monkeypatch):
-    real = prrr.run.run_study
+    real = prrr.pipeline.run_study
 
     def interrupted(*args, **kwargs):
         real(*args, **kwargs)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(prrr.run, "run_study", interrupted)
+    monkeypatch.setattr(prrr.pipeline, "run_study", interrupted)
     path = write(tmp_path, TINY)
     code, _, err = run_cli(capsys, "run", path, "--out", tmp_path / "out", "--quiet", "--no-mujoco")
     assert code == EXIT_INTERRUPTED

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from prrr.errors import ConfigError
-from prrr.fastobjective import fast_rail_objective
 from prrr.geometry import Manipulator
+from prrr.objective import fast_rail_objective
 from prrr.optim.exhaustive import DEFAULT_RESOLUTION, ExhaustiveSettings, exhaustive_minimize, lattice
 from prrr.optim.ga import GASettings, ga_minimize
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import yaml
 
+from prrr.description.experiment import load_experiment, parse_experiment
 from prrr.errors import ConfigError
-from prrr.experiment import load_experiment, parse_experiment
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "experiments" / "paper.yaml"

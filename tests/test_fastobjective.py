@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from prrr.errors import ConfigError
-from prrr.fastobjective import fast_objective_values, fast_rail_objective
 from prrr.geometry import WORKING_MODES, Manipulator
 from prrr.kinematics import inverse_kinematics
+from prrr.objective import fast_objective_values, fast_rail_objective
 from prrr.optim.base import rail_objective
 from prrr.singularity import dimensionless_jx, indicators
 from prrr.statics import objective_values

@@ -26,12 +26,12 @@ import yaml
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
+from prrr.description.experiment import Trajectory, load_experiment, parse_experiment
 from prrr.errors import ConfigError
-from prrr.experiment import Trajectory, load_experiment, parse_experiment
 from prrr.geometry import Manipulator
 from prrr.kinematics import inverse_kinematics
-from prrr.output import trajectory_rows
-from prrr.study import run_study
+from prrr.outputs.tables import trajectory_rows
+from prrr.pipeline import run_study
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER_TEXT = (ROOT / "experiments" / "paper.yaml").read_text(encoding="utf-8")

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prrr.fastobjective import fast_rail_objective
 from prrr.geometry import Manipulator
+from prrr.objective import fast_rail_objective
 from prrr.optim.base import rail_objective
 from prrr.optim.exhaustive import exhaustive_minimize
 from prrr.optim.ga import GASettings, ga_minimize

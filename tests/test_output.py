@@ -19,12 +19,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import prrr.figures
-import prrr.run
+import prrr.outputs.figures
+import prrr.pipeline
+from prrr.description.experiment import parse_experiment
 from prrr.errors import PrrrError
-from prrr.experiment import parse_experiment
-from prrr.output import atomic_folder, fmt, is_prrr_results
-from prrr.run import run_experiment
+from prrr.outputs.folders import atomic_folder, is_prrr_results
+from prrr.outputs.tables import fmt
+from prrr.pipeline import run_experiment
 
 ROOT = Path(__file__).resolve().parent.parent
 S, s_, L1, L2 = 0.5, 0.2, 0.2, 0.2
@@ -241,8 +242,8 @@ def test_failed_figure_leaves_nothing(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("figure writer failed")
 
-    monkeypatch.setattr(prrr.figures, "fig_workspace", first)
-    monkeypatch.setattr(prrr.figures, "fig_nonredundant", broken)
+    monkeypatch.setattr(prrr.outputs.figures, "fig_workspace", first)
+    monkeypatch.setattr(prrr.outputs.figures, "fig_nonredundant", broken)
     exp = parse_experiment(TINY)
     with pytest.raises(RuntimeError, match="figure writer failed"):
         run_experiment(exp, tmp_path / "out", progress=False, mujoco=False)
@@ -278,7 +279,7 @@ def test_refuses_unrelated_folder_or_file_before_any_work(tmp_path, monkeypatch)
     def boom(*args, **kwargs):
         raise AssertionError("work started")
 
-    monkeypatch.setattr(prrr.run, "run_study", boom)
+    monkeypatch.setattr(prrr.pipeline, "run_study", boom)
     exp = parse_experiment(TINY)
     mine = tmp_path / "mine"
     mine.mkdir()

@@ -17,11 +17,11 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from prrr import render
+from prrr.description.experiment import VideoSpec, parse_experiment
 from prrr.errors import ConfigError, RenderError
-from prrr.experiment import VideoSpec, parse_experiment
 from prrr.kinematics import inverse_kinematics
-from prrr.study import run_variant
+from prrr.outputs import video as render
+from prrr.pipeline import render_videos, run_variant
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -194,7 +194,7 @@ def test_frame_qpos_prefers_the_replay_and_falls_back_to_inverse_kinematics(rrr)
 
 @needs_gl
 def test_replay_clip_and_run_experiment_writes_one_video_per_variant(exp, tmp_path):
-    from prrr.run import run_experiment
+    from prrr.pipeline import run_experiment
 
     notes = []
     run_experiment(exp, tmp_path / "out", progress=False, figures=False, video=True, log=notes.append)
@@ -224,7 +224,7 @@ def test_missing_gl_gives_one_line_naming_the_packages(monkeypatch, rrr, tmp_pat
 
 
 def test_run_experiment_goes_on_without_the_video(monkeypatch, tmp_path):
-    from prrr.run import run_experiment
+    from prrr.pipeline import run_experiment
 
     monkeypatch.setattr(render, "_CONTEXTS", {})
     monkeypatch.setattr(render, "_context_class", lambda backend: _fail_context)
@@ -242,7 +242,7 @@ def test_real_egl_without_a_driver_fails_in_one_line(tmp_path):
     """A process whose EGL finds no vendor driver (as without libegl-mesa0) gets the one-line RenderError."""
     code = (
         "import sys\n"
-        "from prrr import render\n"
+        "from prrr.outputs import video as render\n"
         "from prrr.errors import RenderError\n"
         "try:\n"
         "    render._gl_context(64, 64)\n"
@@ -277,10 +277,10 @@ def test_backend_defaults_to_egl_and_respects_the_user(monkeypatch):
 
 def test_render_cli_checks_the_variant_and_the_output(exp, tmp_path):
     with pytest.raises(ConfigError) as err:
-        render.render_cli(exp, "4-DOKR", tmp_path, progress=False)
+        render_videos(exp, "4-DOKR", tmp_path, progress=False)
     assert "3-RRR" in str(err.value) and "1-DOKR path" in str(err.value)
     with pytest.raises(ConfigError, match="--variant"):
-        render.render_cli(exp, None, tmp_path / "one.mp4", progress=False)
+        render_videos(exp, None, tmp_path / "one.mp4", progress=False)
 
 
 @needs_gl

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import prrr.simulate as simulate
+import prrr.sim.checks as simulate
+from prrr.description.experiment import parse_experiment
 from prrr.errors import SimulationError
-from prrr.experiment import parse_experiment
-from prrr.output import write_csv
-from prrr.study import run_study
+from prrr.outputs.tables import write_csv
+from prrr.pipeline import run_study
 
 SHORT = {"start": [0.30, 0.144], "end": [0.303, 0.144], "step": 0.001}
 
@@ -40,7 +40,7 @@ def test_a_failing_model_is_reported_for_that_variant_only(monkeypatch, capsys, 
     def broken(exp, res, progress=None):
         if res.variant.name == "1-DOKR":
             raise SimulationError("model does not compile: fake failure")
-        real(exp, res, progress)
+        return real(exp, res, progress)
 
     monkeypatch.setitem(simulate._CHECKS, "static", broken)
     study = run_study(_exp())

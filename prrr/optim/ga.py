@@ -64,7 +64,7 @@ class GASettings:
     [0.05, 0.10] m, the objective of :func:`prrr.optim.base.rail_objective`) to meet both targets of
     the project: the objective within 0.1 % of the exhaustive optimum at ≥ 99 % of the points
     (tests/test_ga_quality.py), and the whole paper study in well under 2 s on two cores (about
-    0.5–0.8 s with :func:`prrr.fastobjective.fast_rail_objective`). Measured with seeds 0–4 (the
+    0.5–0.8 s with :func:`prrr.objective.fast_rail_objective`). Measured with seeds 0–4 (the
     defaults also miss at no point with seeds 0–9), changing one setting at a time:
 
     - ``gray = True``: with plain binary coding neighbouring rail positions can differ in many bits

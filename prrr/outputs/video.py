@@ -11,7 +11,7 @@ and everywhere the legs can go along the trajectory, with, drawn on top (Pillow)
   so that the 3-RRR's blow-up near x ≈ 0.405 m shows.
 
 The mechanism's configuration at each point is the replay's settled ``qpos`` where
-:func:`prrr.simulate.simulate_variant` ran the replay and reached the point, else the inverse-kinematic
+:func:`prrr.sim.checks.simulate_variant` ran the replay and reached the point, else the inverse-kinematic
 one (:func:`prrr.sim.model.qpos_from_ik`).
 
 GL backend. MuJoCo's Python package picks its OpenGL backend from ``MUJOCO_GL`` once, when ``mujoco``
@@ -27,7 +27,6 @@ be made, :class:`prrr.errors.RenderError` says so in one line with the Debian pa
 
 from __future__ import annotations
 
-import dataclasses
 import importlib.util
 import math
 import os
@@ -38,15 +37,13 @@ from typing import NamedTuple
 
 import numpy as np
 
+from prrr.description.experiment import VideoSpec
 from prrr.errors import ConfigError, RenderError
-from prrr.experiment import Experiment, VideoSpec
 from prrr.geometry import Manipulator
 from prrr.singularity import TYPE_I, TYPE_II, UNREACHABLE
 
 __all__ = [
     "render_variant",
-    "render_study",
-    "render_cli",
     "Framing",
     "framing",
     "frame_indices",
@@ -165,7 +162,7 @@ def frame_indices(points: int, stride: int) -> np.ndarray:
 
 
 def frame_qpos(res) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Model coordinates to show at every trajectory point of a :class:`prrr.study.VariantResult`.
+    """Model coordinates to show at every trajectory point of a :class:`prrr.results.VariantResult`.
 
     Returns:
         (qpos, pose, from_replay): qpos of shape (P, nq) in :func:`prrr.sim.model.joint_names` order,
@@ -705,7 +702,7 @@ def render_variant(res, path: Path, video: VideoSpec, progress: bool = True) -> 
     """Render one variant along its trajectory to an H.264 MP4.
 
     Args:
-        res: a :class:`prrr.study.VariantResult`; ``res.sim["replay"]``, when there, supplies the
+        res: a :class:`prrr.results.VariantResult`; ``res.sim["replay"]``, when there, supplies the
             configurations shown (see :func:`frame_qpos`) and the MuJoCo efforts in the panel.
         path: the MP4 file to write (its folder is created); written to a temporary name, then renamed.
         video: size [px] (rounded down to even numbers, as yuv420p needs), fps, stride (one frame per
@@ -777,62 +774,3 @@ def render_variant(res, path: Path, video: VideoSpec, progress: bool = True) -> 
         if tmp.exists():
             tmp.unlink()
     return path
-
-
-def render_study(study, folder: Path, progress: bool = True) -> list[Path]:
-    """One MP4 per variant of a :class:`prrr.study.StudyResult`: ``folder/<slug>.mp4``, with the
-    experiment's ``video`` settings."""
-    folder = Path(folder)
-    video = study.experiment.video
-    return [render_variant(res, folder / f"{slug(res.variant.name)}.mp4", video, progress) for res in study.variants]
-
-
-def render_cli(exp: Experiment, variant: str | None, out: Path | None, progress: bool = True) -> list[Path]:
-    """``prrr render``: run the chosen variant(s) and their MuJoCo replay, and render them.
-
-    Args:
-        exp: the experiment.
-        variant: a variant name, or None for every variant.
-        out: an ``.mp4`` file (one variant only) or a folder; None is ``results/<exp.name>/``.
-        progress: tqdm bars on stderr.
-
-    Returns:
-        The MP4 files written.
-
-    Raises:
-        ConfigError: unknown variant (the message lists the valid names), or an ``.mp4`` file for
-            several variants.
-        RenderError: no GL backend could start.
-    """
-    from prrr.run import TqdmProgress
-    from prrr.simulate import simulate_variant
-    from prrr.study import run_variant
-
-    names = [v.name for v in exp.variants]
-    if variant is not None and variant not in names:
-        raise ConfigError(f"unknown variant {variant!r}; the variants of {exp.name} are: {', '.join(names)}")
-    chosen = [v for v in exp.variants if variant is None or v.name == variant]
-    out = Path("results") / exp.name if out is None else Path(out)
-    if out.suffix.lower() == ".mp4":
-        if len(chosen) != 1:
-            raise ConfigError(
-                f"--out {out} is one MP4 file but {len(chosen)} variants would be rendered; "
-                f"pick one with --variant ({', '.join(names)}) or give a folder"
-            )
-        targets = [out]
-    else:
-        targets = [out / f"{slug(v.name)}.mp4" for v in chosen]
-    sim_exp = dataclasses.replace(
-        exp, mujoco=dataclasses.replace(exp.mujoco, static_check=False, replay=True, dynamics=False)
-    )
-    gl_backend()
-    paths = []
-    for v, target in zip(chosen, targets, strict=True):
-        bars = TqdmProgress(progress)
-        try:
-            res = run_variant(exp, v, lambda done, _b=bars, _n=v.name: _b(_n, done, 0))
-            simulate_variant(sim_exp, res, bars)
-        finally:
-            bars.close()
-        paths.append(render_variant(res, target, exp.video, progress))
-    return paths

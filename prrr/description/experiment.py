@@ -18,13 +18,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from prrr.errors import ConfigError
-from prrr.geometry import DEFAULT_WORKING_MODE, Manipulator
-from prrr.kinematics import platform_points
-from prrr.optim.exhaustive import ExhaustiveSettings
-from prrr.optim.ga import GASettings
-from prrr.optim.path import PathSettings
-from prrr.schema import (
+from prrr.description.schema import (
     Context,
     boolean,
     check_keys,
@@ -36,6 +30,12 @@ from prrr.schema import (
     one_line,
     string,
 )
+from prrr.errors import ConfigError
+from prrr.geometry import DEFAULT_WORKING_MODE, Manipulator
+from prrr.kinematics import platform_points
+from prrr.optim.exhaustive import ExhaustiveSettings
+from prrr.optim.ga import GASettings
+from prrr.optim.path import PathSettings
 from prrr.singularity import Thresholds
 from prrr.statics import OBJECTIVES
 
@@ -60,6 +60,8 @@ METHODS = ("ga", "exhaustive", "path")
 
 #: Most trajectory points an experiment may ask for (a step far too small for the path is refused).
 MAX_POINTS = 1_000_000
+#: The shipped experiment files (``experiments/`` of the source tree).
+EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent.parent / "experiments"
 #: Longest experiment or variant name [characters]; names become folder and file names.
 MAX_NAME = 100
 

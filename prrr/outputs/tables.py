@@ -1,4 +1,4 @@
-"""Results on disk: ``trajectory.csv``, ``summary.json``, written atomically and deterministically.
+"""The results layout on disk: ``trajectory.csv`` and ``summary.json``, written and read back in one place.
 
 Floats are written with ``repr`` (the shortest string that reads back to the same float64), so the
 same experiment gives byte-identical files. Nothing machine-time dependent (wall times) goes into
@@ -7,18 +7,13 @@ these files; the CLI prints timings instead.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import json
 import math
-import os
 import platform
-import shutil
-import tempfile
-from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -31,10 +26,10 @@ __all__ = [
     "trajectory_rows",
     "write_csv",
     "write_summary",
-    "atomic_folder",
-    "is_prrr_results",
     "versions",
     "fmt",
+    "Results",
+    "load_results",
 ]
 
 BASE_COLUMNS = (
@@ -73,7 +68,7 @@ def fmt(value: Any) -> str:
 
 
 def trajectory_rows(result) -> tuple[list[str], list[list[Any]]]:
-    """Header and rows of one variant (a :class:`prrr.study.VariantResult`)."""
+    """Header and rows of one variant (a :class:`prrr.results.VariantResult`)."""
     manip = result.variant.manipulator
     mask = manip.redundant_mask
     header = list(BASE_COLUMNS)
@@ -158,65 +153,47 @@ def write_summary(path: Path, summary: dict) -> None:
     path.write_text(json.dumps(_jsonable(summary), indent=2, allow_nan=False) + "\n", encoding="utf-8")
 
 
-def is_prrr_results(folder: Path) -> bool:
-    """Whether ``folder`` holds a complete earlier ``prrr run``: a ``summary.json`` that prrr wrote.
+class Results(NamedTuple):
+    """A results folder.
 
-    Written last but for figures and videos, and only inside the temporary folder, ``summary.json``
-    with prrr's version in it marks a folder that :func:`atomic_folder` renamed into place.
+    Attributes:
+        folder: where it was read from.
+        summary: the parsed ``summary.json``.
+        columns: per variant name, a dict of column name to array (float; NaN for empty cells, except
+            the text columns ``variant`` and ``singularity``).
     """
+
+    folder: Path
+    summary: dict
+    columns: dict[str, dict[str, np.ndarray]]
+
+    def variant(self, name: str) -> dict[str, np.ndarray]:
+        """Columns of one variant, with a helpful error for an unknown name."""
+        if name not in self.columns:
+            raise PrrrError(f"{self.folder}: no variant {name!r}; variants: {', '.join(self.columns)}")
+        return self.columns[name]
+
+
+TEXT = {"variant", "singularity"}
+
+
+def load_results(folder: str | Path) -> Results:
+    """Read a folder written by ``prrr run``."""
+    folder = Path(folder)
     try:
-        summary = json.loads((Path(folder) / "summary.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
-    return isinstance(summary, dict) and isinstance(summary.get("versions"), dict) and "prrr" in summary["versions"]
-
-
-def _remove(path: Path) -> None:
-    """Remove a folder tree, a file or a link, whichever ``path`` is; quietly if it is gone."""
-    if path.is_dir() and not path.is_symlink():
-        shutil.rmtree(path, ignore_errors=True)
-    else:
-        with contextlib.suppress(FileNotFoundError):
-            path.unlink()
-
-
-@contextlib.contextmanager
-def atomic_folder(target: Path, force: bool = False) -> Iterator[Path]:
-    """Write a results folder completely or not at all.
-
-    Yields a temporary folder beside ``target`` (``.<name>.XXXX.partial``); on success it replaces
-    ``target`` by a rename, on any exception (KeyboardInterrupt included) it is removed and
-    ``target`` is left as it was. An existing ``target`` is replaced only with ``force`` or when it
-    holds a complete earlier prrr run (:func:`is_prrr_results`); this is checked before the body
-    runs, so a refused run does no work.
-
-    Raises:
-        PrrrError: ``target`` exists, is not a complete prrr run and ``force`` is off.
-    """
-    target = Path(target)
-    if (target.exists() or target.is_symlink()) and not force and not is_prrr_results(target):
-        what = "a folder" if target.is_dir() else "a file"
-        raise PrrrError(
-            f"{target} exists and is {what}, not a complete prrr results folder; "
-            "choose another --out or pass --force to replace it"
-        )
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".partial", dir=target.parent))
-    try:
-        yield tmp
-        old = None
-        if target.exists() or target.is_symlink():
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent))
-            old.rmdir()
-            os.replace(target, old)
-        try:
-            os.replace(tmp, target)
-        except BaseException:
-            if old is not None:
-                os.replace(old, target)
-            raise
-        if old is not None:
-            _remove(old)
-    except BaseException:
-        _remove(tmp)
-        raise
+        summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+        with open(folder / "trajectory.csv", encoding="utf-8", newline="") as fh:
+            rows = list(csv.DictReader(fh))
+    except FileNotFoundError as exc:
+        raise PrrrError(f"{folder}: not a complete results folder ({exc.filename} missing)") from None
+    grouped: dict[str, list[dict]] = {}
+    for row in rows:
+        grouped.setdefault(row["variant"], []).append(row)
+    columns = {}
+    for name, group in grouped.items():
+        cols = {}
+        for key in group[0]:
+            values = [r[key] for r in group]
+            cols[key] = np.array(values) if key in TEXT else np.array([float(v) if v else np.nan for v in values])
+        columns[name] = cols
+    return Results(folder, summary, columns)

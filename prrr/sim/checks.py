@@ -1,4 +1,4 @@
-"""MuJoCo checks of a study variant: the glue between :mod:`prrr.study` and :mod:`prrr.sim`.
+"""MuJoCo checks of a study variant: the glue between :mod:`prrr.pipeline` and :mod:`prrr.sim`.
 
 Each check stores a dict in ``VariantResult.sim`` (arrays of shape (P, 3) and a ``summary`` dict):
 
@@ -83,34 +83,37 @@ def replay_summary(
     return out
 
 
-def simulate_variant(exp, res, progress=None) -> None:
-    """Run the MuJoCo checks that ``exp.mujoco`` enables for one variant; fills ``res.sim`` in place.
+def simulate_variant(exp, res, progress=None) -> dict:
+    """Run the MuJoCo checks that ``exp.mujoco`` enables for one variant; returns them by name.
 
     A model that fails to compile, or a check that fails in MuJoCo, is reported for that variant (one line
-    on stderr, and ``{"summary": {"error": ...}}`` in ``res.sim``); the other variants and checks go on.
+    on stderr, and ``{"summary": {"error": ...}}``); the other variants and checks go on.
     """
+    sim = {}
     for check in ("static", "replay", "dynamics"):
         if not getattr(exp.mujoco, {"static": "static_check"}.get(check, check)):
             continue
         try:
-            _CHECKS[check](exp, res, progress)
+            sim[check] = _CHECKS[check](exp, res, progress)
         except SimulationError as exc:
             print(f"prrr: {res.variant.name}: MuJoCo {check} failed: {exc}", file=sys.stderr)
-            res.sim[check] = {"summary": {"error": str(exc)}}
+            sim[check] = {"summary": {"error": str(exc)}}
+    return sim
 
 
-def _static(exp, res, progress=None) -> None:
+def _static(exp, res, progress=None) -> dict:
     manip = res.variant.manipulator
     wrench = np.broadcast_to(res.wrench, res.poses.shape)
     mj = static_efforts(manip, res.poses, res.rho, wrench)
-    res.sim["static"] = {
+    out = {
         "tau": mj.tau,
         "force": mj.force,
         "summary": static_summary(res.poses[:, 0], res.efforts.tau, res.efforts.force, mj.tau, mj.force),
     }
+    return out
 
 
-def _replay(exp, res, progress=None) -> None:
+def _replay(exp, res, progress=None) -> dict:
     spec = exp.mujoco
     manip = res.variant.manipulator
     x = res.poses[:, 0]
@@ -140,7 +143,7 @@ def _replay(exp, res, progress=None) -> None:
         rr,
         settings.track_tol,
     )
-    res.sim["replay"] = {
+    out = {
         "pose": rr.pose,
         "tau": rr.tau,
         "force": rr.force,
@@ -156,9 +159,10 @@ def _replay(exp, res, progress=None) -> None:
             f"prrr: {name}: MuJoCo replay went unstable: {'; '.join(rr.warnings) or 'non-finite state'}",
             file=sys.stderr,
         )
+    return out
 
 
-def _dynamics(exp, res, progress=None) -> None:
+def _dynamics(exp, res, progress=None) -> dict:
     spec = exp.mujoco
     manip = res.variant.manipulator
     wrench = np.broadcast_to(res.wrench, res.poses.shape)
@@ -170,7 +174,7 @@ def _dynamics(exp, res, progress=None) -> None:
     scale = np.nanmax(np.abs(res.efforts.tau), axis=1)
     regular = ~res.singular & np.isfinite(per_point)
     i = int(np.nanargmax(per_point))
-    res.sim["dynamics"] = {
+    out = {
         "tau": tau,
         "force": force,
         "summary": {
@@ -183,6 +187,7 @@ def _dynamics(exp, res, progress=None) -> None:
             else None,
         },
     }
+    return out
 
 
 _CHECKS = {"static": _static, "replay": _replay, "dynamics": _dynamics}

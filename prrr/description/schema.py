@@ -1,6 +1,6 @@
 """Turning plain YAML mappings into checked frozen dataclasses, with errors that name the key path.
 
-The experiment loader (:mod:`prrr.experiment`) is the only place that reads dicts; everything deeper
+The experiment loader (:mod:`prrr.description.experiment`) is the only place that reads dicts; everything deeper
 receives dataclasses. Errors are :class:`prrr.errors.ConfigError` with messages of the form
 ``paper.yaml: optimizer.ga.population: expected an integer >= 2, got 'ten'``.
 """

@@ -1,0 +1,1 @@
+"""The description of a study: the experiment file (machine, task, load, variants, settings), checked."""

@@ -1,0 +1,279 @@
+"""The one orchestrator: running an experiment, all of it or one variant, from file to results.
+
+Data flow one way: :mod:`prrr.description` (the experiment) → the analytic core (:mod:`prrr.kinematics`,
+:mod:`prrr.statics`, :mod:`prrr.singularity`) → :mod:`prrr.optim` (rail positions) → :mod:`prrr.sim`
+(MuJoCo checks) → typed :mod:`prrr.results` → :mod:`prrr.outputs` (tables, figures, video, report), which
+only write. Nothing below this module imports it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from prrr.description.experiment import EXPERIMENTS_DIR, Experiment, Variant, load_experiment
+from prrr.errors import ConfigError, RenderError
+from prrr.kinematics import inverse_kinematics
+from prrr.objective import fast_rail_objective
+from prrr.optim.base import OptimResult
+from prrr.optim.exhaustive import exhaustive_minimize
+from prrr.optim.ga import ga_minimize
+from prrr.optim.path import path_sweep
+from prrr.outputs.figures import write_figures
+from prrr.outputs.folders import atomic_folder
+from prrr.outputs.report import REPORT_EXPERIMENTS, write_report
+from prrr.outputs.summary import summary_dict
+from prrr.outputs.tables import Results, load_results, write_csv, write_summary
+from prrr.outputs.video import gl_backend, render_variant, slug
+from prrr.progress import TqdmProgress
+from prrr.results import StudyResult, VariantResult
+from prrr.sim.checks import simulate_variant
+from prrr.singularity import indicators
+from prrr.statics import efforts, objective
+
+__all__ = [
+    "optimise_rails",
+    "run_variant",
+    "run_study",
+    "run_experiment",
+    "render_videos",
+    "report",
+    "TRADEOFF_STEPS",
+    "Progress",
+]
+
+#: Rail-step bounds [m] of the path optimiser's trade-off curve (the experiment's own bound is added).
+TRADEOFF_STEPS = (0.0, 0.0005, 0.001, 0.002, 0.005, 0.01, 0.02, float("inf"))
+
+Progress = Callable[[str, int, int], None]
+"""progress(label, done, total): ``done`` of ``total`` units of work finished so far (a running count);
+called as work advances (the CLI feeds a tqdm bar)."""
+
+
+def optimise_rails(
+    variant: Variant, poses: np.ndarray, wrench: np.ndarray, progress: Callable[[int], None] | None = None
+) -> tuple[OptimResult, list[tuple[float, OptimResult]] | None]:
+    """Optimal redundant rail positions along the trajectory for one variant.
+
+    Returns:
+        (result, sweep): the optimiser's result (rho of shape (P, k)); for the ``path`` method also the
+        schedules for every bound of :data:`TRADEOFF_STEPS` as (max_rail_step, result), from one
+        lattice evaluation; None for the other methods.
+    """
+    manip, spec = variant.manipulator, variant.optimizer
+    f = fast_rail_objective(manip, poses, wrench, spec.objective, spec.characteristic_length)
+    k = manip.redundant_index
+    lower, upper = manip.rho_lower[k], manip.rho_upper[k]
+    n = len(poses)
+    if spec.method == "ga":
+        return ga_minimize(f, lower, upper, n, spec.ga, np.random.default_rng(spec.seed), progress), None
+    if spec.method == "exhaustive":
+        return exhaustive_minimize(f, lower, upper, n, spec.exhaustive, progress), None
+    steps = sorted(set(TRADEOFF_STEPS) | {spec.path.max_rail_step})
+    sweep = path_sweep(f, lower, upper, n, steps, spec.path, progress)
+    chosen = sweep[steps.index(spec.path.max_rail_step)]
+    return chosen, list(zip(steps, sweep, strict=True))
+
+
+def run_variant(
+    exp: Experiment, variant: Variant, progress: Progress | None = None, mujoco: bool = False
+) -> VariantResult:
+    """Optimise (for a redundant variant) and analyse one variant along the experiment's trajectory.
+
+    Args:
+        exp: the experiment (trajectory, load, thresholds, MuJoCo settings).
+        variant: one of ``exp.variants``.
+        progress: ``progress(label, done, total)``, or None.
+        mujoco: also run the MuJoCo checks that ``exp.mujoco`` enables.
+    """
+    tick = _optimiser_progress(variant, len(exp.poses()), progress)
+    poses, wrench = exp.poses(), exp.wrench()
+    manip = variant.manipulator
+    t0 = time.perf_counter()
+    sweep = None
+    if manip.dokr:
+        opt, sweep = optimise_rails(variant, poses, wrench, tick)
+        rho = manip.full_rho(opt.rho)
+    else:
+        opt, rho = None, np.zeros((len(poses), 3))
+    seconds = time.perf_counter() - t0
+    legs = inverse_kinematics(manip, poses, rho)
+    eff = efforts(manip, legs, wrench)
+    obj = objective(manip, eff, variant.optimizer.objective, variant.optimizer.characteristic_length)
+    ind = indicators(manip, legs, exp.thresholds)
+    tradeoff = None
+    if sweep is not None:
+        tradeoff = []
+        for step, result in sweep:
+            r = manip.full_rho(result.rho)
+            tn = np.linalg.norm(efforts(manip, inverse_kinematics(manip, poses, r), wrench).tau, axis=-1)
+            moves = np.abs(np.diff(result.rho, axis=0))
+            tradeoff.append(
+                {
+                    "max_rail_step": step,
+                    "peak_torque_norm": float(np.nanmax(tn)),
+                    "mean_torque_norm": float(np.nanmean(tn)),
+                    "rail_travel": float(moves.sum()),
+                    "largest_rail_step": float(moves.max()) if moves.size else 0.0,
+                }
+            )
+    res = VariantResult(variant, poses, wrench, rho, legs, eff, obj, ind, opt, seconds, {}, tradeoff)
+    return res._replace(sim=simulate_variant(exp, res, progress)) if mujoco else res
+
+
+def run_study(exp: Experiment, progress: Progress | None = None, mujoco: bool = True) -> StudyResult:
+    """Run every variant of ``exp``, then the MuJoCo checks its ``mujoco`` section asks for.
+
+    Args:
+        exp: the experiment.
+        progress: ``progress(label, done, total)`` callback, or None.
+        mujoco: False skips every MuJoCo check whatever the file says.
+    """
+    t0 = time.perf_counter()
+    results = tuple(run_variant(exp, variant, progress, mujoco=mujoco) for variant in exp.variants)
+    return StudyResult(exp, results, time.perf_counter() - t0)
+
+
+def _optimiser_progress(variant: Variant, n_points: int, progress: Progress | None) -> Callable[[int], None]:
+    """The optimiser's ``progress(n)`` turned into ``progress(variant name, done, total)``."""
+    total = _iterations(variant, n_points)
+    cumulative = variant.optimizer.method == "path"
+    count = [0]
+
+    def tick(n: int) -> None:
+        # GA and exhaustive report increments, the path optimiser a running count.
+        count[0] = n if cumulative else count[0] + n
+        if progress is not None:
+            progress(variant.name, count[0], total)
+
+    return tick
+
+
+def _iterations(variant: Variant, n_points: int) -> int:
+    """The total the optimiser's progress counts to (generations, rounds or points)."""
+    spec = variant.optimizer
+    if not variant.manipulator.dokr:
+        return 0
+    if spec.method == "ga":
+        return spec.ga.generations
+    if spec.method == "exhaustive":
+        return spec.exhaustive.refine_rounds + 1
+    return n_points
+
+
+def run_experiment(
+    exp: Experiment,
+    out: Path,
+    force: bool = False,
+    progress: bool = True,
+    mujoco: bool = True,
+    video: bool | None = None,
+    figures: bool = True,
+    log: Callable[[str], None] | None = None,
+) -> StudyResult:
+    """Run ``exp`` and write ``trajectory.csv``, ``summary.json`` and figures into ``out``, atomically.
+
+    Args:
+        out: results folder; written completely or not at all (see :func:`prrr.outputs.folders.atomic_folder`).
+        force: replace an existing folder that is not a complete prrr run.
+        progress: tqdm bars on stderr.
+        mujoco: run the MuJoCo checks the file enables (False: none).
+        video: write the videos (None: as the file says).
+        figures: write the PNG figures.
+        log: where one-line notes go (e.g. a missing GL backend); default stderr.
+    """
+    log = log or (lambda msg: print(msg, file=sys.stderr))
+    bars = TqdmProgress(progress)
+    with atomic_folder(Path(out), force=force) as tmp:
+        try:
+            study = run_study(exp, bars, mujoco=mujoco)
+        finally:
+            bars.close()
+        write_csv(tmp / "trajectory.csv", study.variants)
+        write_summary(tmp / "summary.json", summary_dict(study))
+        if figures:
+            write_figures(study, tmp)
+        if video if video is not None else exp.video.enabled:
+            try:
+                for res in study.variants:
+                    render_variant(res, tmp / f"{slug(res.variant.name)}.mp4", exp.video, progress)
+            except RenderError as exc:
+                log(f"prrr: video skipped: {exc}")
+    return study
+
+
+def render_videos(exp: Experiment, variant: str | None, out: Path | None, progress: bool = True) -> list[Path]:
+    """``prrr render``: run the chosen variant(s) and their MuJoCo replay, and render them.
+
+    Args:
+        exp: the experiment.
+        variant: a variant name, or None for every variant.
+        out: an ``.mp4`` file (one variant only) or a folder; None is ``results/<exp.name>/``.
+        progress: progress bars on stderr.
+
+    Returns:
+        The MP4 files written.
+
+    Raises:
+        ConfigError: unknown variant (the message lists the valid names), or an ``.mp4`` file for
+            several variants.
+        RenderError: no GL backend could start.
+    """
+    names = [v.name for v in exp.variants]
+    if variant is not None and variant not in names:
+        raise ConfigError(f"unknown variant {variant!r}; the variants of {exp.name} are: {', '.join(names)}")
+    chosen = [v for v in exp.variants if variant is None or v.name == variant]
+    out = Path("results") / exp.name if out is None else Path(out)
+    if out.suffix.lower() == ".mp4":
+        if len(chosen) != 1:
+            raise ConfigError(
+                f"--out {out} is one MP4 file but {len(chosen)} variants would be rendered; "
+                f"pick one with --variant ({', '.join(names)}) or give a folder"
+            )
+        targets = [out]
+    else:
+        targets = [out / f"{slug(v.name)}.mp4" for v in chosen]
+    sim_exp = dataclasses.replace(
+        exp, mujoco=dataclasses.replace(exp.mujoco, static_check=False, replay=True, dynamics=False)
+    )
+    gl_backend()
+    paths = []
+    for v, target in zip(chosen, targets, strict=True):
+        bars = TqdmProgress(progress)
+        try:
+            res = run_variant(sim_exp, v, bars, mujoco=True)
+        finally:
+            bars.close()
+        paths.append(render_variant(res, target, exp.video, progress))
+    return paths
+
+
+def report(
+    results_root: Path = Path("results"),
+    out: Path = Path("REPRODUCTION.md"),
+    progress: bool = True,
+    experiments: Path | None = None,
+) -> Path:
+    """``prrr report``: run the report's experiments whose results are missing, then write the report.
+
+    Args:
+        results_root: where the results folders are (``<root>/<experiment name>/``).
+        out: the Markdown file to write.
+        progress: progress bars while running missing experiments.
+        experiments: folder holding the experiment files of :data:`REPORT_EXPERIMENTS`.
+    """
+    results_root = Path(results_root)
+    experiments = Path(experiments) if experiments is not None else EXPERIMENTS_DIR
+    results: dict[str, Results] = {}
+    for name in REPORT_EXPERIMENTS:
+        exp = load_experiment(experiments / f"{name}.yaml")
+        folder = results_root / exp.name
+        if not (folder / "summary.json").is_file():
+            run_experiment(exp, folder, progress=progress)
+        results[name] = load_results(folder)
+    return write_report(results, load_experiment(experiments / "paper.yaml"), out)
