@@ -11,6 +11,8 @@ import time
 
 import numpy as np
 
+from prrr.description import paper
+from prrr.description.experiment import Trajectory
 from prrr.geometry import Manipulator
 from prrr.optim.path import PathSettings, path_minimize, schedule_stats
 
@@ -21,10 +23,9 @@ except ImportError:  # pragma: no cover
 
 
 def main(steps: list[float]) -> None:
-    x = np.round(0.25 + 0.001 * np.arange(231), 12)
-    poses = np.stack([x, np.full_like(x, 0.144), np.zeros_like(x)], axis=-1)
-    manip = Manipulator(redundant_legs=(1, 2, 3))
-    f = factory(manip, poses, np.array([-46.46, 0.0, 0.0]))
+    poses = Trajectory(paper.LINE_START, paper.LINE_END, paper.LINE_STEP, paper.LINE_PHI).poses()
+    manip = Manipulator(redundant_legs=paper.VARIANTS["3-DOKR"])
+    f = factory(manip, poses, np.array(paper.WRENCH))
     spent = [0.0]
 
     def timed(rho: np.ndarray, idx: np.ndarray) -> np.ndarray:

@@ -6,7 +6,7 @@ Prints, per variant and in all: frames per second of the MuJoCo rendering alone 
 on a machine without a GPU), of rendering + overlay, and the wall time of the whole video
 (rendering, overlay and H.264 encoding, as ``prrr run --video`` does it). The configurations are the
 inverse-kinematic ones (no replay is run: the replay's qpos costs the renderer exactly the same).
-Target (issue 5): the seven videos in <= 60 s in all on a 2-core CPU machine.
+Target: the seven videos in <= 60 s in all on a 2-core CPU machine.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The benchmark figures of issue 7, each a ratio of timings taken in the same run.
+"""The benchmark figures, each a ratio of timings taken in the same run.
 
 1. ``statics``: candidate evaluations per second of the batch statics (IK + Jacobian + efforts) against
    the one-candidate-at-a-time reference of :mod:`benchmarks.scalar`.
@@ -24,12 +24,14 @@ import numpy as np
 from benchmarks.peers import PEERS, PeerMissing, PeerSettings, available, run_peer
 from benchmarks.scalar import scalar_objective
 from benchmarks.timing import interleaved, profile_top, ratio_stats, stats
+from prrr.description import paper
+from prrr.description.experiment import Trajectory
 from prrr.geometry import Manipulator
 
 __all__ = ["Config", "QUICK", "FULL", "run_suite", "paper_poses", "PAPER_WRENCH", "QUALITY_TOL"]
 
 #: The paper's load: 46.46 N applied to the platform along −x [N, N, N·m].
-PAPER_WRENCH = np.array([-46.46, 0.0, 0.0])
+PAPER_WRENCH = np.array(paper.WRENCH)
 #: Solution quality: objective within this fraction of the exhaustive optimum.
 QUALITY_TOL = 1e-3
 #: Targets of the issues: speed-up ratios (≥) and wall times [s] (≤).
@@ -40,13 +42,13 @@ TARGETS = {
     "path_seconds": 5.0,
     "videos_seconds": 60.0,
 }
-VARIANTS = {"1-DOKR": (1,), "2-DOKR": (1, 2), "3-DOKR": (1, 2, 3)}
+#: The paper's redundant variants: name -> redundant legs.
+VARIANTS = {name: legs for name, legs in paper.VARIANTS.items() if legs}
 
 
 def paper_poses(n: int = 231) -> np.ndarray:
-    """The first n poses of the paper's line (x = 0.25 + 0.001·k m, y = 0.144 m, φ = 0), shape (n, 3)."""
-    x = np.round(0.25 + 0.001 * np.arange(n), 12)
-    return np.stack([x, np.full_like(x, 0.144), np.zeros_like(x)], axis=-1)
+    """The first n (at most 231) poses of the paper's line (x = 0.25 + 0.001·k m, y = 0.144 m, φ = 0), shape (n, 3)."""
+    return Trajectory(paper.LINE_START, paper.LINE_END, paper.LINE_STEP, paper.LINE_PHI).poses()[:n]
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,17 @@ class ConfigError(PrrrError, ValueError):
 
     The message names what was given and what was expected; for experiment files it also names the
     file and the key path (``manipulator.rail_limits[1]``).
+
+    Attributes:
+        key: for an error raised by a dataclass's check of its own field, that field's key path
+            (``rail_limits[1]``), so that a loader can name its file and the full key path; else None.
+        reason: the message without file and key path.
     """
+
+    def __init__(self, message: str, *, key: str | None = None, reason: str | None = None):
+        super().__init__(message)
+        self.key = key
+        self.reason = message if reason is None else reason
 
 
 class UnreachablePose(PrrrError, ValueError):

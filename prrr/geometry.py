@@ -1,6 +1,6 @@
 """The manipulator description: a frozen dataclass that checks itself.
 
-Conventions (see ``../shared/paper/NOTES.md`` and README.md):
+Conventions (see README.md):
 
 - Base: equilateral triangle of side ``base_side`` S with O1 = (0, 0), O2 = (S, 0),
   O3 = (S/2, S·√3/2), in the fixed frame [m].
@@ -28,32 +28,80 @@ from typing import Any
 
 import numpy as np
 
+from prrr.description import paper
+from prrr.description.schema import Context, number, number_list, plain, show
 from prrr.errors import ConfigError
 
 __all__ = ["Manipulator", "DEFAULT_WORKING_MODE", "WORKING_MODES"]
 
-#: The 3-RRR working mode that meets Type II singularities from x ≈ 0.405 m on the paper's line,
-#: as the paper reports; see README.md ("Which working mode") and tests/test_working_mode.py.
-DEFAULT_WORKING_MODE = "+++"
+#: The paper's working mode (see :data:`prrr.description.paper.WORKING_MODE`).
+DEFAULT_WORKING_MODE = paper.WORKING_MODE
 
 #: All eight working modes, in a fixed order.
 WORKING_MODES = tuple(a + b + c for a in "+-" for b in "+-" for c in "+-")
 
 
-def _three_positive(name: str, value: Any) -> tuple[float, float, float]:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        arr = np.full(3, float(arr))
-    if arr.shape != (3,):
-        raise ConfigError(f"{name} must be a number or a list of three numbers, got {value!r}")
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise ConfigError(f"{name} must be positive and finite [m], got {arr.tolist()}")
-    return tuple(float(v) for v in arr)  # type: ignore[return-value]
+#: Relative key paths of a description's fields: a file loader puts its file and key path in front.
+_FIELD = Context()
+
+
+def _lengths(ctx: Context, value: Any) -> tuple[float, float, float]:
+    """A positive length, or a list of three, per leg [m]."""
+    value = plain(value)
+    if isinstance(value, list | tuple):
+        if len(value) != 3:
+            raise ctx.error(f"expected a number or a list of 3 numbers [m], got {show(value)}")
+        return tuple(number_list(ctx, value, 3, low=0.0, strict_low=True))  # type: ignore[return-value]
+    return (number(ctx, value, low=0.0, strict_low=True),) * 3
+
+
+def _rail_limits(ctx: Context, value: Any, side: float, default: bool) -> tuple[tuple[float, float], ...]:
+    """One pair (ρ_min, ρ_max) for every leg, or three pairs, on a base side of ``side`` [m]."""
+    value = plain(value)
+    three = isinstance(value, list | tuple) and len(value) == 3 and all(isinstance(p, list | tuple) for p in value)
+    if not three and not (isinstance(value, list | tuple) and len(value) == 2):
+        raise ctx.error(f"expected one pair (rho_min, rho_max) or three pairs [m], got {show(value)}")
+    pairs = (
+        [tuple(number_list(ctx.at(i), p, 2)) for i, p in enumerate(value)]
+        if three
+        else [tuple(number_list(ctx, value, 2))]
+    )
+    for i, (lo, hi) in enumerate(pairs):
+        where = ctx.at(i) if three else ctx
+        if lo > hi:
+            raise where.error(f"expected (rho_min, rho_max) with rho_min <= rho_max, got ({lo}, {hi})")
+        if lo < 0 or hi > side:
+            if default:
+                raise where.error(
+                    f"the default rail limits {value} m do not fit on a base side of {side} m; "
+                    f"expected rail_limits within [0, {side}] m, given explicitly"
+                )
+            raise where.error(
+                f"expected rail limits within [0, {side}] m (a rail runs along a base side of {side} m), "
+                f"got ({lo}, {hi})"
+            )
+    return tuple(pairs) if three else tuple(pairs) * 3  # type: ignore[return-value]
+
+
+def _legs(ctx: Context, value: Any) -> tuple[int, ...]:
+    """Distinct leg numbers from 1, 2, 3, sorted."""
+    value = plain(value)
+    if (
+        not isinstance(value, list | tuple)
+        or any(isinstance(v, bool) or not isinstance(v, int) or v not in (1, 2, 3) for v in value)
+        or len(set(value)) != len(value)
+    ):
+        raise ctx.error(f"expected a list of distinct leg numbers from 1, 2, 3, got {show(value)}")
+    return tuple(sorted(value))
 
 
 @dataclass(frozen=True)
 class Manipulator:
-    """A 3-RRR or 3-PRRR planar parallel manipulator.
+    """A 3-RRR or 3-PRRR planar parallel manipulator; the defaults are the paper's (:mod:`prrr.description.paper`).
+
+    Every field is checked on construction (and again by :meth:`replace`); a :class:`ConfigError` names
+    the field's key path (``rail_limits[1]: expected ...``), which an experiment file's loader prefixes
+    with the file and the section.
 
     Attributes:
         base_side: side S of the base triangle [m].
@@ -67,12 +115,12 @@ class Manipulator:
         working_mode: elbow sign per leg, e.g. ``"+++"`` (see module docstring).
     """
 
-    base_side: float = 0.5
-    platform_side: float = 0.2
-    proximal: Any = 0.2
-    distal: Any = 0.2
-    rail_angles: Any = (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
-    rail_limits: Any = (0.05, 0.10)
+    base_side: float = paper.BASE_SIDE
+    platform_side: float = paper.PLATFORM_SIDE
+    proximal: Any = paper.PROXIMAL
+    distal: Any = paper.DISTAL
+    rail_angles: Any = paper.RAIL_ANGLES
+    rail_limits: Any = paper.RAIL_LIMITS
     redundant_legs: Any = ()
     working_mode: str = DEFAULT_WORKING_MODE
 
@@ -81,60 +129,17 @@ class Manipulator:
             object.__setattr__(self, name, value)
 
         for name in ("base_side", "platform_side"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ConfigError(f"{name} must be a number [m], got {value!r}")
-            if not math.isfinite(value) or value <= 0:
-                raise ConfigError(f"{name} must be positive and finite [m], got {value!r}")
-            put(name, float(value))
-        put("proximal", _three_positive("proximal", self.proximal))
-        put("distal", _three_positive("distal", self.distal))
-
-        angles = np.asarray(self.rail_angles, dtype=float)
-        if angles.shape != (3,) or not np.all(np.isfinite(angles)):
-            raise ConfigError(f"rail_angles must be three finite angles [rad], got {self.rail_angles!r}")
-        put("rail_angles", tuple(float(a) for a in angles))
-
-        limits = np.asarray(self.rail_limits, dtype=float)
-        if limits.shape == (2,):
-            limits = np.tile(limits, (3, 1))
-        if limits.shape != (3, 2) or not np.all(np.isfinite(limits)):
-            raise ConfigError(
-                f"rail_limits must be one pair (rho_min, rho_max) or three pairs [m], got {self.rail_limits!r}"
-            )
-        for i, (lo, hi) in enumerate(limits):
-            if lo > hi:
-                raise ConfigError(f"rail_limits of leg {i + 1} must satisfy rho_min <= rho_max, got ({lo}, {hi})")
-            if lo < 0 or hi > self.base_side:
-                raise ConfigError(
-                    f"rail_limits of leg {i + 1} must lie on the base side, within [0, {self.base_side}] m, "
-                    f"got ({lo}, {hi})"
-                )
-        put("rail_limits", tuple((float(lo), float(hi)) for lo, hi in limits))
-
-        legs = self.redundant_legs
-        try:
-            legs_t = tuple(sorted(int(v) for v in legs))
-        except (TypeError, ValueError):
-            raise ConfigError(f"redundant_legs must be a list of leg numbers 1, 2, 3, got {legs!r}") from None
-        if any(isinstance(v, bool) or int(v) != v for v in legs) or any(v not in (1, 2, 3) for v in legs_t):
-            raise ConfigError(f"redundant_legs must be a subset of {{1, 2, 3}}, got {legs!r}")
-        if len(set(legs_t)) != len(legs_t):
-            raise ConfigError(f"redundant_legs lists a leg twice: {legs!r}")
-        put("redundant_legs", legs_t)
-
-        if (
-            not isinstance(self.working_mode, str)
-            or len(self.working_mode) != 3
-            or set(self.working_mode)
-            - {
-                "+",
-                "-",
-            }
-        ):
-            raise ConfigError(
-                f"working_mode must be three characters of '+' or '-' (one per leg), e.g. '+++', "
-                f"got {self.working_mode!r}"
+            put(name, number(_FIELD.at(name), getattr(self, name), low=0.0, strict_low=True))
+        put("proximal", _lengths(_FIELD.at("proximal"), self.proximal))
+        put("distal", _lengths(_FIELD.at("distal"), self.distal))
+        put("rail_angles", tuple(number_list(_FIELD.at("rail_angles"), self.rail_angles, 3)))
+        default_limits = self.rail_limits is paper.RAIL_LIMITS
+        put("rail_limits", _rail_limits(_FIELD.at("rail_limits"), self.rail_limits, self.base_side, default_limits))
+        put("redundant_legs", _legs(_FIELD.at("redundant_legs"), self.redundant_legs))
+        mode = self.working_mode
+        if not isinstance(mode, str) or len(mode) != 3 or set(mode) - {"+", "-"}:
+            raise _FIELD.at("working_mode").error(
+                f"expected three characters of '+' or '-' (one per leg), e.g. '+++', got {show(mode)}"
             )
 
     # ----------------------------------------------------------------------------------------------

@@ -21,7 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from prrr.errors import ConfigError
+from prrr.description.schema import Context, number
 from prrr.geometry import Manipulator
 from prrr.jacobians import cross2
 from prrr.kinematics import LegSolution
@@ -55,10 +55,12 @@ class Thresholds:
     type1_min: float = 1e-2
 
     def __post_init__(self) -> None:
-        if not self.cond_max > 1.0:
-            raise ConfigError(f"cond_max must be > 1, got {self.cond_max}")
-        if not 0.0 < self.type1_min < 1.0:
-            raise ConfigError(f"type1_min must lie in (0, 1), got {self.type1_min}")
+        field = Context()
+        object.__setattr__(self, "cond_max", number(field.at("cond_max"), self.cond_max, low=1.0, strict_low=True))
+        type1_min = number(field.at("type1_min"), self.type1_min, low=0.0, strict_low=True)
+        if not type1_min < 1.0:
+            raise field.at("type1_min").error(f"expected a number < 1.0, got {type1_min}")
+        object.__setattr__(self, "type1_min", type1_min)
 
 
 class Indicators(NamedTuple):

@@ -13,7 +13,7 @@ two differ only by sign. Computation: v = J_x⁻ᵀ F by Cramer's rule, then τ_
 f_i = ξ_i v_i (J_q is block-diagonal per leg). v_i·l2_i is the tension of distal link i [N]
 (positive when the link pulls the platform towards B_i... see :func:`link_forces`).
 
-Objectives (Eq. 15, with the homogenisation choice of NOTES.md):
+Objectives (Eq. 15, with the project's homogenisation choice, see README.md):
 - ``revolute``: τᵀτ over the three revolute torques [N²·m²];
 - ``all``: τᵀτ + L²·fᵀf, adding the prismatic forces of the redundant legs times the characteristic
   length L [m].

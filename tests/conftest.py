@@ -12,14 +12,18 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 
+from prrr.description import paper
+from prrr.description.experiment import Trajectory
 from prrr.geometry import Manipulator
 from prrr.kinematics import inverse_kinematics
 
-#: The paper's line: x from 0.25 to 0.48 m in 1 mm steps (231 points), y = 0.144 m, φ = 0.
-PAPER_X = np.round(0.25 + 0.001 * np.arange(231), 12)
-PAPER_Y = 0.144
+#: The paper's line (prrr.description.paper): x from 0.25 to 0.48 m in 1 mm steps (231 points),
+#: y = 0.144 m, φ = 0, shape (231, 3) [m, m, rad].
+PAPER_LINE = Trajectory(paper.LINE_START, paper.LINE_END, paper.LINE_STEP, paper.LINE_PHI).poses()
+PAPER_X = PAPER_LINE[:, 0]
+PAPER_Y = paper.LINE_START[1]
 #: The paper's load: 46.46 N applied to the platform along −x [N, N, N·m].
-PAPER_WRENCH = np.array([-46.46, 0.0, 0.0])
+PAPER_WRENCH = np.array(paper.WRENCH)
 
 #: All eight working modes, written out here rather than taken from the package.
 ALL_MODES = ("+++", "++-", "+-+", "+--", "-++", "-+-", "--+", "---")
@@ -28,8 +32,8 @@ ALL_REDUNDANCY = tuple(c for k in range(4) for c in itertools.combinations((1, 2
 
 
 def paper_line_poses() -> np.ndarray:
-    """The paper's 231 poses, shape (231, 3) [m, m, rad]."""
-    return np.stack([PAPER_X, np.full_like(PAPER_X, PAPER_Y), np.zeros_like(PAPER_X)], axis=-1)
+    """The paper's 231 poses, shape (231, 3) [m, m, rad] (a fresh copy)."""
+    return PAPER_LINE.copy()
 
 
 class Configs(NamedTuple):
@@ -47,7 +51,7 @@ class Configs(NamedTuple):
 
 def own_columns(legs) -> list[tuple[str, int]]:
     """[(kind, leg index 0-based)] in the order ρ_i, θ_i for a redundant leg, θ_i otherwise (written from the
-    issue's statement of the column order, independently of prrr.jacobians.joint_columns)."""
+    README's statement of the column order, independently of prrr.jacobians.joint_columns)."""
     cols = []
     for i in range(3):
         if i + 1 in legs:
@@ -113,7 +117,13 @@ def rng() -> np.random.Generator:
 @pytest.fixture
 def paper_manip() -> Manipulator:
     """The paper's 3-RRR (S = 0.5, s = 0.2, l1 = l2 = 0.2 m), default working mode."""
-    return Manipulator(base_side=0.5, platform_side=0.2, proximal=0.2, distal=0.2, rail_limits=(0.05, 0.10))
+    return Manipulator(
+        base_side=paper.BASE_SIDE,
+        platform_side=paper.PLATFORM_SIDE,
+        proximal=paper.PROXIMAL,
+        distal=paper.DISTAL,
+        rail_limits=paper.RAIL_LIMITS,
+    )
 
 
 @pytest.fixture

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import PAPER_LINE, PAPER_WRENCH
 
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
@@ -136,15 +137,13 @@ def test_counts_progress_chunking_and_no_rails():
 # --------------------------------------------------------------------------------------------------
 # The paper problem: is the reference trustworthy?
 
-PAPER_X = np.round(0.25 + 0.001 * np.arange(231), 12)
-PAPER_POSES = np.stack([PAPER_X, np.full(231, 0.144), np.zeros(231)], axis=-1)
 # Spread over the line, with the hard points: x = 0.350/0.351 m (A2 sweeps past C2, a ~10 µm valley)
 # and the 3-RRR's singular region around x = 0.405 m.
 HARD = [100, 101, 102, 154, 155, 156]
 
 
 def _subset_objective(legs, points):
-    f = fast_rail_objective(Manipulator(redundant_legs=legs), PAPER_POSES, [-46.46, 0.0, 0.0])
+    f = fast_rail_objective(Manipulator(redundant_legs=legs), PAPER_LINE, PAPER_WRENCH)
     points = np.asarray(points)
     return (lambda rho, idx: f(rho, points[idx])), points.size
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
+from prrr.description import paper
 from prrr.description.experiment import load_experiment, parse_experiment
 from prrr.errors import ConfigError
 
@@ -42,6 +43,23 @@ def test_defaults_are_the_papers_set_up():
     np.testing.assert_array_equal(exp.wrench(), [-46.46, 0.0, 0.0])
     assert [v.manipulator.redundant_legs for v in exp.variants] == [(), (1,), (1, 2), (1, 2, 3)]
     assert exp.optimizer.method == "ga" and exp.optimizer.objective == "revolute"
+
+
+def test_paper_module_states_the_papers_set_up():
+    """prrr.description.paper, the one source of the set-up, against the paper's Section 5 (written out here)."""
+    assert (paper.BASE_SIDE, paper.PLATFORM_SIDE, paper.PROXIMAL, paper.DISTAL) == (0.5, 0.2, 0.2, 0.2)
+    np.testing.assert_allclose(np.degrees(paper.RAIL_ANGLES), [0, 120, 240], atol=1e-12)
+    assert paper.RAIL_LIMITS == (0.05, 0.10)
+    assert (paper.LINE_START, paper.LINE_END, paper.LINE_STEP, paper.LINE_PHI) == (
+        (0.25, 0.144),
+        (0.48, 0.144),
+        0.001,
+        0,
+    )
+    # 46.46 N against the motion, which runs along +x; no moment, and no signed zero.
+    assert paper.WRENCH == (-46.46, 0.0, 0.0) and math.copysign(1.0, paper.WRENCH[1]) == 1.0
+    assert paper.HOME_POSE == (0.25, 0.144, 0.0)
+    assert paper.VARIANTS == {"3-RRR": (), "1-DOKR": (1,), "2-DOKR": (1, 2), "3-DOKR": (1, 2, 3)}
 
 
 def test_shipped_experiments_load():
@@ -142,7 +160,7 @@ def test_trajectory_not_whole_number_of_steps_stops_before_end():
 
 
 # --------------------------------------------------------------------------------------------------
-# Key paths, given values and expectations of the physical checks (issue 8).
+# Key paths, given values and expectations of the physical checks.
 
 
 @pytest.mark.parametrize(

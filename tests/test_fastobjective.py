@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import PAPER_LINE, PAPER_WRENCH
 
 from prrr.errors import ConfigError
 from prrr.geometry import WORKING_MODES, Manipulator
@@ -14,9 +15,6 @@ from prrr.singularity import dimensionless_jx, indicators
 from prrr.statics import objective_values
 
 LEG_SETS = [(), (1,), (2,), (3,), (1, 2), (1, 3), (2, 3), (1, 2, 3)]
-PAPER_X = np.round(0.25 + 0.001 * np.arange(231), 12)
-PAPER_POSES = np.stack([PAPER_X, np.full(231, 0.144), np.zeros(231)], axis=-1)
-PAPER_WRENCH = np.array([-46.46, 0.0, 0.0])
 
 
 def _random_inputs(rng: np.random.Generator, n: int):
@@ -95,8 +93,8 @@ def test_fast_rail_objective_equals_rail_objective(legs, mode):
     wrench_var = rng.normal(size=(231, 3)) * [40.0, 40.0, 4.0]
     for wrench in (PAPER_WRENCH, wrench_var):
         for kind in ("revolute", "all"):
-            ref = rail_objective(manip, PAPER_POSES, wrench, kind, 0.15)(rho, idx)
-            got = fast_rail_objective(manip, PAPER_POSES, wrench, kind, 0.15)(rho, idx)
+            ref = rail_objective(manip, PAPER_LINE, wrench, kind, 0.15)(rho, idx)
+            got = fast_rail_objective(manip, PAPER_LINE, wrench, kind, 0.15)(rho, idx)
             assert got.shape == (idx.size, 25)
             np.testing.assert_array_equal(np.isinf(got), np.isinf(ref))
             fin = np.isfinite(ref)
@@ -106,26 +104,26 @@ def test_fast_rail_objective_equals_rail_objective(legs, mode):
 
 def test_non_redundant_and_zero_load():
     manip = Manipulator()
-    f = fast_rail_objective(manip, PAPER_POSES, PAPER_WRENCH)
+    f = fast_rail_objective(manip, PAPER_LINE, PAPER_WRENCH)
     idx = np.arange(0, 231, 7)
     got = f(np.zeros((idx.size, 3, 0)), idx)
     assert got.shape == (idx.size, 3)
-    ref = objective_values(manip, PAPER_POSES[idx], np.zeros(3), PAPER_WRENCH)
+    ref = objective_values(manip, PAPER_LINE[idx], np.zeros(3), PAPER_WRENCH)
     np.testing.assert_allclose(got, np.broadcast_to(ref[:, None], got.shape), rtol=1e-10)
     # No load: zero effort wherever the manipulator assembles.
     m1 = Manipulator(redundant_legs=(1,))
-    zero = fast_rail_objective(m1, PAPER_POSES, np.zeros(3))(np.full((idx.size, 2, 1), 0.07), idx)
-    ref0 = objective_values(m1, PAPER_POSES[idx][:, None], m1.full_rho(np.full((idx.size, 2, 1), 0.07)), np.zeros(3))
+    zero = fast_rail_objective(m1, PAPER_LINE, np.zeros(3))(np.full((idx.size, 2, 1), 0.07), idx)
+    ref0 = objective_values(m1, PAPER_LINE[idx][:, None], m1.full_rho(np.full((idx.size, 2, 1), 0.07)), np.zeros(3))
     np.testing.assert_array_equal(zero, ref0)
 
 
 def test_bad_shapes_are_refused():
-    f = fast_rail_objective(Manipulator(redundant_legs=(1, 2)), PAPER_POSES, PAPER_WRENCH)
+    f = fast_rail_objective(Manipulator(redundant_legs=(1, 2)), PAPER_LINE, PAPER_WRENCH)
     with pytest.raises(ConfigError, match="candidates must have shape"):
         f(np.zeros((3, 4, 3)), np.arange(3))
     with pytest.raises(ConfigError, match="candidates must have shape"):
         f(np.zeros((3, 4, 2)), np.arange(2))
     with pytest.raises(ConfigError, match="poses must have shape"):
-        fast_rail_objective(Manipulator(), PAPER_POSES[:, :2], PAPER_WRENCH)
+        fast_rail_objective(Manipulator(), PAPER_LINE[:, :2], PAPER_WRENCH)
     with pytest.raises(ConfigError, match="objective must be one of"):
-        fast_rail_objective(Manipulator(), PAPER_POSES, PAPER_WRENCH, kind="prismatic")
+        fast_rail_objective(Manipulator(), PAPER_LINE, PAPER_WRENCH, kind="prismatic")

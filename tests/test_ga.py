@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from conftest import PAPER_LINE, PAPER_WRENCH
 
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
@@ -285,19 +286,18 @@ def test_elitism_never_loses_the_best():
 
 def test_seeded_bit_for_bit():
     manip = Manipulator(redundant_legs=(1, 2))
-    x = np.round(0.25 + 0.001 * np.arange(0, 231, 11), 12)
-    poses = np.stack([x, np.full(x.size, 0.144), np.zeros(x.size)], axis=-1)
-    f = rail_objective(manip, poses, [-46.46, 0.0, 0.0])
+    poses = PAPER_LINE[::11]
+    f = rail_objective(manip, poses, PAPER_WRENCH)
     lo, hi = np.full(2, 0.05), np.full(2, 0.10)
     s = GASettings(population=12, generations=15)
-    r1 = ga_minimize(f, lo, hi, x.size, s, np.random.default_rng(42))
-    r2 = ga_minimize(f, lo, hi, x.size, s, np.random.default_rng(42))
+    r1 = ga_minimize(f, lo, hi, len(poses), s, np.random.default_rng(42))
+    r2 = ga_minimize(f, lo, hi, len(poses), s, np.random.default_rng(42))
     assert r1.rho.tobytes() == r2.rho.tobytes() and r1.value.tobytes() == r2.value.tobytes()
     assert (r1.evaluations, r1.iterations) == (r2.evaluations, r2.iterations)
-    r3 = ga_minimize(f, lo, hi, x.size, s, np.random.default_rng(43))
+    r3 = ga_minimize(f, lo, hi, len(poses), s, np.random.default_rng(43))
     assert not np.array_equal(r1.rho, r3.rho)
     # The reported value is the objective at the reported rails.
-    np.testing.assert_array_equal(f(r1.rho[:, None, :], np.arange(x.size))[:, 0], r1.value)
+    np.testing.assert_array_equal(f(r1.rho[:, None, :], np.arange(len(poses)))[:, 0], r1.value)
 
 
 def test_generation_cap_progress_and_evaluations():
@@ -358,11 +358,11 @@ def test_roulette_and_crossovers_run_end_to_end():
 
 def test_no_redundancy_and_infeasible_everywhere():
     manip = Manipulator()
-    poses = np.array([[0.25, 0.144, 0.0], [0.3, 0.144, 0.0]])
-    f = rail_objective(manip, poses, [-46.46, 0.0, 0.0])
+    poses = PAPER_LINE[[0, 50]]
+    f = rail_objective(manip, poses, PAPER_WRENCH)
     res = ga_minimize(f, np.zeros(0), np.zeros(0), 2, GASettings(), np.random.default_rng(0))
     assert res.rho.shape == (2, 0) and res.iterations == 0
-    np.testing.assert_array_equal(res.value, objective_values(manip, poses, np.zeros(3), [-46.46, 0.0, 0.0]))
+    np.testing.assert_array_equal(res.value, objective_values(manip, poses, np.zeros(3), PAPER_WRENCH))
 
     def nowhere(rho, idx):
         return np.full(rho.shape[:2], np.inf)

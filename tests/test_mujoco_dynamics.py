@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from conftest import PAPER_LINE, PAPER_WRENCH
 
 from prrr.errors import ConfigError
 from prrr.kinematics import inverse_kinematics
@@ -12,9 +13,6 @@ from prrr.sim.dynamics import DynamicsSettings, inverse_dynamics, timed_states
 from prrr.sim.model import Inertia, build_model, joint_names, paper_manipulator
 from prrr.statics import efforts
 
-X = np.round(0.25 + 0.001 * np.arange(231), 12)
-LINE = np.stack([X, np.full_like(X, 0.144), np.zeros_like(X)], axis=-1)
-LOAD = np.array([-46.46, 0.0, 0.0])
 REGULAR = slice(0, 101)  # x in [0.25, 0.35] m, far from the singular region
 
 
@@ -27,12 +25,12 @@ def _rails(manip, n):
 @pytest.mark.parametrize("legs", [(), (1, 2, 3)])
 def test_dynamic_efforts_converge_to_analytic_statics(legs):
     manip = paper_manipulator(legs)
-    poses = LINE[REGULAR]
+    poses = PAPER_LINE[REGULAR]
     rho = _rails(manip, poses.shape[0])
-    static = efforts(manip, inverse_kinematics(manip, poses, rho), LOAD)  # independent: analytic statics
+    static = efforts(manip, inverse_kinematics(manip, poses, rho), PAPER_WRENCH)  # independent: analytic statics
     gaps = {}
     for T in (1.0, 10.0, 100.0):
-        d = inverse_dynamics(manip, poses, rho, LOAD, DynamicsSettings(traversal_time=T))
+        d = inverse_dynamics(manip, poses, rho, PAPER_WRENCH, DynamicsSettings(traversal_time=T))
         gaps[T] = np.concatenate([d.tau - static.tau, d.force - static.force], axis=1)
     # The inertial part is a visible effect at T = 1 s and scales exactly as 1/T².
     assert np.max(np.abs(gaps[1.0])) > 1e-3
@@ -49,11 +47,11 @@ def test_power_balance(legs):
     loops closed, and gravity does none in the plane.
     """
     manip = paper_manipulator(legs)
-    poses = LINE[REGULAR]
+    poses = PAPER_LINE[REGULAR]
     rho = _rails(manip, poses.shape[0])
     T = 0.5
     inertia = Inertia(armature=1e-4)
-    d = inverse_dynamics(manip, poses, rho, LOAD, DynamicsSettings(traversal_time=T, inertia=inertia))
+    d = inverse_dynamics(manip, poses, rho, PAPER_WRENCH, DynamicsSettings(traversal_time=T, inertia=inertia))
     st = timed_states(manip, poses, rho, T)
     names = joint_names(manip)
     model = build_model(manip, rho[0], poses[0], inertia)
@@ -70,11 +68,11 @@ def test_power_balance(legs):
     power = np.sum(d.tau * theta_dot, axis=1)
     for leg in manip.redundant_legs:
         power += d.force[:, leg - 1] * st.qvel[:, names.index(f"rho{leg}")]
-    power += st.qvel[:, -3:] @ LOAD
+    power += st.qvel[:, -3:] @ PAPER_WRENCH
     inner = slice(3, -3)
     scale = np.max(np.abs(dkinetic[inner]))
     assert scale > 1e-3  # a real dynamic effect to balance
-    assert np.max(np.abs(power[inner] - dkinetic[inner])) < 1e-3 * np.max(np.abs(st.qvel[:, -3:] @ LOAD))
+    assert np.max(np.abs(power[inner] - dkinetic[inner])) < 1e-3 * np.max(np.abs(st.qvel[:, -3:] @ PAPER_WRENCH))
     assert np.max(np.abs(power[inner] - dkinetic[inner])) < 2e-2 * scale
 
 
@@ -82,4 +80,4 @@ def test_settings_and_inputs_are_checked():
     with pytest.raises(ConfigError, match="traversal_time"):
         DynamicsSettings(traversal_time=0.0)
     with pytest.raises(ConfigError, match="at least 4"):
-        inverse_dynamics(paper_manipulator(()), LINE[:3], np.zeros(3), LOAD)
+        inverse_dynamics(paper_manipulator(()), PAPER_LINE[:3], np.zeros(3), PAPER_WRENCH)

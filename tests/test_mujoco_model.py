@@ -8,6 +8,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from conftest import PAPER_WRENCH
 
 from prrr.errors import ConfigError, SimulationError
 from prrr.kinematics import inverse_kinematics
@@ -25,7 +26,6 @@ from prrr.sim.model import (
 )
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
-LOAD = np.array([-46.46, 0.0, 0.0])
 
 
 def _warnings(data: mujoco.MjData) -> dict[int, int]:
@@ -49,7 +49,7 @@ def test_committed_model_compiles_and_steps_without_warnings(stem):
     model = mujoco.MjModel.from_xml_path(str(MODELS / f"{stem}.xml"))
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
-    data.xfrc_applied[model.body("platform").id, :3] = LOAD
+    data.xfrc_applied[model.body("platform").id, :3] = PAPER_WRENCH
     mujoco.mj_step(model, data, nstep=2000)  # 0.25 s under the paper's load
     assert _warnings(data) == {}
     assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import PAPER_LINE, PAPER_WRENCH
 
 from prrr.errors import ConfigError
 from prrr.kinematics import inverse_kinematics
@@ -12,9 +13,6 @@ from prrr.sim.replay import ReplaySettings, compare_with_statics, reached_legs, 
 from prrr.singularity import indicators
 from prrr.statics import efforts
 
-X = np.round(0.25 + 0.001 * np.arange(231), 12)
-LINE = np.stack([X, np.full_like(X, 0.144), np.zeros_like(X)], axis=-1)
-LOAD = np.array([-46.46, 0.0, 0.0])
 STRETCH = slice(0, 10)
 
 
@@ -29,10 +27,10 @@ def _rails(manip, n, seed):
 @pytest.mark.parametrize("stem", list(PAPER_VARIANTS))
 def test_replay_matches_statics_at_the_reached_pose(stem):
     manip = paper_manipulator(PAPER_VARIANTS[stem])
-    poses = LINE[STRETCH]
+    poses = PAPER_LINE[STRETCH]
     rho = _rails(manip, poses.shape[0], seed=manip.dokr)
     frames = []
-    res = replay(manip, poses, rho, LOAD, progress=lambda done, total: frames.append((done, total)))
+    res = replay(manip, poses, rho, PAPER_WRENCH, progress=lambda done, total: frames.append((done, total)))
     assert res.stable and res.warnings == []
     assert np.all(res.settled) and np.all(res.same_mode)
     assert frames[-1] == (10, 10)
@@ -42,12 +40,12 @@ def test_replay_matches_statics_at_the_reached_pose(stem):
     assert np.max(res.violation) < 1e-4
     # Analytic efforts at the REACHED pose and rails, by inverse kinematics (independent of MuJoCo).
     legs = inverse_kinematics(manip, res.pose, res.rho)
-    an = efforts(manip, legs, LOAD)
+    an = efforts(manip, legs, PAPER_WRENCH)
     regular = indicators(manip, legs).cond <= 100.0
     assert np.all(regular)
     err = np.abs(res.tau - an.tau) / np.abs(an.tau)
     assert np.max(err[regular]) <= 0.02, f"{stem}: max relative torque error {np.max(err):.3g}"
-    summary = compare_with_statics(manip, res, LOAD)
+    summary = compare_with_statics(manip, res, PAPER_WRENCH)
     assert np.all(summary.compared) and summary.max_error <= 0.02
     assert summary.max_error >= np.max(err) and np.isclose(summary.max_error, np.max(summary.rel_error))
     if manip.dokr:
@@ -68,10 +66,10 @@ def test_instability_is_reported_not_hidden(tmp_path, monkeypatch):
     """A timestep far too long for the servos: the run says it went unstable and leaves NaN behind."""
     monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working directory
     manip = paper_manipulator((1,))
-    poses = LINE[:5]
+    poses = PAPER_LINE[:5]
     rho = manip.full_rho(np.full((5, 1), 0.075))
     settings = ReplaySettings(timestep=0.02, settle_time=0.2, initial_settle_time=0.2, move_time=0.02)
-    res = replay(manip, poses, rho, LOAD, settings)
+    res = replay(manip, poses, rho, PAPER_WRENCH, settings)
     assert not res.stable
     assert any("unstable" in w for w in res.warnings)
     assert np.any(np.isnan(res.tau))
@@ -83,4 +81,4 @@ def test_settings_are_checked():
     with pytest.raises(ConfigError, match="max_settle_time"):
         ReplaySettings(settle_time=0.5, max_settle_time=0.1)
     with pytest.raises(ConfigError, match="unreachable"):
-        replay(paper_manipulator(()), np.array([[2.0, 2.0, 0.0]] * 2), np.zeros(3), LOAD)
+        replay(paper_manipulator(()), np.array([[2.0, 2.0, 0.0]] * 2), np.zeros(3), PAPER_WRENCH)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from conftest import PAPER_LINE, PAPER_WRENCH
 
 from prrr.errors import ConfigError
 from prrr.kinematics import inverse_kinematics
@@ -13,14 +14,10 @@ from prrr.sim.static_check import split_efforts, static_efforts
 from prrr.singularity import indicators
 from prrr.statics import efforts
 
-X = np.round(0.25 + 0.001 * np.arange(231), 12)
-LINE = np.stack([X, np.full_like(X, 0.144), np.zeros_like(X)], axis=-1)
-LOAD = np.array([-46.46, 0.0, 0.0])
-
 
 def _rails(manip, seed):
     rng = np.random.default_rng(seed)
-    return manip.full_rho(rng.uniform(0.05, 0.10, (LINE.shape[0], manip.dokr)))
+    return manip.full_rho(rng.uniform(0.05, 0.10, (PAPER_LINE.shape[0], manip.dokr)))
 
 
 def _check(manip, poses, rho, wrench):
@@ -37,14 +34,14 @@ def test_static_efforts_match_analytic_on_the_paper_line(stem):
     """Seeded random rails per point, and rails fixed at 0.05, 0.075 and 0.10 m (all near-singular somewhere)."""
     manip = paper_manipulator(PAPER_VARIANTS[stem])
     rails = [_rails(manip, seed=len(stem) + manip.dokr)]
-    rails += [manip.full_rho(np.full((LINE.shape[0], manip.dokr), r)) for r in (0.05, 0.075, 0.10)]
+    rails += [manip.full_rho(np.full((PAPER_LINE.shape[0], manip.dokr), r)) for r in (0.05, 0.075, 0.10)]
     worst_cond = 0.0
     for rho in rails:
-        mj, an, err_tau, err_f = _check(manip, LINE, rho, LOAD)
+        mj, an, err_tau, err_f = _check(manip, PAPER_LINE, rho, PAPER_WRENCH)
         assert err_tau <= 1e-6, f"{stem}: max |tau_mj - tau| / max(1, |tau|) = {err_tau:.3g}"
         assert err_f <= 1e-6, f"{stem}: max |f_mj - f| / max(1, |f|) = {err_f:.3g}"
         assert np.all(mj.force[:, ~manip.redundant_mask] == 0.0)
-        worst_cond = max(worst_cond, float(np.max(indicators(manip, inverse_kinematics(manip, LINE, rho)).cond)))
+        worst_cond = max(worst_cond, float(np.max(indicators(manip, inverse_kinematics(manip, PAPER_LINE, rho)).cond)))
     # The check reaches into the near-singular region (not only easy points).
     assert worst_cond > 100.0
 
@@ -54,7 +51,7 @@ def test_3rrr_singular_region_at_fine_steps():
     manip = paper_manipulator(())
     x = 0.4045 + 1e-4 * np.arange(11)
     poses = np.stack([x, np.full_like(x, 0.144), np.zeros_like(x)], axis=-1)
-    mj, an, err_tau, _ = _check(manip, poses, np.zeros(3), LOAD)
+    mj, an, err_tau, _ = _check(manip, poses, np.zeros(3), PAPER_WRENCH)
     assert np.max(np.abs(an.tau)) > 1e3
     assert err_tau <= 1e-6
 
@@ -74,35 +71,37 @@ def test_random_wrenches_and_poses():
 def test_result_does_not_depend_on_inertia_and_qfrc_inverse_alone_is_not_it():
     manip = paper_manipulator((1, 2, 3))
     rho = _rails(manip, 3)[:20]
-    a = static_efforts(manip, LINE[:20], rho, LOAD)
-    b = static_efforts(manip, LINE[:20], rho, LOAD, inertia=Inertia(density=8000.0, slider_mass=3.0, armature=0.5))
+    a = static_efforts(manip, PAPER_LINE[:20], rho, PAPER_WRENCH)
+    b = static_efforts(
+        manip, PAPER_LINE[:20], rho, PAPER_WRENCH, inertia=Inertia(density=8000.0, slider_mass=3.0, armature=0.5)
+    )
     np.testing.assert_allclose(a.tau, b.tau, rtol=1e-10, atol=1e-10)
     # MuJoCo's qfrc_inverse at rest, with the load as xfrc_applied, says ~nothing about the actuators:
     # the soft loop constraints carry the load in the inverse model. The split is what recovers it.
-    model = build_model(manip, rho[0], LINE[0])
+    model = build_model(manip, rho[0], PAPER_LINE[0])
     data = mujoco.MjData(model)
-    legs = inverse_kinematics(manip, LINE[:1], rho[:1])
-    data.qpos[:] = qpos_from_ik(manip, legs, LINE[:1], rho[:1])[0]
-    data.xfrc_applied[model.body("platform").id, :3] = LOAD
+    legs = inverse_kinematics(manip, PAPER_LINE[:1], rho[:1])
+    data.qpos[:] = qpos_from_ik(manip, legs, PAPER_LINE[:1], rho[:1])[0]
+    data.xfrc_applied[model.body("platform").id, :3] = PAPER_WRENCH
     mujoco.mj_inverse(model, data)
     naive = data.qfrc_inverse[[model.joint(f"theta{i}").dofadr[0] for i in (1, 2, 3)]]
     assert np.max(np.abs(naive)) < 1e-6 < np.max(np.abs(a.tau[0]))
     # The split solves its linear system exactly.
     zeros = np.zeros((1, model.nv))
-    _, lam, resid = split_efforts(model, data, data.qpos[None].copy(), zeros, zeros, LOAD[None])
+    _, lam, resid = split_efforts(model, data, data.qpos[None].copy(), zeros, zeros, PAPER_WRENCH[None])
     assert resid[0] < 1e-12 and lam.shape == (1, 6)
 
 
 def test_bad_inputs():
     manip = paper_manipulator((1,))
     with pytest.raises(ConfigError, match="shape"):
-        static_efforts(manip, LINE[:, :2], np.zeros(3), LOAD)
+        static_efforts(manip, PAPER_LINE[:, :2], np.zeros(3), PAPER_WRENCH)
     rho = manip.full_rho(np.full((3, 1), 0.07))
     rho[1, 1] = 0.01  # a leg without an actuated rail may not move
     with pytest.raises(ConfigError, match="constant"):
-        static_efforts(manip, LINE[:3], rho, LOAD)
+        static_efforts(manip, PAPER_LINE[:3], rho, PAPER_WRENCH)
     # Unreachable points come back as NaN, not as numbers.
-    poses = LINE[:3].copy()
+    poses = PAPER_LINE[:3].copy()
     poses[1] = [2.0, 2.0, 0.0]
-    out = static_efforts(manip, poses, manip.full_rho(np.full((3, 1), 0.07)), LOAD)
+    out = static_efforts(manip, poses, manip.full_rho(np.full((3, 1), 0.07)), PAPER_WRENCH)
     assert np.all(np.isnan(out.tau[1])) and np.all(np.isfinite(out.tau[[0, 2]]))

@@ -21,6 +21,7 @@ import pytest
 
 import prrr.outputs.figures
 import prrr.pipeline
+from prrr.description import paper
 from prrr.description.experiment import parse_experiment
 from prrr.errors import PrrrError
 from prrr.outputs.folders import atomic_folder, is_prrr_results
@@ -28,9 +29,9 @@ from prrr.outputs.tables import fmt
 from prrr.pipeline import run_experiment
 
 ROOT = Path(__file__).resolve().parent.parent
-S, s_, L1, L2 = 0.5, 0.2, 0.2, 0.2
+S, s_, L1, L2 = paper.BASE_SIDE, paper.PLATFORM_SIDE, paper.PROXIMAL, paper.DISTAL
 PHI_DEG = 4.0
-F = np.array([-46.46, 0.0, 0.0])  # 46.46 N against the motion (+x)
+F = np.array([-paper.FORCE, 0.0, 0.0])  # the default load, against the motion (+x)
 LENGTH = 0.2
 
 DOC = {

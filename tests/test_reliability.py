@@ -68,7 +68,7 @@ X_STAR = singular_x()
 
 
 def test_singular_x_is_the_papers():
-    # NOTES.md: the line meets singular configurations from x ≈ 0.405 m on.
+    # The paper: the line meets singular configurations from x ≈ 0.405 m on.
     assert abs(X_STAR - 0.40538377026083555) <= 1e-15
 
 

@@ -146,10 +146,10 @@ def test_paper_load_holds_against_motion(paper_manip, paper_line):
     eff = efforts(paper_manip, sol, PAPER_WRENCH)
     tau, _, _ = free_body(paper_manip, sol.A, sol.B, sol.C, paper_line[:50, :2], np.broadcast_to(PAPER_WRENCH, (50, 3)))
     assert_rel(eff.tau, tau)
-    # Moving the platform along +x against a −x load takes positive actuator power: e·q̇ = −F·ẋ > 0.
+    # Moving the platform along +x against a −x load takes positive actuator power: e·q̇ = −F·ẋ = |F| > 0.
     J = jacobians(paper_manip, sol).J
     thetadot = np.linalg.solve(J, np.broadcast_to([1.0, 0.0, 0.0], (50, 3))[..., None])[..., 0]
-    np.testing.assert_allclose(np.sum(eff.tau * thetadot, -1), 46.46, rtol=1e-9)
+    np.testing.assert_allclose(np.sum(eff.tau * thetadot, -1), -PAPER_WRENCH[0], rtol=1e-9)
 
 
 def test_objectives(rng):

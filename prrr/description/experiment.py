@@ -18,9 +18,11 @@ from typing import Any
 import numpy as np
 import yaml
 
+from prrr.description import paper
 from prrr.description.schema import (
     Context,
     boolean,
+    build,
     check_keys,
     choice,
     from_mapping,
@@ -28,14 +30,15 @@ from prrr.description.schema import (
     number,
     number_list,
     one_line,
+    plain,
     string,
 )
 from prrr.errors import ConfigError
-from prrr.geometry import DEFAULT_WORKING_MODE, Manipulator
+from prrr.geometry import Manipulator
 from prrr.kinematics import platform_points
 from prrr.optim.exhaustive import ExhaustiveSettings
 from prrr.optim.ga import GASettings
-from prrr.optim.path import PathSettings
+from prrr.optim.path import PathSettings, max_step_from_speed
 from prrr.singularity import Thresholds
 from prrr.statics import OBJECTIVES
 
@@ -64,6 +67,8 @@ MAX_POINTS = 1_000_000
 EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent.parent / "experiments"
 #: Longest experiment or variant name [characters]; names become folder and file names.
 MAX_NAME = 100
+#: Relative key paths of the dataclasses' own fields (see :class:`prrr.description.schema.Context`).
+_FIELD = Context()
 
 
 @dataclass(frozen=True)
@@ -77,19 +82,28 @@ class Trajectory:
         phi: platform orientation [rad].
     """
 
-    start: tuple[float, float] = (0.25, 0.144)
-    end: tuple[float, float] = (0.48, 0.144)
-    step: float = 0.001
-    phi: float = 0.0
+    start: tuple[float, float] = paper.LINE_START
+    end: tuple[float, float] = paper.LINE_END
+    step: float = paper.LINE_STEP
+    phi: float = paper.LINE_PHI
 
     def __post_init__(self) -> None:
-        length = math.dist(self.start, self.end)
-        if not self.step > 0:
-            raise ConfigError(f"trajectory step must be positive [m], got {self.step}")
-        if length <= 0:
-            raise ConfigError("trajectory start and end are the same point")
-        if self.step > length + 1e-9 * self.step:
-            raise ConfigError(f"trajectory step {self.step} m is longer than the path ({length:.6g} m)")
+        start = tuple(number_list(_FIELD.at("start"), self.start, 2))
+        end = tuple(number_list(_FIELD.at("end"), self.end, 2))
+        step = number(_FIELD.at("step"), self.step, low=0.0, strict_low=True)
+        phi = number(_FIELD.at("phi"), self.phi)
+        length = math.dist(start, end)
+        if not length > 0:
+            raise _FIELD.at("end").error(f"expected an end point other than the start {list(start)}, got {list(end)}")
+        if step > length + 1e-9 * step:  # a step equal to the length, to round-off, is one step
+            raise _FIELD.at("step").error(f"expected a step no longer than the path ({length:.6g} m), got {step} m")
+        if length / step + 1 > MAX_POINTS:
+            raise _FIELD.at("step").error(
+                f"expected at most {MAX_POINTS} trajectory points, got {length / step + 1:.3g} "
+                f"({length:.6g} m in steps of {step} m)"
+            )
+        for name, value in (("start", start), ("end", end), ("step", step), ("phi", phi)):
+            object.__setattr__(self, name, value)
 
     @property
     def length(self) -> float:
@@ -133,13 +147,28 @@ class Load:
         moment: moment about z [N·m], counter-clockwise positive.
     """
 
-    force: float = 46.46
-    direction: str | tuple[float, float] = "against_motion"
-    moment: float = 0.0
+    force: float = paper.FORCE
+    direction: str | tuple[float, float] = paper.LOAD_DIRECTION
+    moment: float = paper.MOMENT
+
+    def __post_init__(self) -> None:
+        force = number(_FIELD.at("force"), self.force, low=0.0)
+        moment = number(_FIELD.at("moment"), self.moment)
+        direction = plain(self.direction)
+        where = _FIELD.at("direction")
+        if isinstance(direction, str):
+            direction = choice(where, direction, [paper.LOAD_DIRECTION])
+        else:
+            ux, uy = number_list(where, direction, 2)
+            if abs(math.hypot(ux, uy) - 1.0) > 1e-6:
+                raise where.error(f"expected a unit vector [ux, uy], got one of length {math.hypot(ux, uy):.6g}")
+            direction = (ux, uy)
+        for name, value in (("force", force), ("direction", direction), ("moment", moment)):
+            object.__setattr__(self, name, value)
 
     def wrench(self, trajectory: Trajectory) -> np.ndarray:
         """The applied wrench [F_x, F_y, M_z], shape (3,) [N, N, N·m]."""
-        u = -trajectory.direction if self.direction == "against_motion" else np.array(self.direction)
+        u = -trajectory.direction if self.direction == paper.LOAD_DIRECTION else np.array(self.direction)
         return np.array([self.force * u[0], self.force * u[1], self.moment])
 
 
@@ -248,12 +277,8 @@ TOP_KEYS = (
     "video",
 )
 MANIP_KEYS = ("base_side", "platform_side", "proximal", "distal", "working_mode", "rail_angles_deg", "rail_limits")
-DEFAULT_VARIANTS = [
-    {"name": "3-RRR", "redundant_legs": []},
-    {"name": "1-DOKR", "redundant_legs": [1]},
-    {"name": "2-DOKR", "redundant_legs": [1, 2]},
-    {"name": "3-DOKR", "redundant_legs": [1, 2, 3]},
-]
+#: The variants of a file without ``variants``: the paper's four manipulators.
+DEFAULT_VARIANTS = [{"name": name, "redundant_legs": list(legs)} for name, legs in paper.VARIANTS.items()]
 
 
 def _file_name(ctx: Context, value: Any) -> str:
@@ -273,105 +298,27 @@ def _file_name(ctx: Context, value: Any) -> str:
     return name
 
 
-def _lengths(ctx: Context, value: Any) -> float | list[float]:
-    if isinstance(value, list | tuple):
-        return number_list(ctx, value, 3, low=0.0, strict_low=True)
-    return number(ctx, value, low=0.0, strict_low=True)
-
-
-def _manipulator(ctx: Context, data: Any) -> dict:
+def _manipulator(ctx: Context, data: Any) -> Manipulator:
+    """The manipulator of the file (a 3-RRR: the variants choose their redundant legs)."""
     data = check_keys(ctx, data, MANIP_KEYS)
-    kw: dict[str, Any] = {}
-    if "base_side" in data:
-        kw["base_side"] = number(ctx.at("base_side"), data["base_side"], low=0.0, strict_low=True)
-    if "platform_side" in data:
-        kw["platform_side"] = number(ctx.at("platform_side"), data["platform_side"], low=0.0, strict_low=True)
-    for key in ("proximal", "distal"):
-        if key in data:
-            kw[key] = _lengths(ctx.at(key), data[key])
-    mode = data.get("working_mode", DEFAULT_WORKING_MODE)
-    if not isinstance(mode, str) or len(mode) != 3 or set(mode) - {"+", "-"}:
-        raise ctx.at("working_mode").error(f"expected three characters of '+' or '-', e.g. '+++', got {mode!r}")
-    kw["working_mode"] = mode
+    kw = {key: data[key] for key in MANIP_KEYS if key in data and key != "rail_angles_deg"}
     if "rail_angles_deg" in data:
         kw["rail_angles"] = [
             math.radians(a) for a in number_list(ctx.at("rail_angles_deg"), data["rail_angles_deg"], 3)
         ]
-    if "rail_limits" in data:
-        lim = data["rail_limits"]
-        c = ctx.at("rail_limits")
-        if isinstance(lim, list | tuple) and len(lim) == 3 and all(isinstance(p, list | tuple) for p in lim):
-            pairs = [number_list(c.at(i), p, 2, low=0.0) for i, p in enumerate(lim)]
-        else:
-            pairs = [number_list(c, lim, 2, low=0.0)]
-        side = kw.get("base_side", Manipulator.base_side)
-        for i, (lo, hi) in enumerate(pairs):
-            where = c.at(i) if len(pairs) == 3 else c
-            if lo > hi:
-                raise where.error(f"expected (rho_min, rho_max) with rho_min <= rho_max, got ({lo}, {hi})")
-            if hi > side:
-                raise where.error(
-                    f"expected rail limits within [0, {side}] m (a rail runs along a base side of {side} m), "
-                    f"got ({lo}, {hi})"
-                )
-        kw["rail_limits"] = pairs[0] if len(pairs) == 1 else pairs
-    else:
-        side = kw.get("base_side", Manipulator.base_side)
-        default = Manipulator.rail_limits
-        if default[1] > side:
-            raise ctx.at("rail_limits").error(
-                f"the default rail limits {default} m do not fit on a base side of {side} m; "
-                f"expected rail_limits within [0, {side}] m, given explicitly"
-            )
-    try:
-        Manipulator(**kw)
-    except ConfigError as exc:
-        raise ctx.error(str(exc)) from None
-    return kw
+    return build(ctx, Manipulator, **kw)
 
 
 def _trajectory(ctx: Context, data: Any) -> Trajectory:
     data = check_keys(ctx, data, ("start", "end", "step", "phi_deg"))
-    d = Trajectory()
-    start = tuple(number_list(ctx.at("start"), data["start"], 2)) if "start" in data else d.start
-    end = tuple(number_list(ctx.at("end"), data["end"], 2)) if "end" in data else d.end
-    step = number(ctx.at("step"), data["step"], low=0.0, strict_low=True) if "step" in data else d.step
-    phi = math.radians(number(ctx.at("phi_deg"), data["phi_deg"])) if "phi_deg" in data else d.phi
-    length = math.dist(start, end)
-    if not length > 0:
-        raise ctx.at("end").error(f"expected an end point other than the start {list(start)}, got {list(end)}")
-    if step > length + 1e-9 * step:  # a step equal to the length, to round-off, is one step
-        raise ctx.at("step").error(f"expected a step no longer than the path ({length:.6g} m), got {step} m")
-    if length / step + 1 > MAX_POINTS:
-        raise ctx.at("step").error(
-            f"expected at most {MAX_POINTS} trajectory points, got {length / step + 1:.3g} "
-            f"({length:.6g} m in steps of {step} m)"
-        )
-    try:
-        return Trajectory(start=start, end=end, step=step, phi=phi)
-    except ConfigError as exc:
-        raise ctx.error(str(exc)) from None
+    kw = {key: data[key] for key in ("start", "end", "step") if key in data}
+    if "phi_deg" in data:
+        kw["phi"] = math.radians(number(ctx.at("phi_deg"), data["phi_deg"]))
+    return build(ctx, Trajectory, **kw)
 
 
 def _load(ctx: Context, data: Any) -> Load:
-    data = check_keys(ctx, data, ("force", "direction", "moment"))
-    d = Load()
-    direction: Any = d.direction
-    if "direction" in data:
-        raw = data["direction"]
-        c = ctx.at("direction")
-        if isinstance(raw, str):
-            direction = choice(c, raw, ["against_motion"])
-        else:
-            ux, uy = number_list(c, raw, 2)
-            if abs(math.hypot(ux, uy) - 1.0) > 1e-6:
-                raise c.error(f"expected a unit vector [ux, uy], got one of length {math.hypot(ux, uy):.6g}")
-            direction = (ux, uy)
-    return Load(
-        force=number(ctx.at("force"), data["force"], low=0.0) if "force" in data else d.force,
-        direction=direction,
-        moment=number(ctx.at("moment"), data["moment"]) if "moment" in data else d.moment,
-    )
+    return build(ctx, Load, **check_keys(ctx, data, ("force", "direction", "moment")))
 
 
 def _optimizer(ctx: Context, data: Any, base: OptimizerSpec | None = None, n_points: int = 2) -> OptimizerSpec:
@@ -402,8 +349,6 @@ def _optimizer(ctx: Context, data: Any, base: OptimizerSpec | None = None, n_poi
 
 def _rail_speed(ctx: Context, sub: dict, n_points: int) -> dict:
     """``rail_speed`` [m/s] with ``traversal_time`` [s] instead of ``max_rail_step``: the bound per point."""
-    from prrr.optim.path import max_step_from_speed
-
     for key in ("rail_speed", "traversal_time"):
         if key not in sub:
             raise ctx.at(key).error("rail_speed and traversal_time go together (or give max_rail_step)")
@@ -424,7 +369,7 @@ def _replace(obj: Any, **kw: Any) -> Any:
 
 
 def _variants(
-    ctx: Context, data: Any, manip_kw: dict, optimizer: OptimizerSpec, n_points: int = 2
+    ctx: Context, data: Any, manipulator: Manipulator, optimizer: OptimizerSpec, n_points: int = 2
 ) -> tuple[Variant, ...]:
     if data is None:
         data = DEFAULT_VARIANTS
@@ -438,15 +383,11 @@ def _variants(
         if name in names:
             raise c.at("name").error(f"variant name {name!r} is used twice")
         names.add(name)
-        legs = item.get("redundant_legs", [])
-        if not isinstance(legs, list) or any(isinstance(v, bool) or not isinstance(v, int) for v in legs):
-            raise c.at("redundant_legs").error(f"expected a list of leg numbers from 1, 2, 3, got {legs!r}")
-        if any(v not in (1, 2, 3) for v in legs) or len(set(legs)) != len(legs):
-            raise c.at("redundant_legs").error(f"expected distinct leg numbers from 1, 2, 3, got {legs!r}")
+        manip = build(c, manipulator.replace, redundant_legs=item.get("redundant_legs", []))
         opt = (
             _optimizer(c.at("optimizer"), item["optimizer"], optimizer, n_points) if "optimizer" in item else optimizer
         )
-        out.append(Variant(name, Manipulator(**manip_kw, redundant_legs=legs), opt))
+        out.append(Variant(name, manip, opt))
     return tuple(out)
 
 
@@ -489,17 +430,17 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
     name = _file_name(root.at("name"), data["name"])
     if "description" in data:
         string(root.at("description"), data["description"])
-    manip_kw = _manipulator(root.at("manipulator"), data.get("manipulator"))
+    manipulator = _manipulator(root.at("manipulator"), data.get("manipulator"))
     trajectory = _trajectory(root.at("trajectory"), data.get("trajectory"))
     load = _load(root.at("load"), data.get("load"))
     optimizer = _optimizer(root.at("optimizer"), data.get("optimizer"), n_points=trajectory.count)
-    variants = _variants(root.at("variants"), data.get("variants"), manip_kw, optimizer, trajectory.count)
+    variants = _variants(root.at("variants"), data.get("variants"), manipulator, optimizer, trajectory.count)
     thresholds = from_mapping(root.at("singularity"), Thresholds, data.get("singularity"))
     mujoco = _mujoco(root.at("mujoco"), data.get("mujoco"))
     video = _video(root.at("video"), data.get("video"))
     exp = Experiment(
         name=name,
-        manipulator=Manipulator(**manip_kw),
+        manipulator=manipulator,
         trajectory=trajectory,
         load=load,
         variants=variants,
@@ -570,7 +511,8 @@ def check_feasible(exp: Experiment, shown: int = 3) -> tuple[str, ...]:
     points (x, y) and, for each, the first leg that fails and the distance it would have to span.
 
     The other physical checks (positive lengths, rail limits ordered and on the base side, a step no
-    longer than the path) are made where each key is read.
+    longer than the path) are the dataclasses' own (:class:`~prrr.geometry.Manipulator`,
+    :class:`Trajectory`, :class:`Load`), reported at the file's key path by :func:`parse_experiment`.
 
     Returns:
         Notes on a valid but unusual set-up, one line each: a zero load (every effort and every

@@ -13,13 +13,20 @@ import math
 import types
 import typing
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, TypeVar
+
+import numpy as np
 
 from prrr.errors import ConfigError
+
+T = TypeVar("T")
 
 __all__ = [
     "one_line",
     "Context",
+    "build",
+    "show",
+    "plain",
     "check_keys",
     "number",
     "integer",
@@ -38,9 +45,14 @@ def one_line(text: str) -> str:
 
 @dataclasses.dataclass(frozen=True)
 class Context:
-    """Where a value came from: the file and the key path within it."""
+    """Where a value came from: the file and the key path within it.
 
-    file: str
+    A context without a file is relative: the checks of a dataclass's own fields (e.g.
+    :class:`prrr.geometry.Manipulator`) raise from ``Context().at(field)``, and a loader that builds
+    the dataclass with :func:`build` puts its own file and key path in front.
+    """
+
+    file: str = ""
     path: str = ""
 
     def at(self, key: str | int) -> Context:
@@ -51,11 +63,35 @@ class Context:
 
     def error(self, message: str) -> ConfigError:
         """A :class:`ConfigError` prefixed with the file and key path."""
-        where = f"{self.file}: {self.path}" if self.path else self.file
-        return ConfigError(one_line(f"{where}: {message}"))
+        where = ": ".join(part for part in (self.file, self.path) if part)
+        text = one_line(f"{where}: {message}" if where else message)
+        return ConfigError(text, key=None if self.file else self.path, reason=one_line(message))
+
+    def within(self, exc: ConfigError) -> ConfigError:
+        """``exc`` raised here: a relative error's key path is appended to this one, any other is prefixed."""
+        if exc.key is None:
+            return self.error(str(exc))
+        if not exc.key:
+            return self.error(exc.reason)
+        if exc.key.startswith("["):
+            return Context(self.file, self.path + exc.key).error(exc.reason)
+        return Context(self.file, f"{self.path}.{exc.key}" if self.path else exc.key).error(exc.reason)
 
 
-def _show(value: Any) -> str:
+def build(ctx: Context, factory: typing.Callable[..., T], /, **kwargs: Any) -> T:
+    """``factory(**kwargs)``; a :class:`ConfigError` it raises is re-raised at ``ctx`` (:meth:`Context.within`)."""
+    try:
+        return factory(**kwargs)
+    except ConfigError as exc:
+        raise ctx.within(exc) from None
+
+
+def plain(value: Any) -> Any:
+    """NumPy arrays and scalars as Python lists and numbers, so that one set of checks serves all input."""
+    return value.tolist() if isinstance(value, np.ndarray | np.generic) else value
+
+
+def show(value: Any) -> str:
     """A short one-line rendering of a given value for an error message."""
     if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 200:
         return f"an integer of {value.bit_length()} bits"
@@ -70,7 +106,7 @@ def _key_label(key: Any) -> str:
     """A key as it appears in a key path: plain names bare, anything else by ``repr``."""
     if isinstance(key, str) and key.isprintable() and key.strip() == key and key and len(key) <= 60:
         return key
-    return _show(key)
+    return show(key)
 
 
 def check_keys(ctx: Context, mapping: Any, allowed: typing.Iterable[str], required: typing.Iterable[str] = ()) -> dict:
@@ -78,13 +114,13 @@ def check_keys(ctx: Context, mapping: Any, allowed: typing.Iterable[str], requir
     if mapping is None:
         mapping = {}
     if not isinstance(mapping, Mapping):
-        raise ctx.error(f"expected a mapping of keys, got {_show(mapping)}")
+        raise ctx.error(f"expected a mapping of keys, got {show(mapping)}")
     allowed = list(allowed)
     for key in mapping:
         if not isinstance(key, str) or key not in allowed:
             near = difflib.get_close_matches(str(key) if isinstance(key, str) else "", allowed, n=1, cutoff=0.6)
             hint = f"; did you mean {near[0]!r}?" if near else f"; valid keys: {', '.join(allowed)}"
-            raise ctx.at(_key_label(key)).error(f"unknown key {_show(key)}{hint}")
+            raise ctx.at(_key_label(key)).error(f"unknown key {show(key)}{hint}")
     for key in required:
         if key not in mapping:
             raise ctx.at(key).error("missing required key")
@@ -101,12 +137,13 @@ def number(
     allow_inf: bool = False,
 ) -> float:
     """A real number, optionally bounded (``low < value`` when ``strict_low``)."""
+    value = plain(value)
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ctx.error(f"expected a number, got {_show(value)}")
+        raise ctx.error(f"expected a number, got {show(value)}")
     try:
         value = float(value)
     except OverflowError:
-        raise ctx.error(f"expected a finite number, got {_show(value)}") from None
+        raise ctx.error(f"expected a finite number, got {show(value)}") from None
     if math.isnan(value) or (math.isinf(value) and not allow_inf):
         raise ctx.error(f"expected a finite number, got {value}")
     if low is not None and (value <= low if strict_low else value < low):
@@ -118,26 +155,27 @@ def number(
 
 def integer(ctx: Context, value: Any, *, low: int | None = None, high: int | None = None) -> int:
     """An integer, optionally bounded."""
+    value = plain(value)
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ctx.error(f"expected an integer, got {_show(value)}")
+        raise ctx.error(f"expected an integer, got {show(value)}")
     if low is not None and value < low:
-        raise ctx.error(f"expected an integer >= {low}, got {_show(value)}")
+        raise ctx.error(f"expected an integer >= {low}, got {show(value)}")
     if high is not None and value > high:
-        raise ctx.error(f"expected an integer <= {high}, got {_show(value)}")
+        raise ctx.error(f"expected an integer <= {high}, got {show(value)}")
     return int(value)
 
 
 def boolean(ctx: Context, value: Any) -> bool:
     """true or false."""
     if not isinstance(value, bool):
-        raise ctx.error(f"expected true or false, got {_show(value)}")
+        raise ctx.error(f"expected true or false, got {show(value)}")
     return value
 
 
 def string(ctx: Context, value: Any) -> str:
     """A non-empty string."""
     if not isinstance(value, str) or not value.strip():
-        raise ctx.error(f"expected a non-empty string, got {_show(value)}")
+        raise ctx.error(f"expected a non-empty string, got {show(value)}")
     return value
 
 
@@ -146,14 +184,15 @@ def choice(ctx: Context, value: Any, choices: typing.Sequence[str]) -> str:
     if not isinstance(value, str) or value not in choices:
         near = difflib.get_close_matches(str(value), list(choices), n=1, cutoff=0.5)
         hint = f" (did you mean {near[0]!r}?)" if near else ""
-        raise ctx.error(f"expected one of {', '.join(map(repr, choices))}, got {_show(value)}{hint}")
+        raise ctx.error(f"expected one of {', '.join(map(repr, choices))}, got {show(value)}{hint}")
     return value
 
 
 def number_list(ctx: Context, value: Any, length: int, **bounds: Any) -> list[float]:
     """A list of exactly ``length`` numbers."""
+    value = plain(value)
     if not isinstance(value, list | tuple) or len(value) != length:
-        raise ctx.error(f"expected a list of {length} numbers, got {_show(value)}")
+        raise ctx.error(f"expected a list of {length} numbers, got {show(value)}")
     return [number(ctx.at(i), v, **bounds) for i, v in enumerate(value)]
 
 
@@ -201,8 +240,8 @@ def from_mapping(ctx: Context, cls: type, mapping: Any, exclude: typing.Iterable
     data = check_keys(ctx, mapping, [f.name for f in fields])
     kwargs = {key: _convert(ctx.at(key), hints.get(key, Any), value) for key, value in data.items()}
     try:
-        return cls(**kwargs)
-    except ConfigError as exc:
-        raise ctx.error(str(exc)) from None
+        return build(ctx, cls, **kwargs)
+    except ConfigError:
+        raise
     except (TypeError, ValueError) as exc:
         raise ctx.error(f"invalid settings: {exc}") from None

@@ -1,4 +1,4 @@
-"""MuJoCo models and physics cross-checks of the 3-RRR and 3-PRRR (see issue 4).
+"""MuJoCo models and physics cross-checks of the 3-RRR and 3-PRRR.
 
 - :mod:`prrr.sim.model`: the closed-loop MJCF generator (``mujoco.MjSpec``).
 - :mod:`prrr.sim.static_check`: actuator efforts from MuJoCo's equations of motion at rest.

@@ -34,6 +34,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from prrr.description import paper
 from prrr.errors import ConfigError, SimulationError
 from prrr.geometry import Manipulator
 from prrr.kinematics import LegSolution, inverse_kinematics
@@ -57,10 +58,12 @@ __all__ = [
 DEFAULT_TIMESTEP = 1.25e-4
 
 #: First pose of the paper's line, (x [m], y [m], φ [rad]): the models' ``home`` keyframe.
-PAPER_HOME_POSE = np.array([0.25, 0.144, 0.0])
+PAPER_HOME_POSE = np.array(paper.HOME_POSE)
 
-#: The paper's four manipulators: file stem -> redundant legs.
-PAPER_VARIANTS: dict[str, tuple[int, ...]] = {"3rrr": (), "1dokr": (1,), "2dokr": (1, 2), "3dokr": (1, 2, 3)}
+#: The paper's four manipulators: file stem (``3rrr``, ``1dokr``, ...) -> redundant legs.
+PAPER_VARIANTS: dict[str, tuple[int, ...]] = {
+    name.lower().replace("-", ""): legs for name, legs in paper.VARIANTS.items()
+}
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -126,7 +129,7 @@ class Inertia:
 
 
 def paper_manipulator(redundant_legs=()) -> Manipulator:
-    """The paper's manipulator (S = 0.5, s = l1 = l2 = 0.2 m, rails [0.05, 0.10] m) with the given redundant legs."""
+    """The paper's manipulator (:mod:`prrr.description.paper`) with the given redundant legs."""
     return Manipulator(redundant_legs=tuple(redundant_legs))
 
 
@@ -232,7 +235,7 @@ def build_spec(
             rails at the middle of their limits. Legs without an actuated rail are fixed at
             O_i + ρ_i·u_i (normally ρ_i = 0).
         home_pose: pose of the ``home`` keyframe, shape (3,) [m, m, rad]; ``None`` is the paper's first
-            pose (0.25, 0.144, 0).
+            pose (:data:`PAPER_HOME_POSE`).
         inertia: masses and inertias of the moving parts.
         timestep: integration step [s].
         kp, kv: gains of the revolute position servos [N·m/rad], [N·m·s/rad].
@@ -424,7 +427,8 @@ def write_paper_models(directory) -> list[Path]:
     """Write the MJCF of the paper's four manipulators into ``directory`` (deterministic text).
 
     The 3-RRR has its base joints at the rail origins; the redundant variants have their rails at the
-    middle of [0.05, 0.10] m. Every model's ``home`` keyframe is the line's first pose (0.25, 0.144, 0).
+    middle of their limits (:func:`default_rho`). Every model's ``home`` keyframe is the line's first
+    pose (:data:`PAPER_HOME_POSE`).
 
     Returns:
         The paths written, in the order 3rrr, 1dokr, 2dokr, 3dokr.
