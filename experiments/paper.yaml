@@ -63,7 +63,7 @@ singularity:
 mujoco:
   static_check: true        # exact static cross-check of every effort from MuJoCo's equations of motion
   replay: true              # quasi-static forward simulation with position servos under the load
-  dynamics: false           # inverse dynamics along a timed traversal (see experiments/dynamics.yaml)
+  dynamics: false           # inverse dynamics along a timed traversal (see experiments/paper_dynamics.yaml)
 video:
   enabled: true             # one MP4 per variant (`prrr run --no-video` skips them; `prrr render` makes one)
   width: 640

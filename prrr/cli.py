@@ -1,7 +1,7 @@
 """The ``prrr`` command line.
 
     prrr run [EXPERIMENT.yaml] [--out DIR] [--force] [--no-mujoco] [--video/--no-video]
-    prrr render [EXPERIMENT.yaml] [--variant NAME] [--out FILE.mp4]
+    prrr render [EXPERIMENT.yaml] [--variant NAME] [--out FILE.mp4 | DIR] [--force]
     prrr report [--results DIR] [--out REPRODUCTION.md]
     prrr models [--out models/]
 
@@ -47,38 +47,69 @@ def _note(message: str) -> None:
     print(one_line(f"prrr: note: {message}"), file=sys.stderr)
 
 
+DEBUG_HELP = "on an error, show the Python traceback instead of one line"
+
+_HELP = {
+    "run": "run an experiment (default: experiments/paper.yaml) into a results folder",
+    "render": "render the MuJoCo replay of one variant, or of every variant, to MP4",
+    "report": "regenerate REPRODUCTION.md from the results of the report's experiments, running those missing",
+    "models": "regenerate the MJCF files of the paper's manipulators",
+}
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="prrr", description="3-RRR / 3-PRRR analysis, optimisation and simulation")
-    p.add_argument("--debug", action="store_true", help="show tracebacks")
+    p.add_argument("--debug", action="store_true", help=DEBUG_HELP)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    run = sub.add_parser("run", help="run an experiment (default: experiments/paper.yaml)")
-    run.add_argument("experiment", nargs="?", type=Path, help="experiment YAML file")
-    run.add_argument("--out", type=Path, help="results folder (default: results/<name>/)")
-    run.add_argument("--force", action="store_true", help="replace an existing results folder")
+    run = sub.add_parser("run", help=_HELP["run"], description=_HELP["run"])
+    run.add_argument("experiment", nargs="?", type=Path, help="experiment YAML file (default: experiments/paper.yaml)")
+    run.add_argument("--out", type=Path, help="results folder (default: results/<name>/), replaced as a whole")
+    run.add_argument(
+        "--force",
+        action="store_true",
+        help="replace a results folder holding more than this run writes (videos, MuJoCo checks, figures, "
+        "variants); never the experiment file, the working directory or files prrr did not write",
+    )
     run.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo checks")
     run.add_argument("--video", dest="video", action="store_true", default=None, help="write videos")
     run.add_argument("--no-video", dest="video", action="store_false", help="do not write videos")
     run.add_argument("--no-figures", action="store_true", help="do not write figures")
     run.add_argument("--quiet", action="store_true", help="no progress bars")
-    run.add_argument("--debug", action="store_true", help=argparse.SUPPRESS)
+    run.add_argument("--debug", action="store_true", help=DEBUG_HELP)
 
-    render = sub.add_parser("render", help="render the MuJoCo replay of a variant to MP4")
-    render.add_argument("experiment", nargs="?", type=Path)
+    render = sub.add_parser("render", help=_HELP["render"], description=_HELP["render"])
+    render.add_argument(
+        "experiment", nargs="?", type=Path, help="experiment YAML file (default: experiments/paper.yaml)"
+    )
     render.add_argument("--variant", help="variant name (default: every variant)")
-    render.add_argument("--out", type=Path, help="MP4 file (one variant) or folder")
-    render.add_argument("--quiet", action="store_true")
-    render.add_argument("--debug", action="store_true", help=argparse.SUPPRESS)
+    render.add_argument(
+        "--out",
+        type=Path,
+        help="an .mp4 file (with --variant), or a folder for one <variant>.mp4 each (default: results/<name>/)",
+    )
+    render.add_argument("--force", action="store_true", help="overwrite MP4 files that exist")
+    render.add_argument("--quiet", action="store_true", help="no progress bars")
+    render.add_argument("--debug", action="store_true", help=DEBUG_HELP)
 
-    report = sub.add_parser("report", help="regenerate REPRODUCTION.md from results (running what is missing)")
-    report.add_argument("--results", type=Path, default=Path("results"), help="results root (default: results/)")
-    report.add_argument("--out", type=Path, default=Path("REPRODUCTION.md"))
-    report.add_argument("--quiet", action="store_true")
-    report.add_argument("--debug", action="store_true", help=argparse.SUPPRESS)
+    report = sub.add_parser("report", help=_HELP["report"], description=_HELP["report"])
+    report.add_argument(
+        "--results",
+        type=Path,
+        default=Path("results"),
+        help="results root: <root>/<experiment name>/ of each report experiment (default: results/)",
+    )
+    report.add_argument(
+        "--out", type=Path, default=Path("REPRODUCTION.md"), help="Markdown file to write (default: REPRODUCTION.md)"
+    )
+    report.add_argument("--quiet", action="store_true", help="no progress bars")
+    report.add_argument("--debug", action="store_true", help=DEBUG_HELP)
 
-    models = sub.add_parser("models", help="regenerate the MJCF files of the paper's manipulators")
-    models.add_argument("--out", type=Path, default=REPO_ROOT / "models")
-    models.add_argument("--debug", action="store_true", help=argparse.SUPPRESS)
+    models = sub.add_parser("models", help=_HELP["models"], description=_HELP["models"])
+    models.add_argument(
+        "--out", type=Path, default=REPO_ROOT / "models", help="folder for the .xml files (default: models/ of prrr)"
+    )
+    models.add_argument("--debug", action="store_true", help=DEBUG_HELP)
     return p
 
 
@@ -113,7 +144,7 @@ def _cmd_render(args) -> int:
     exp = load_experiment(args.experiment or default_experiment())
     for note in exp.notes:
         _note(note)
-    for path in render_videos(exp, args.variant, args.out, progress=not args.quiet):
+    for path in render_videos(exp, args.variant, args.out, progress=not args.quiet, force=args.force):
         print(path)
     return 0
 

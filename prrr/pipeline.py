@@ -25,7 +25,7 @@ from prrr.optim.exhaustive import exhaustive_minimize
 from prrr.optim.ga import ga_minimize
 from prrr.optim.path import path_sweep
 from prrr.outputs.figures import write_figures
-from prrr.outputs.folders import atomic_folder
+from prrr.outputs.folders import Contents, atomic_folder
 from prrr.outputs.report import REPORT_EXPERIMENTS, write_report
 from prrr.outputs.summary import summary_dict
 from prrr.outputs.tables import Results, load_results, write_csv, write_summary
@@ -175,30 +175,38 @@ def run_experiment(
     video: bool | None = None,
     figures: bool = True,
     log: Callable[[str], None] | None = None,
+    label: str = "",
 ) -> StudyResult:
     """Run ``exp`` and write ``trajectory.csv``, ``summary.json`` and figures into ``out``, atomically.
 
     Args:
         out: results folder; written completely or not at all (see :func:`prrr.outputs.folders.atomic_folder`).
-        force: replace an existing folder that is not a complete prrr run.
+        force: replace a fuller earlier run (one with videos, MuJoCo checks, figures or variants that
+            this run would not write again); never the experiment file, the working directory or
+            anything prrr did not write (see :func:`prrr.outputs.folders.check_target`).
         progress: tqdm bars on stderr.
         mujoco: run the MuJoCo checks the file enables (False: none).
         video: write the videos (None: as the file says).
         figures: write the PNG figures.
         log: where one-line notes go (e.g. a missing GL backend); default stderr.
+        label: put in front of every progress stage's label (``prrr report`` names the experiment).
     """
     log = log or (lambda msg: print(msg, file=sys.stderr))
+    want_video = video if video is not None else exp.video.enabled
+    source = Path(exp.source)
+    keep = (source,) if source.is_file() else ()
     bars = TqdmProgress(progress)
-    with atomic_folder(Path(out), force=force) as tmp:
+    tick = (lambda stage, done, total: bars(f"{label}: {stage}", done, total)) if label else bars
+    with atomic_folder(Path(out), force=force, keep=keep, expected=_expected(exp, mujoco, figures, want_video)) as tmp:
         try:
-            study = run_study(exp, bars, mujoco=mujoco)
+            study = run_study(exp, tick, mujoco=mujoco)
         finally:
             bars.close()
         write_csv(tmp / "trajectory.csv", study.variants)
         write_summary(tmp / "summary.json", summary_dict(study))
         if figures:
             write_figures(study, tmp)
-        if video if video is not None else exp.video.enabled:
+        if want_video:
             try:
                 for res in study.variants:
                     render_variant(res, tmp / f"{slug(res.variant.name)}.mp4", exp.video, progress)
@@ -207,21 +215,34 @@ def run_experiment(
     return study
 
 
-def render_videos(exp: Experiment, variant: str | None, out: Path | None, progress: bool = True) -> list[Path]:
+def _expected(exp: Experiment, mujoco: bool, figures: bool, video: bool) -> Contents:
+    """What :func:`run_experiment` will write for ``exp`` (to compare with a folder it would replace)."""
+    names = frozenset(v.name for v in exp.variants)
+    enabled = {"static": exp.mujoco.static_check, "replay": exp.mujoco.replay, "dynamics": exp.mujoco.dynamics}
+    checks = frozenset((c, n) for c, on in enabled.items() if on and mujoco for n in names)
+    return Contents(names, checks, figures, frozenset(f"{slug(n)}.mp4" for n in names) if video else frozenset())
+
+
+def render_videos(
+    exp: Experiment, variant: str | None, out: Path | None, progress: bool = True, force: bool = False
+) -> list[Path]:
     """``prrr render``: run the chosen variant(s) and their MuJoCo replay, and render them.
 
     Args:
         exp: the experiment.
         variant: a variant name, or None for every variant.
-        out: an ``.mp4`` file (one variant only) or a folder; None is ``results/<exp.name>/``.
+        out: an ``.mp4`` file (one variant only), or a folder (a path without a suffix, or an existing
+            folder) that gets ``<variant>.mp4`` for each; None is ``results/<exp.name>/``.
         progress: progress bars on stderr.
+        force: overwrite MP4 files that exist (without it they are refused, before any work).
 
     Returns:
         The MP4 files written.
 
     Raises:
-        ConfigError: unknown variant (the message lists the valid names), or an ``.mp4`` file for
-            several variants.
+        ConfigError: unknown variant (the message lists the valid names), an ``.mp4`` file for
+            several variants, a file name with another suffix (e.g. ``.avi``), an MP4 that exists
+            (without ``force``), or a target that is a folder or a link.
         RenderError: no GL backend could start.
     """
     names = [v.name for v in exp.variants]
@@ -229,7 +250,12 @@ def render_videos(exp: Experiment, variant: str | None, out: Path | None, progre
         raise ConfigError(f"unknown variant {variant!r}; the variants of {exp.name} are: {', '.join(names)}")
     chosen = [v for v in exp.variants if variant is None or v.name == variant]
     out = Path("results") / exp.name if out is None else Path(out)
-    if out.suffix.lower() == ".mp4":
+    if out.suffix and out.suffix.lower() != ".mp4" and not out.is_dir():
+        raise ConfigError(
+            f"--out {out}: a video is written as MP4, so expected a file name ending in .mp4, "
+            "or a folder (a path without a suffix) for one <variant>.mp4 per variant"
+        )
+    if out.suffix.lower() == ".mp4" and not out.is_dir():
         if len(chosen) != 1:
             raise ConfigError(
                 f"--out {out} is one MP4 file but {len(chosen)} variants would be rendered; "
@@ -238,6 +264,15 @@ def render_videos(exp: Experiment, variant: str | None, out: Path | None, progre
         targets = [out]
     else:
         targets = [out / f"{slug(v.name)}.mp4" for v in chosen]
+    for target in targets:
+        if target.is_symlink() or target.is_dir():
+            raise ConfigError(f"{target} exists and is {'a link' if target.is_symlink() else 'a folder'}, not an MP4")
+    existing = [str(t) for t in targets if t.exists()]
+    if existing and not force:
+        raise ConfigError(
+            f"{', '.join(existing)} exist{'s' if len(existing) == 1 else ''}; pass --force to overwrite, "
+            "or choose another --out"
+        )
     sim_exp = dataclasses.replace(
         exp, mujoco=dataclasses.replace(exp.mujoco, static_check=False, replay=True, dynamics=False)
     )
@@ -274,6 +309,8 @@ def report(
         exp = load_experiment(experiments / f"{name}.yaml")
         folder = results_root / exp.name
         if not (folder / "summary.json").is_file():
-            run_experiment(exp, folder, progress=progress)
+            if progress:
+                print(f"prrr report: running {exp.name} ({folder}/ has no results)", file=sys.stderr)
+            run_experiment(exp, folder, progress=progress, label=exp.name)
         results[name] = load_results(folder)
     return write_report(results, load_experiment(experiments / "paper.yaml"), out)

@@ -7,6 +7,7 @@ with pytest's capture, and the most common one once through a real subprocess.
 
 from __future__ import annotations
 
+import argparse
 import os
 import subprocess
 import sys
@@ -163,18 +164,22 @@ def test_zero_load_note_on_stderr(tmp_path, capsys):
     assert "results:" in out
 
 
-def test_existing_folder_not_overwritten_without_force(tmp_path, capsys):
+def test_existing_folder_not_overwritten_with_or_without_force(tmp_path, capsys):
+    """A folder holding anything prrr did not write is never replaced: --force does not delete it either."""
     path = write(tmp_path, TINY)
     out_dir = tmp_path / "mine"
     out_dir.mkdir()
     (out_dir / "thesis.tex").write_text("precious")
-    argv = ["run", path, "--out", out_dir, "--quiet", "--no-mujoco", "--no-figures"]
+    argv = ["run", path, "--out", out_dir, "--quiet", "--no-mujoco", "--no-figures", "--no-video"]
+    for extra in ([], ["--force"]):
+        code, _, err = run_cli(capsys, *argv, *extra)
+        assert code == EXIT_USER
+        assert_one_line_error(err, str(out_dir), "thesis.tex", "not even --force")
+        assert sorted(os.listdir(out_dir)) == ["thesis.tex"]
+        assert (out_dir / "thesis.tex").read_text() == "precious"
+        assert sorted(os.listdir(tmp_path)) == ["exp.yaml", "mine"]
+    (out_dir / "thesis.tex").unlink()  # an empty folder is in nobody's way
     code, _, err = run_cli(capsys, *argv)
-    assert code == EXIT_USER
-    assert_one_line_error(err, str(out_dir), "--force")
-    assert sorted(os.listdir(out_dir)) == ["thesis.tex"]
-    assert sorted(os.listdir(tmp_path)) == ["exp.yaml", "mine"]
-    code, _, err = run_cli(capsys, *argv, "--force")
     assert code == EXIT_OK, err
     assert sorted(os.listdir(out_dir)) == ["summary.json", "trajectory.csv"]
     # A complete earlier prrr run of the same name is replaced without --force.
@@ -206,3 +211,119 @@ def test_console_script_in_a_subprocess(tmp_path):
     assert proc.returncode == EXIT_USER, proc.stderr
     assert proc.stdout == ""
     assert_one_line_error(proc.stderr, f"{path}: load.force: expected a number >= 0.0, got -3.0")
+
+
+# --------------------------------------------------------------------------------------------------
+# prrr render: where the video goes (issue 12: `--out rrr.avi` made a folder, an MP4 was overwritten).
+
+
+@pytest.fixture
+def fake_render(monkeypatch):
+    """Render without MuJoCo or GL: the study and the encoder replaced, writing b"new video" to each target."""
+    written: list[Path] = []
+
+    def run_variant(exp, variant, progress=None, mujoco=False):
+        return variant
+
+    def render_variant(res, path, video, progress=True):
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_bytes(b"new video")
+        written.append(Path(path))
+        return path
+
+    monkeypatch.setattr(prrr.pipeline, "run_variant", run_variant)
+    monkeypatch.setattr(prrr.pipeline, "render_variant", render_variant)
+    monkeypatch.setattr(prrr.pipeline, "gl_backend", lambda: "egl")
+    return written
+
+
+@pytest.mark.parametrize("name", ["rrr.avi", "rrr.MP4.gif", "results.v2"])
+def test_render_refuses_a_video_path_that_is_not_mp4(tmp_path, capsys, fake_render, name):
+    path = write(tmp_path, TINY)
+    code, out, err = run_cli(capsys, "render", path, "--variant", "3-RRR", "--out", tmp_path / name, "--quiet")
+    assert code == EXIT_USER and out == ""
+    assert_one_line_error(err, f"--out {tmp_path / name}", "ending in .mp4", "a folder (a path without a suffix)")
+    assert sorted(os.listdir(tmp_path)) == ["exp.yaml"] and fake_render == []
+
+
+def test_render_overwrites_an_mp4_only_with_force(tmp_path, capsys, fake_render):
+    path = write(tmp_path, TINY)
+    video = tmp_path / "rrr.mp4"
+    video.write_bytes(b"my earlier video")
+    argv = ["render", path, "--variant", "3-RRR", "--out", video, "--quiet"]
+    code, _, err = run_cli(capsys, *argv)
+    assert code == EXIT_USER
+    assert_one_line_error(err, f"{video} exists", "--force")
+    assert video.read_bytes() == b"my earlier video" and fake_render == []
+    # A folder: each <variant>.mp4 that exists is named, and nothing is rendered.
+    folder = tmp_path / "videos"
+    folder.mkdir()
+    (folder / "1-DOKR.mp4").write_bytes(b"old")
+    code, _, err = run_cli(capsys, "render", path, "--out", folder, "--quiet")
+    assert code == EXIT_USER
+    assert_one_line_error(err, str(folder / "1-DOKR.mp4"), "--force")
+    assert "3-RRR" not in err and sorted(os.listdir(folder)) == ["1-DOKR.mp4"] and fake_render == []
+    code, out, err = run_cli(capsys, *argv, "--force")
+    assert code == EXIT_OK, err
+    assert out.splitlines() == [str(video)] and video.read_bytes() == b"new video"
+    code, out, err = run_cli(capsys, "render", path, "--out", folder, "--quiet", "--force")
+    assert code == EXIT_OK, err
+    assert sorted(os.listdir(folder)) == ["1-DOKR.mp4", "3-RRR.mp4"]
+    assert (folder / "1-DOKR.mp4").read_bytes() == b"new video"
+
+
+# --------------------------------------------------------------------------------------------------
+# What the command line tells a new user: every argument in --help, a near file name, report stages.
+
+
+@pytest.mark.parametrize("command", ["run", "render", "report", "models"])
+def test_help_describes_every_argument(capsys, command):
+    from prrr.cli import _parser
+
+    sub = next(a for a in _parser()._actions if a.dest == "command").choices[command]
+    with pytest.raises(SystemExit) as done:
+        main([command, "--help"])
+    assert done.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert sub.description and " ".join(sub.description.split()) in text
+    for action in sub._actions:
+        assert action.help and action.help != argparse.SUPPRESS, f"{command} {action.dest} has no help"
+        name = action.option_strings[-1] if action.option_strings else action.dest
+        assert name in text, name
+        assert " ".join(action.help.split()) in text, action.help
+
+
+def test_a_near_file_name_is_suggested(tmp_path, capsys, no_work):
+    write(tmp_path, TINY, "paper.yaml")
+    code, _, err = run_cli(capsys, "run", tmp_path / "paper.yml")
+    assert code == EXIT_USER
+    assert_one_line_error(err, "paper.yml: no such experiment file", f"did you mean {str(tmp_path / 'paper.yaml')!r}?")
+    code, _, err = run_cli(capsys, "run", tmp_path / "zzz.yaml")
+    assert code == EXIT_USER and "did you mean" not in err
+
+
+def test_report_stages_name_their_experiment(tmp_path, capsys, monkeypatch):
+    """`prrr report` runs several experiments: each progress label starts with the experiment's name."""
+    path = write(tmp_path, TINY)
+    exp = prrr.pipeline.load_experiment(path)
+    prrr.pipeline.run_experiment(exp, tmp_path / "out", progress=True, mujoco=False, figures=False, video=False)
+    plain = capsys.readouterr().err
+    assert "1-DOKR" in plain and "tiny: " not in plain
+    prrr.pipeline.run_experiment(
+        exp, tmp_path / "out", progress=True, mujoco=False, figures=False, video=False, label="tiny"
+    )
+    err = capsys.readouterr().err
+    assert "tiny: 1-DOKR" in err
+    # report() hands each experiment's name to run_experiment and says which one it is running.
+    calls = []
+
+    def record(exp, folder, **kwargs):
+        calls.append((exp.name, kwargs.get("label")))
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(prrr.pipeline, "run_experiment", record)
+    with pytest.raises(KeyboardInterrupt):
+        prrr.pipeline.report(tmp_path / "results", tmp_path / "R.md", progress=True)
+    first = prrr.pipeline.load_experiment(ROOT / "experiments" / f"{prrr.pipeline.REPORT_EXPERIMENTS[0]}.yaml").name
+    assert calls == [(first, first)]
+    assert f"prrr report: running {first} ({tmp_path / 'results' / first}/ has no results)" in capsys.readouterr().err

@@ -290,27 +290,33 @@ def test_refuses_unrelated_folder_or_file_before_any_work(tmp_path, monkeypatch)
     afile = tmp_path / "afile"
     afile.write_text("keep too")
     for target in (mine, afile):
-        with pytest.raises(PrrrError, match="--force"):
-            run_experiment(exp, target, progress=False, mujoco=False)
+        for force in (False, True):  # --force never deletes what prrr did not write
+            with pytest.raises(PrrrError, match=f"{target.name} (holds files prrr did not write|exists and is a file)"):
+                run_experiment(exp, target, force=force, progress=False, mujoco=False)
     assert listing(mine) == ["notes.txt", "summary.json"] and afile.read_text() == "keep too"
     assert listing(tmp_path) == ["afile", "mine"]
 
 
-def test_force_replaces_folder_or_file_and_previous_run_is_replaced(tmp_path):
+def test_force_replaces_only_prrr_files_and_previous_run_is_replaced(tmp_path):
     exp = parse_experiment(TINY)
-    for name in ("mine", "afile"):
-        target = tmp_path / name
-        if name == "mine":
-            target.mkdir()
-            (target / "notes.txt").write_text("old")
-        else:
-            target.write_text("old")
-        run_experiment(exp, target, force=True, progress=False, mujoco=False, figures=False)
-        assert listing(target) == ["summary.json", "trajectory.csv"]
-        assert is_prrr_results(target)
-    # A complete earlier run is replaced without --force, by the new one.
+    # Files of prrr's kinds with no summary.json of prrr (e.g. videos of `prrr render`): only with force.
     target = tmp_path / "mine"
-    (target / "stale.png").write_bytes(b"old figure")
-    run_experiment(exp, target, progress=False, mujoco=False, figures=False)
+    target.mkdir()
+    (target / "3-RRR.mp4").write_bytes(b"a video")
+    with pytest.raises(PrrrError, match=r"3-RRR\.mp4.*--force"):
+        run_experiment(exp, target, progress=False, mujoco=False, figures=False, video=False)
+    assert listing(target) == ["3-RRR.mp4"]
+    run_experiment(exp, target, force=True, progress=False, mujoco=False, figures=False, video=False)
     assert listing(target) == ["summary.json", "trajectory.csv"]
+    assert is_prrr_results(target)
+    # A file, a folder with other files in it: not even force replaces them.
+    afile = tmp_path / "afile"
+    afile.write_text("old")
+    with pytest.raises(PrrrError, match="is a file"):
+        run_experiment(exp, afile, force=True, progress=False, mujoco=False, figures=False, video=False)
+    assert afile.read_text() == "old"
+    # A complete earlier run is replaced without --force, by the new one.
+    (target / "stale.png").write_bytes(b"old figure")
+    run_experiment(exp, target, progress=False, mujoco=False, figures=True, video=False)
+    assert "stale.png" not in listing(target) and "summary.json" in listing(target)
     assert listing(tmp_path) == ["afile", "mine"]

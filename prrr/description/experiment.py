@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import difflib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -559,6 +560,16 @@ def check_feasible(exp: Experiment, shown: int = 3) -> tuple[str, ...]:
     return tuple(notes)
 
 
+def _did_you_mean(path: Path) -> str:
+    """``; did you mean 'dir/paper.yaml'?`` for the file of ``path``'s folder closest to its name, else ``""``."""
+    try:
+        names = [p.name for p in path.parent.iterdir() if p.is_file()]
+    except OSError:
+        return ""
+    near = difflib.get_close_matches(path.name, names, n=1, cutoff=0.6)
+    return f"; did you mean {str(path.parent / near[0])!r}?" if near else ""
+
+
 def load_experiment(path: str | Path) -> Experiment:
     """Read and check an experiment YAML file.
 
@@ -569,7 +580,7 @@ def load_experiment(path: str | Path) -> Experiment:
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ConfigError(one_line(f"{path}: no such experiment file")) from None
+        raise ConfigError(one_line(f"{path}: no such experiment file{_did_you_mean(path)}")) from None
     except UnicodeDecodeError as exc:
         raise ConfigError(one_line(f"{path}: not a UTF-8 text file (byte {exc.start})")) from None
     except OSError as exc:
