@@ -214,7 +214,7 @@ def test_console_script_in_a_subprocess(tmp_path):
 
 
 # --------------------------------------------------------------------------------------------------
-# prrr render: where the video goes (issue 12: `--out rrr.avi` made a folder, an MP4 was overwritten).
+# prrr render: where the video goes (`--out rrr.avi` once made a folder, and an MP4 was overwritten).
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""What a results folder may replace (issue 12's data loss): never the experiment file, the working
+"""What a results folder may replace: never the experiment file, the working
 directory or anything prrr did not write, and a fuller earlier run only with ``--force``.
 
 Every refusal comes before any work (the study is patched to fail if it starts) and leaves every file
