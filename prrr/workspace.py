@@ -32,7 +32,7 @@ class WorkspaceGrid(NamedTuple):
 def workspace_grid(
     manip: Manipulator, phi: float = 0.0, rho: np.ndarray | None = None, resolution: int = 301, margin: float = 0.05
 ) -> WorkspaceGrid:
-    """Evaluate reachability and det J_x over a square grid covering the base triangle.
+    """Evaluate reachability and det J_x over a grid covering the base points and the rails' limits.
 
     Args:
         phi: platform orientation [rad].
@@ -40,8 +40,10 @@ def workspace_grid(
         resolution: grid points per axis.
         margin: extra border around the base [m].
     """
-    base = manip.base_points
-    lo, hi = base.min(axis=0) - margin, base.max(axis=0) + margin
+    ends = np.concatenate(
+        [manip.base_points, manip.rail_points(manip.rho_lower), manip.rail_points(manip.rho_upper)], axis=0
+    )
+    lo, hi = ends.min(axis=0) - margin, ends.max(axis=0) + margin
     x = np.linspace(lo[0], hi[0], resolution)
     y = np.linspace(lo[1], hi[1], resolution)
     X, Y = np.meshgrid(x, y)

@@ -117,7 +117,11 @@ def test_variant_optimizer_override_merges():
             "manipulator.rail_limits[1]",
             "rho_min <= rho_max",
         ),
-        ({"name": "x", "manipulator": {"rail_limits": [0.0, 0.9]}}, "manipulator", "within [0, 0.5]"),
+        (
+            {"name": "x", "manipulator": {"base_side": 0.5, "base_points": [[0, 0], [1, 0], [0, 1]]}},
+            "manipulator.base_points",
+            "give base_points or base_side, not both",
+        ),
         ({"name": "x", "manipulator": {"working_mode": "++"}}, "manipulator.working_mode", "three characters"),
         ({"name": "x", "trajectory": {"step": 0}}, "trajectory.step", "> 0"),
         ({"name": "x", "trajectory": {"step": 1.0}}, "trajectory", "longer than the path"),
@@ -167,19 +171,44 @@ def test_trajectory_not_whole_number_of_steps_stops_before_end():
     ("doc", "path", "expect"),
     [
         (
-            {"name": "x", "manipulator": {"rail_limits": [0.0, 0.9]}},
-            "manipulator.rail_limits",
-            "within [0, 0.5] m (a rail runs along a base side of 0.5 m), got (0.0, 0.9)",
+            {"name": "x", "manipulator": {"platform_side": 0.2, "platform_points": [[0, 0], [1, 0], [0, 1]]}},
+            "manipulator.platform_points",
+            "give platform_points or platform_side, not both",
         ),
         (
-            {"name": "x", "manipulator": {"rail_limits": [[0, 0.1], [0, 0.6], [0, 0.1]]}},
-            "manipulator.rail_limits[1]",
-            "within [0, 0.5] m",
+            {"name": "x", "manipulator": {"base_points": [[0, 0], [0.5, 0]]}},
+            "manipulator.base_points",
+            "expected three points [[x, y], [x, y], [x, y]] [m], got 2 points",
         ),
         (
-            {"name": "x", "manipulator": {"base_side": 0.08}},
-            "manipulator.rail_limits",
-            "the default rail limits (0.05, 0.1) m do not fit on a base side of 0.08 m",
+            {"name": "x", "manipulator": {"platform_points": [[0, 0], [0.1, 0], [0, 0.1], [0.1, 0.1]]}},
+            "manipulator.platform_points",
+            "expected three points [[x, y], [x, y], [x, y]] [m], got 4 points",
+        ),
+        (
+            {"name": "x", "manipulator": {"base_points": [[0, 0], [0.5, float("nan")], [0, 0.5]]}},
+            "manipulator.base_points[1][1]",
+            "finite number",
+        ),
+        (
+            {"name": "x", "manipulator": {"platform_points": [[0, 0], [0.1, float("inf")], [0, 0.1]]}},
+            "manipulator.platform_points[1][1]",
+            "finite number",
+        ),
+        (
+            {"name": "x", "manipulator": {"platform_points": [[0, 0], [0.1], [0, 0.1]]}},
+            "manipulator.platform_points[1]",
+            "list of 2 numbers",
+        ),
+        (
+            {"name": "x", "manipulator": {"platform_points": [[0, 0], [0, 0], [0, 0]]}},
+            "manipulator.platform_points",
+            "expected a platform with a size: the points all lie at the reference point P",
+        ),
+        (
+            {"name": "x", "manipulator": {"rail_limits": [[0, 0.1], [0.1, "x"], [0, 0.1]]}},
+            "manipulator.rail_limits[1][1]",
+            "expected a number",
         ),
         ({"name": "x", "manipulator": {"distal": [0.2, 0, 0.2]}}, "manipulator.distal[1]", "> 0.0, got 0.0"),
         ({"name": "x", "manipulator": {"platform_side": 0}}, "manipulator.platform_side", "> 0.0, got 0.0"),
@@ -286,3 +315,25 @@ def test_paper_file_states_the_optimizer_defaults():
     full = load_experiment(PAPER)
     assert full.optimizer.ga == GASettings()
     assert full.optimizer.exhaustive == ExhaustiveSettings()
+
+
+def test_general_manipulator_keys():
+    """Explicit points, rails anywhere and negative limits reach the Manipulator as written."""
+    exp = parse_experiment(
+        {
+            "name": "x",
+            "manipulator": {
+                "base_points": [[0.0, 0.0], [0.5, 0.0], [0.25, 0.4330127018922193]],
+                "platform_points": [[-0.05, -0.03], [0.06, -0.03], [0.0, 0.07]],
+                "rail_angles_deg": [90, 210, -30],
+                "rail_limits": [[-0.05, 0.05], [-0.1, -0.02], [0.0, 0.1]],
+            },
+            "trajectory": {"start": [0.24, 0.15], "end": [0.26, 0.15], "step": 0.01},
+        }
+    )
+    m = exp.manipulator
+    assert m.base_side is None and m.platform_side is None
+    np.testing.assert_array_equal(m.platform_points, [[-0.05, -0.03], [0.06, -0.03], [0.0, 0.07]])
+    np.testing.assert_allclose(np.degrees(m.rail_angles), [90, 210, -30], atol=1e-12)
+    assert m.rail_limits == ((-0.05, 0.05), (-0.1, -0.02), (0.0, 0.1))
+    assert all(v.manipulator.platform_points.tobytes() == m.platform_points.tobytes() for v in exp.variants)

@@ -26,7 +26,32 @@ from prrr.geometry import DEFAULT_WORKING_MODE, WORKING_MODES, Manipulator
         ({"base_side": "0.5"}, r"^base_side: expected a number, got '0\.5'$"),
         ({"base_side": True}, r"^base_side: expected a number, got True$"),
         ({"platform_side": 0.0}, r"^platform_side: expected a number > 0\.0, got 0\.0$"),
-        ({"platform_side": None}, r"^platform_side: expected a number, got None$"),
+        ({"platform_side": "0.2"}, r"^platform_side: expected a number, got '0\.2'$"),
+        (
+            {"base_points": [[0, 0], [1, 0]]},
+            r"^base_points: expected three points \[\[x, y\], \[x, y\], \[x, y\]\] \[m\], got 2 points$",
+        ),
+        ({"base_points": [[0, 0], [1, 0], [1, 1], [2, 2]]}, r"^base_points: expected three points .*got 4 points$"),
+        (
+            {"base_points": [[0, 0], [1, 0], [1, math.nan]]},
+            r"^base_points\[2\]\[1\]: expected a finite number, got nan$",
+        ),
+        ({"platform_points": [[0, 0], [1, math.inf], [1, 1]]}, r"^platform_points\[1\]\[1\]: expected a finite number"),
+        ({"platform_points": [[0, 0], [0.1], [1, 1]]}, r"^platform_points\[1\]: expected a list of 2 numbers"),
+        ({"platform_points": [[0, 0], [0, 0], [0, 0]]}, r"^platform_points: expected a platform with a size"),
+        ({"platform_points": "abc"}, r"^platform_points: expected three points .*got 'abc'$"),
+        (
+            {"base_points": [[0, 0], [0.3, 0], [0.3, 0.4]], "base_side": 0.5},
+            r"^base_points: give base_points or base_side, not both$",
+        ),
+        (
+            {"platform_points": [[0, 0], [0.1, 0], [0, 0.1]], "platform_side": 0.2},
+            r"^platform_points: give platform_points or platform_side, not both$",
+        ),
+        (
+            {"base_points": [[0, 0], [0, 0], [0.3, 0.4]]},
+            r"^rail_angles: expected rail angles: two base points coincide",
+        ),
         ({"proximal": 0.0}, r"^proximal: expected a number > 0\.0, got 0\.0$"),
         ({"proximal": (0.2, -0.1, 0.2)}, r"^proximal\[1\]: expected a number > 0\.0, got -0\.1$"),
         ({"proximal": (0.2, 0.2)}, r"^proximal: expected a number or a list of 3 numbers \[m\], got \(0\.2, 0\.2\)$"),
@@ -43,16 +68,9 @@ from prrr.geometry import DEFAULT_WORKING_MODE, WORKING_MODES, Manipulator
             {"rail_limits": ((0.05, 0.10), (0.05, 0.10), (0.2, 0.1))},
             r"^rail_limits\[2\]: expected \(rho_min, rho_max\) with rho_min <= rho_max, got \(0\.2, 0\.1\)$",
         ),
-        (
-            {"rail_limits": (-0.01, 0.10)},
-            r"^rail_limits: expected rail limits within \[0, 0\.5\] m .*got \(-0\.01, 0\.1\)$",
-        ),
-        (
-            {"rail_limits": ((0.0, 0.1), (0.0, 0.6), (0.0, 0.1))},
-            r"^rail_limits\[1\]: expected rail limits within \[0, 0\.5\]",
-        ),
         ({"rail_limits": (0.05, 0.10, 0.2)}, r"^rail_limits: expected one pair \(rho_min, rho_max\) or three pairs"),
         ({"rail_limits": (0.05, math.nan)}, r"^rail_limits\[1\]: expected a finite number, got nan$"),
+        ({"rail_limits": (-math.inf, 0.1)}, r"^rail_limits\[0\]: expected a finite number, got -inf$"),
         (
             {"redundant_legs": (4,)},
             r"^redundant_legs: expected a list of distinct leg numbers from 1, 2, 3, got \(4,\)$",
@@ -185,3 +203,77 @@ def test_full_rho_scatters(rng):
     with pytest.raises(ConfigError, match="2 redundant rails"):
         m.full_rho(np.zeros(3))
     assert Manipulator().full_rho(np.zeros((7, 0))).shape == (7, 3)
+
+
+# --------------------------------------------------------------------------------------------------
+# The general form and the equilateral shorthand
+
+#: The paper's base and platform written out as explicit points (shortest round-trip decimals, as a user would
+#: copy them into a YAML file).
+PAPER_BASE_POINTS = [[0.0, 0.0], [0.5, 0.0], [0.25, 0.4330127018922193]]
+PAPER_PLATFORM_POINTS = [[-0.1, -0.05773502691896258], [0.1, -0.05773502691896258], [0.0, 0.11547005383792516]]
+
+
+def test_shorthand_equals_explicit_points_bit_for_bit():
+    short = Manipulator(base_side=0.5, platform_side=0.2)
+    explicit = Manipulator(
+        base_points=PAPER_BASE_POINTS,
+        platform_points=PAPER_PLATFORM_POINTS,
+        rail_angles=(0.0, 2 * math.pi / 3, 4 * math.pi / 3),
+    )
+    assert short == explicit and hash(short) == hash(explicit)
+    assert short.base_points.tobytes() == explicit.base_points.tobytes()
+    assert short.platform_points.tobytes() == explicit.platform_points.tobytes()
+    # R = max |C_i| is the circumradius s/√3 to the last bit (the paper's numbers do not move).
+    assert short.platform_radius == explicit.platform_radius == 0.2 / math.sqrt(3.0)
+    assert (short.base_side, short.platform_side) == (0.5, 0.2)
+    assert (explicit.base_side, explicit.platform_side) == (None, None)
+    assert Manipulator() == short
+
+
+def test_points_are_read_only():
+    m = Manipulator(base_points=[[0, 0], [0.4, 0.1], [0.1, 0.5]], platform_points=[[0, 0], [0.1, 0], [0, 0.05]])
+    with pytest.raises(ValueError):
+        m.base_points[0, 0] = 1.0
+    with pytest.raises(ValueError):
+        m.platform_points[0, 0] = 1.0
+
+
+def test_general_form_derived_constants():
+    base = [[0.1, -0.2], [0.7, 0.05], [0.2, 0.6]]
+    plat = [[-0.03, -0.02], [0.09, -0.01], [0.0, 0.05]]
+    m = Manipulator(base_points=base, platform_points=plat)
+    np.testing.assert_array_equal(m.base_points, base)
+    np.testing.assert_array_equal(m.platform_points, plat)
+    # Default rails run along the base sides O1→O2, O2→O3, O3→O1 (unit vectors by hand).
+    b = np.array(base)
+    for i in range(3):
+        side = b[(i + 1) % 3] - b[i]
+        np.testing.assert_allclose(m.rail_directions[i], side / math.hypot(*side), atol=1e-15)
+    # R is the largest distance of a joint from P, here |C2| = hypot(0.09, 0.01).
+    assert m.platform_radius == pytest.approx(math.hypot(0.09, 0.01), rel=1e-15)
+
+
+def test_negative_rail_limits_and_rails_anywhere():
+    m = Manipulator(rail_angles=(0.3, -1.2, 2.9), rail_limits=[(-0.1, 0.05), (-0.2, -0.1), (0.0, 0.3)])
+    assert m.rail_limits == ((-0.1, 0.05), (-0.2, -0.1), (0.0, 0.3))
+    # A_i = O_i + ρ_i u_i for negative ρ_i too.
+    rho = np.array([-0.1, -0.15, 0.3])
+    u = np.array([[math.cos(a), math.sin(a)] for a in (0.3, -1.2, 2.9)])
+    np.testing.assert_allclose(m.rail_points(rho), m.base_points + rho[:, None] * u, atol=1e-16)
+    # The drawn span covers O_i and both limits.
+    np.testing.assert_array_equal(m.rail_extent, [[-0.1, 0.05], [-0.2, 0.0], [0.0, 0.3]])
+    # The shorthand with its default rails draws the whole base side.
+    np.testing.assert_array_equal(Manipulator().rail_extent, [[0.0, 0.5]] * 3)
+
+
+def test_replace_switches_form():
+    m = Manipulator()
+    wider = m.replace(base_side=0.7)
+    assert wider.base_side == 0.7 and wider.base_points[1, 0] == 0.7
+    general = m.replace(platform_points=[[0, 0], [0.1, 0], [0, 0.1]])
+    assert general.platform_side is None and general.base_side == 0.5
+    back = general.replace(platform_side=0.2)
+    assert back == m
+    # Other changes keep either form as it is.
+    assert general.replace(working_mode="-+-").platform_points.tolist() == [[0, 0], [0.1, 0], [0, 0.1]]

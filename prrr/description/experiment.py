@@ -277,7 +277,17 @@ TOP_KEYS = (
     "mujoco",
     "video",
 )
-MANIP_KEYS = ("base_side", "platform_side", "proximal", "distal", "working_mode", "rail_angles_deg", "rail_limits")
+MANIP_KEYS = (
+    "base_side",
+    "base_points",
+    "platform_side",
+    "platform_points",
+    "proximal",
+    "distal",
+    "working_mode",
+    "rail_angles_deg",
+    "rail_limits",
+)
 #: The variants of a file without ``variants``: the paper's four manipulators.
 DEFAULT_VARIANTS = [{"name": name, "redundant_legs": list(legs)} for name, legs in paper.VARIANTS.items()]
 
@@ -302,6 +312,9 @@ def _file_name(ctx: Context, value: Any) -> str:
 def _manipulator(ctx: Context, data: Any) -> Manipulator:
     """The manipulator of the file (a 3-RRR: the variants choose their redundant legs)."""
     data = check_keys(ctx, data, MANIP_KEYS)
+    for side_key, points_key in (("base_side", "base_points"), ("platform_side", "platform_points")):
+        if side_key in data and points_key in data:
+            raise ctx.at(points_key).error(f"give {points_key} or {side_key}, not both")
     kw = {key: data[key] for key in MANIP_KEYS if key in data and key != "rail_angles_deg"}
     if "rail_angles_deg" in data:
         kw["rail_angles"] = [
@@ -511,7 +524,7 @@ def check_feasible(exp: Experiment, shown: int = 3) -> tuple[str, ...]:
     (exactly, see :func:`leg_distance_range`). The message lists the first ``shown`` unreachable
     points (x, y) and, for each, the first leg that fails and the distance it would have to span.
 
-    The other physical checks (positive lengths, rail limits ordered and on the base side, a step no
+    The other physical checks (positive lengths, rail limits ordered, a step no
     longer than the path) are the dataclasses' own (:class:`~prrr.geometry.Manipulator`,
     :class:`Trajectory`, :class:`Load`), reported at the file's key path by :func:`parse_experiment`.
 
