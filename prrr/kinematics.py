@@ -86,10 +86,15 @@ def inverse_kinematics(manip: Manipulator, pose: np.ndarray, rho: np.ndarray | N
     Args:
         manip: the manipulator.
         pose: platform poses, shape (..., 3) [m, m, rad].
-        rho: full rail vectors, shape (..., 3) [m]; ``None`` is all zeros (the 3-RRR base).
+        rho: full rail vectors, shape (..., 3) [m]; ``None`` is all zeros (the 3-RRR base). Any value
+            is solved, inside the manipulator's ``rail_limits`` or not: the limits bind the rail
+            optimisers, the experiment's reachability check and the MuJoCo rail servos, never the
+            analysis (which is the geometry of a rail extended as far as needed).
 
     Returns:
-        A :class:`LegSolution` whose batch shape is the broadcast of the inputs' batch shapes.
+        A :class:`LegSolution` whose batch shape is the broadcast of the inputs' batch shapes. A leg
+        that cannot reach is ``reachable`` False (and NaN); :func:`prrr.statics.efforts` flags such a
+        pose ``unreachable``, never ``singular``.
     """
     pose = np.asarray(pose, dtype=float)
     rho = np.zeros(3) if rho is None else np.asarray(rho, dtype=float)

@@ -51,14 +51,17 @@ class Efforts(NamedTuple):
         force: prismatic forces, shape (..., 3) [N]; zero for legs without an actuated rail.
         tension: distal-link forces t_i, shape (..., 3) [N]: the platform is pulled along −n_i by
             t_i (towards B_i) when t_i > 0.
-        singular: exactly Type II singular (or unreachable) poses, shape (...) bool; there every
+        singular: exactly Type II singular poses that every leg reaches, shape (...) bool; there every
             effort is NaN.
+        unreachable: poses that some leg cannot reach (``~legs.ok``), shape (...) bool; there every
+            effort is NaN too, and ``singular`` is False: an unreachable pose is not a singularity.
     """
 
     tau: np.ndarray
     force: np.ndarray
     tension: np.ndarray
     singular: np.ndarray
+    unreachable: np.ndarray
 
 
 def _triple(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -90,9 +93,11 @@ def efforts(manip: Manipulator, legs: LegSolution, wrench: np.ndarray) -> Effort
     det = _triple(a1, a2, a3)
     Fs = np.concatenate([wrench[..., :2], wrench[..., 2:] / R], axis=-1)
     Fs = np.broadcast_to(Fs, det.shape + (3,))
-    singular = ~(np.abs(det) > SINGULAR_DET)
+    unreachable = np.broadcast_to(~legs.ok, det.shape)
+    singular = ~(np.abs(det) > SINGULAR_DET) & ~unreachable
+    undefined = singular | unreachable
     with np.errstate(all="ignore"):
-        inv = np.where(singular, np.nan, 1.0 / det)
+        inv = np.where(undefined, np.nan, 1.0 / det)
         # Σ_i t_i a_i = F (scaled): t_i is the force along n_i that the platform needs from leg i.
         t = np.stack([_triple(Fs, a2, a3) * inv, _triple(a1, Fs, a3) * inv, _triple(a1, a2, Fs) * inv], axis=-1)
     # v_i = t_i / l2_i solves J_xᵀ v = F; τ_i = λ_i v_i = l1_i t_i (n_i·[sin θ_i, −cos θ_i]).
@@ -102,8 +107,8 @@ def efforts(manip: Manipulator, legs: LegSolution, wrench: np.ndarray) -> Effort
     tau = t * (n[..., 0] * e[..., 1] - n[..., 1] * e[..., 0])
     u = manip.rail_directions
     force = np.where(manip.redundant_mask, -t * (n[..., 0] * u[:, 0] + n[..., 1] * u[:, 1]), 0.0)
-    force = np.where(singular[..., None], np.nan, force)
-    return Efforts(tau, force, t, singular)
+    force = np.where(undefined[..., None], np.nan, force)
+    return Efforts(tau, force, t, singular, unreachable)
 
 
 def link_forces(manip: Manipulator, legs: LegSolution, wrench: np.ndarray) -> np.ndarray:
@@ -138,7 +143,9 @@ def objective_values(
 ) -> np.ndarray:
     """Objective at poses and full rail vectors: the optimisers' fitness, shape (...).
 
-    Unreachable or exactly singular configurations score ``inf`` so that no optimiser picks them.
+    Unreachable or exactly singular configurations score ``inf`` so that no optimiser picks them. Rail
+    positions outside ``manip.rail_limits`` are evaluated like any other (the optimisers keep to the
+    limits themselves).
 
     Args:
         pose: shape (..., 3); rho: shape (..., 3) [m]; wrench: shape (..., 3), all broadcasting.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -219,3 +220,32 @@ def test_unreachable_too_close():
 def test_scalar_rejects_batch():
     with pytest.raises(ValueError, match=r"shape \(3,\)"):
         inverse_kinematics_one(Manipulator(), np.zeros((2, 3)))
+
+
+def test_rails_outside_the_limits_are_geometry_not_an_error():
+    """rail_limits bind the optimisers (and the MuJoCo rail servos), not the analysis: a rail position
+    outside them, on either side, is the same geometry A_i = O_i + rho_i u_i, solved and not refused."""
+    from prrr.jacobians import jacobians
+    from prrr.statics import efforts
+
+    m = Manipulator(redundant_legs=[1, 2, 3])  # limits (0.05, 0.10) m on every rail
+    pose = np.array([0.25, 0.144, 0.0])
+    for rho in ([-0.02, 0.0, 0.03], [0.13, 0.11, 0.2]):
+        assert np.any((np.array(rho) < m.rho_lower) | (np.array(rho) > m.rho_upper))
+        sol = inverse_kinematics(m, pose, np.array(rho))
+        assert sol.ok
+        # A_i by hand: O1 = (0, 0) along 0°, O2 = (S, 0) along 120°, O3 = (S/2, S√3/2) along 240°.
+        S = m.base_side
+        own_A = [
+            (rho[0], 0.0),
+            (S - rho[1] / 2, rho[1] * math.sqrt(3) / 2),
+            (S / 2 - rho[2] / 2, S * math.sqrt(3) / 2 - rho[2] * math.sqrt(3) / 2),
+        ]
+        np.testing.assert_allclose(sol.A, own_A, atol=1e-15)
+        np.testing.assert_allclose(np.linalg.norm(sol.B - sol.A, axis=-1), m.l1, atol=1e-12)
+        np.testing.assert_allclose(np.linalg.norm(sol.C - sol.B, axis=-1), m.l2, atol=1e-12)
+        assert np.all(np.isfinite(efforts(m, sol, [-46.46, 0.0, 0.0]).tau)) and np.all(np.isfinite(jacobians(m, sol).J))
+    # Said where a user looks: the function's docstring and the README.
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    assert "rail_limits` bind only the optimisers" in readme
+    assert "inside the manipulator's ``rail_limits`` or not" in inverse_kinematics.__doc__

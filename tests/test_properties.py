@@ -109,11 +109,13 @@ def test_efforts_no_nan_leak(m, seed, wrench):
     assert np.all((ind.type1[ok] >= 0) & (ind.type1[ok] <= 1.0 + 1e-12))
     # Unreachable poses are classified as such, never "regular".
     assert np.all(ind.kind[~ok] == UNREACHABLE)
-    # Flagged singular only where |det| is tiny; flagged poses and unreachable ones carry NaN, not numbers.
-    assert np.all(np.abs(ind.det[ok & eff.singular]) <= 1e-10)
-    assert np.all(eff.singular[~ok])
+    # Flagged singular only where |det| is tiny and every leg reaches; unreachable poses are flagged as
+    # such, never as singular; both carry NaN, not numbers.
+    assert np.all(np.abs(ind.det[eff.singular]) <= 1e-10)
+    np.testing.assert_array_equal(eff.unreachable, ~ok)
+    assert not np.any(eff.singular[~ok])
     for value in (eff.tau, eff.force, eff.tension):
-        assert np.all(np.isnan(value[eff.singular]))
+        assert np.all(np.isnan(value[eff.singular | eff.unreachable]))
     assert np.all(np.isnan(jac.J[~ok])) and np.all(np.isnan(ind.det[~ok]))
     # Force on the platform from the links balances the wrench (free body), where well conditioned.
     good = regular & (np.abs(ind.det) > 1e-3)

@@ -12,7 +12,7 @@ from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.jacobians import jacobians
 from prrr.kinematics import inverse_kinematics
-from prrr.singularity import REGULAR, TYPE_I, TYPE_II, Thresholds, indicators
+from prrr.singularity import REGULAR, TYPE_I, TYPE_II, UNREACHABLE, Thresholds, indicators
 from prrr.statics import efforts, objective, objective_values
 
 
@@ -72,6 +72,24 @@ def test_exact_type_ii(singular_x):
     red = Manipulator(redundant_legs=(1, 2))
     eff_r = efforts(red, inverse_kinematics(red, line_pose(singular_x)), PAPER_WRENCH)
     assert eff_r.singular and np.all(np.isnan(eff_r.force))
+
+
+def test_an_unreachable_pose_is_unreachable_not_singular():
+    """The 3-RRR at x = 0.6 m on the paper's line: C1 is farther from O1 than l1 + l2 (by hand below)."""
+    m = Manipulator()
+    far, near = line_pose(0.6), line_pose(0.30)
+    c1 = np.array([0.6 - m.platform_side / 2, PAPER_Y - m.platform_side / (2 * math.sqrt(3))])
+    assert math.hypot(*c1) > 0.4  # |O1 C1| > l1 + l2: leg 1 cannot reach
+    sol = inverse_kinematics(m, np.stack([near, far]))
+    np.testing.assert_array_equal(sol.ok, [True, False])
+    assert not sol.reachable[1, 0]
+    eff = efforts(m, sol, PAPER_WRENCH)
+    np.testing.assert_array_equal(eff.unreachable, [False, True])
+    np.testing.assert_array_equal(eff.singular, [False, False])  # once True: reported as a singularity
+    assert np.all(np.isnan(eff.tau[1])) and np.all(np.isnan(eff.force[1])) and np.all(np.isfinite(eff.tau[0]))
+    ind = indicators(m, sol)
+    np.testing.assert_array_equal(ind.kind, [REGULAR, UNREACHABLE])
+    assert np.isinf(objective_values(m, far, np.zeros(3), PAPER_WRENCH))
 
 
 def test_near_type_ii_is_finite_and_large(singular_x):
