@@ -1,8 +1,9 @@
 # The paper's study (Section 5): a 3-RRR and its 1-, 2- and 3-DOKR 3-PRRR redundant versions follow a
 # straight line under a constant 46.46 N load; the redundant rails are chosen per point by the paper's
 # binary-coded GA, and, beyond the paper, by the path-continuous optimiser (a schedule a rail can follow).
-# Every key but `name` has this value as its default. Units: SI (m, N, N·m); angles in degrees where the
-# key says `_deg`.
+# Every key but `name` has this value as its default, and `variants` defaults to the paper's four (the
+# first four below; the three path-continuous ones are this file's). Units: SI (m, N, N·m); angles in
+# degrees where the key says `_deg`.
 name: paper
 description: >
   Reproduction of "Optimized Configurations of Kinematically Redundant Planar Parallel Manipulator
@@ -22,7 +23,7 @@ trajectory:
   phi_deg: 0
 load:
   force: 46.46              # N
-  direction: against_motion # or a unit vector [ux, uy]
+  direction: against_motion # or a vector [ux, uy] (normalised to unit length)
   moment: 0.0               # N·m
 variants:
   - {name: 3-RRR,  redundant_legs: []}

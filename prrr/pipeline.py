@@ -296,6 +296,8 @@ def report(
 ) -> Path:
     """``prrr report``: run the report's experiments whose results are missing, then write the report.
 
+    The missing experiments run as ``prrr run --no-video`` would (the report uses no video).
+
     Args:
         results_root: where the results folders are (``<root>/<experiment name>/``).
         out: the Markdown file to write.
@@ -311,6 +313,6 @@ def report(
         if not (folder / "summary.json").is_file():
             if progress:
                 print(f"prrr report: running {exp.name} ({folder}/ has no results)", file=sys.stderr)
-            run_experiment(exp, folder, progress=progress, label=exp.name)
+            run_experiment(exp, folder, progress=progress, video=False, label=exp.name)
         results[name] = load_results(folder)
     return write_report(results, load_experiment(experiments / "paper.yaml"), out)

@@ -29,6 +29,7 @@ variants:
   - {name: 3-RRR, redundant_legs: []}
   - {name: 1-DOKR, redundant_legs: [1]}
 optimizer: {ga: {population: 10, generations: 4}}
+video: {enabled: false}
 """
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -10,7 +11,7 @@ import pytest
 import yaml
 
 from prrr.description import paper
-from prrr.description.experiment import load_experiment, parse_experiment
+from prrr.description.experiment import TOP_KEYS, load_experiment, parse_experiment, resolved_settings
 from prrr.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -81,11 +82,113 @@ def test_paper_file_states_the_defaults():
     assert full.thresholds == bare.thresholds
 
 
+def _leaves(value, path=""):
+    """(key path, value) of every scalar of a YAML mapping (lists of numbers count as one value)."""
+    if isinstance(value, dict):
+        for key, sub in value.items():
+            yield from _leaves(sub, f"{path}.{key}" if path else key)
+    elif isinstance(value, list) and any(isinstance(v, dict) for v in value):
+        for i, sub in enumerate(value):
+            yield from _leaves(sub, f"{path}[{i}]")
+    else:
+        yield path, value
+
+
+def test_every_default_is_what_paper_yaml_says():
+    """README and paper.yaml say every key but name defaults to paper.yaml's value: a file with only
+    ``name`` resolves, key by key, to what paper.yaml writes (video.enabled defaulted to false once).
+    The one documented exception is ``variants``: the paper's four, paper.yaml's first four."""
+    written = yaml.safe_load(PAPER.read_text())
+    bare = resolved_settings(parse_experiment({"name": "paper"}))
+    full = resolved_settings(load_experiment(PAPER))
+    # Each value paper.yaml writes is the default (read from the file itself, not through the parser).
+    for key in set(written) - {"name", "description", "variants"}:
+        for path, value in _leaves(written[key], key):
+            got = dict(_leaves(bare))[path]
+            assert got == value and type(got) in (type(value), float), f"{path}: default {got!r}, paper.yaml {value!r}"
+    # And every resolved setting, the ones paper.yaml leaves out included, is the same.
+    for key in set(TOP_KEYS) - {"name", "description", "variants"}:
+        assert dict(_leaves(full[key], key)) == dict(_leaves(bare[key], key)), key
+    assert bare["video"]["enabled"] is True
+    assert bare["variants"] == full["variants"][:4] == written["variants"][:4]
+    assert [v["optimizer"] for v in full["variants"][4:]] == [{"method": "path"}] * 3
+
+
+ROUND_TRIP = [
+    {"name": "bare"},
+    {
+        "name": "odd",
+        "description": "every section changed",
+        "manipulator": {
+            "base_side": 0.55,
+            "proximal": [0.2, 0.21, 0.19],
+            "rail_angles_deg": [1.5, 120.25, 237.3],
+            "rail_limits": [[0.0, 0.1], [0.02, 0.12], [0.05, 0.1]],
+            "working_mode": "++-",
+        },
+        "trajectory": {"start": [0.27, 0.15], "end": [0.3, 0.16], "step": 0.002, "phi_deg": 3.7},
+        "load": {"force": 10.0, "direction": [3.0, -4.0], "moment": 0.25},
+        "variants": [
+            {"name": "r", "redundant_legs": []},
+            {"name": "p", "redundant_legs": [2, 3], "optimizer": {"method": "path", "path": {"resolution": 21}}},
+            {"name": "e", "redundant_legs": [1], "optimizer": {"method": "exhaustive", "seed": 4}},
+        ],
+        "optimizer": {
+            "objective": "all",
+            "characteristic_length": 0.3,
+            "ga": {"population": 12, "mutation_rate": 0.01},
+            "path": {"rail_speed": 0.05, "traversal_time": 2.0},
+        },
+        "singularity": {"cond_max": 50.0},
+        "mujoco": {
+            "replay": False,
+            "dynamics": True,
+            "dynamics_settings": {"traversal_time": 1.5, "inertia": {"density": 1000.0}},
+        },
+        "video": {"enabled": False, "width": 320, "stride": 2},
+    },
+]
+
+
+@pytest.mark.parametrize(
+    "doc", [*ROUND_TRIP, *(yaml.safe_load(p.read_text()) for p in sorted(PAPER.parent.glob("*.yaml")))]
+)
+def test_resolved_settings_parse_back_to_the_same_experiment(doc):
+    """resolved_settings is an experiment file: parsed (also after a YAML round trip) it is the same experiment."""
+    exp = parse_experiment(doc, source="exp.yaml")
+    settings = resolved_settings(exp)
+    assert list(settings) == [k for k in TOP_KEYS if k in settings] and len(settings) >= len(TOP_KEYS) - 1
+    for text in (None, yaml.safe_dump(settings)):
+        again = parse_experiment(settings if text is None else yaml.safe_load(text), source="exp.yaml")
+        assert dataclasses.replace(again, raw=None, notes=()) == dataclasses.replace(exp, raw=None, notes=())
+        assert set(again.notes) <= set(exp.notes)  # a direction noted as normalised is written normalised
+    # Every key is filled in: the sections hold every field of their settings, written or not.
+    assert set(settings["video"]) == {"enabled", "width", "height", "fps", "stride", "camera"}
+    assert set(settings["mujoco"]["replay_settings"]) >= {"timestep", "kp", "settle_tol", "inertia"}
+    assert set(settings["optimizer"]["ga"]) >= {"bits", "population", "generations", "mutation_rate"}
+
+
 def test_load_direction_vector_and_moment():
     exp = parse_experiment({"name": "x", "load": {"force": 10.0, "direction": [0.0, -1.0], "moment": 0.5}})
     np.testing.assert_array_equal(exp.wrench(), [0.0, -10.0, 0.5])
     exp = parse_experiment({"name": "x", "trajectory": {"start": [0.25, 0.2], "end": [0.25, 0.1]}})
     np.testing.assert_allclose(exp.wrench(), [0.0, 46.46, 0.0], atol=1e-12)
+
+
+def test_load_direction_any_nonzero_vector_is_normalised_with_a_note():
+    exp = parse_experiment({"name": "x", "load": {"force": 10.0, "direction": [1, 1]}}, source="my.yaml")
+    half = math.sqrt(0.5)
+    np.testing.assert_allclose(exp.load.direction, [half, half], rtol=1e-15)
+    np.testing.assert_allclose(exp.wrench(), [10 * half, 10 * half, 0.0], rtol=1e-15)
+    assert exp.notes == (
+        "my.yaml: load.direction: the direction [1, 1] has length 1.41421; normalised to [0.707107, 0.707107] "
+        "(the force's magnitude is load.force)",
+    )
+    # A unit vector (to round-off) is kept as given, without a note; only the zero vector is refused.
+    exp = parse_experiment({"name": "x", "load": {"direction": [0.6, -0.8]}})
+    assert exp.load.direction == (0.6, -0.8) and exp.notes == ()
+    for bad in ([0, 0], [0.0, -0.0]):
+        _assert_refused({"name": "x", "load": {"direction": bad}}, "exp.yaml: load.direction", "non-zero vector")
 
 
 def test_variant_optimizer_override_merges():
@@ -125,7 +228,7 @@ def test_variant_optimizer_override_merges():
         ({"name": "x", "manipulator": {"working_mode": "++"}}, "manipulator.working_mode", "three characters"),
         ({"name": "x", "trajectory": {"step": 0}}, "trajectory.step", "> 0"),
         ({"name": "x", "trajectory": {"step": 1.0}}, "trajectory", "longer than the path"),
-        ({"name": "x", "load": {"direction": [1, 1]}}, "load.direction", "unit vector"),
+        ({"name": "x", "load": {"direction": [0, 0]}}, "load.direction", "expected a non-zero vector"),
         ({"name": "x", "load": {"direction": "with_motion"}}, "load.direction", "against_motion"),
         ({"name": "x", "variants": [{"name": "a", "redundant_legs": [4]}]}, "variants[0].redundant_legs", "1, 2, 3"),
         ({"name": "x", "variants": [{"name": "a"}, {"name": "a"}]}, "variants[1].name", "used twice"),

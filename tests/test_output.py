@@ -10,6 +10,7 @@ platform from the torques (two-force distal links).
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 import os
@@ -84,7 +85,9 @@ def num(cell: str) -> float:
 @pytest.fixture(scope="module")
 def schema_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("schema") / "schema"
-    run_experiment(parse_experiment(DOC, source="schema.yaml"), out, progress=False, mujoco=False, figures=False)
+    run_experiment(
+        parse_experiment(DOC, source="schema.yaml"), out, progress=False, mujoco=False, figures=False, video=False
+    )
     return read_csv(out / "trajectory.csv")
 
 
@@ -108,7 +111,7 @@ def test_columns_are_readmes_with_mujoco(tmp_path):
             "replay_settings": {"settle_time": 0.01, "max_settle_time": 0.02, "initial_settle_time": 0.02},
         },
     }
-    run_experiment(parse_experiment(doc), tmp_path / "mj", progress=False, figures=False)
+    run_experiment(parse_experiment(doc), tmp_path / "mj", progress=False, figures=False, video=False)
     header, rows = read_csv(tmp_path / "mj" / "trajectory.csv")
     base, static, replay = readme_columns()
     assert header == base + static + replay
@@ -247,15 +250,15 @@ def test_failed_figure_leaves_nothing(tmp_path, monkeypatch):
     monkeypatch.setattr(prrr.outputs.figures, "fig_nonredundant", broken)
     exp = parse_experiment(TINY)
     with pytest.raises(RuntimeError, match="figure writer failed"):
-        run_experiment(exp, tmp_path / "out", progress=False, mujoco=False)
+        run_experiment(exp, tmp_path / "out", progress=False, mujoco=False, video=False)
     assert calls, "the figure writer was not reached"
     assert listing(tmp_path) == []
 
     # Over a previous complete run: the old results stay exactly as they were.
-    run_experiment(exp, tmp_path / "out", progress=False, mujoco=False, figures=False)
+    run_experiment(exp, tmp_path / "out", progress=False, mujoco=False, figures=False, video=False)
     before = snapshot(tmp_path / "out")
     with pytest.raises(RuntimeError):
-        run_experiment(exp, tmp_path / "out", progress=False, mujoco=False)
+        run_experiment(exp, tmp_path / "out", progress=False, mujoco=False, video=False)
     assert listing(tmp_path) == ["out"]
     assert snapshot(tmp_path / "out") == before
 
@@ -292,7 +295,7 @@ def test_refuses_unrelated_folder_or_file_before_any_work(tmp_path, monkeypatch)
     for target in (mine, afile):
         for force in (False, True):  # --force never deletes what prrr did not write
             with pytest.raises(PrrrError, match=f"{target.name} (holds files prrr did not write|exists and is a file)"):
-                run_experiment(exp, target, force=force, progress=False, mujoco=False)
+                run_experiment(exp, target, force=force, progress=False, mujoco=False, video=False)
     assert listing(mine) == ["notes.txt", "summary.json"] and afile.read_text() == "keep too"
     assert listing(tmp_path) == ["afile", "mine"]
 
@@ -320,3 +323,24 @@ def test_force_replaces_only_prrr_files_and_previous_run_is_replaced(tmp_path):
     run_experiment(exp, target, progress=False, mujoco=False, figures=True, video=False)
     assert "stale.png" not in listing(target) and "summary.json" in listing(target)
     assert listing(tmp_path) == ["afile", "mine"]
+
+
+def test_summary_settings_are_the_resolved_settings(tmp_path):
+    """summary.json once held only the keys the file wrote: now every setting that produced the results,
+    enough to run the same experiment again from summary.json alone."""
+    exp = parse_experiment(DOC, source="schema.yaml")
+    run_experiment(exp, tmp_path / "out", progress=False, mujoco=False, figures=False, video=False)
+    settings = json.loads((tmp_path / "out" / "summary.json").read_text())["settings"]
+    # Keys the file did not write, with the values the run used.
+    assert settings["video"]["enabled"] is True and settings["video"]["width"] == 640
+    assert settings["load"] == {"force": paper.FORCE, "direction": "against_motion", "moment": 0.0}
+    assert settings["manipulator"]["rail_limits"] == list(paper.RAIL_LIMITS)
+    assert settings["optimizer"]["ga"]["population"] == 12 and settings["optimizer"]["ga"]["bits"] == 16
+    assert settings["variants"][2] == {
+        "name": "legs 1+3 all",
+        "redundant_legs": [1, 3],
+        "optimizer": {"objective": "all"},
+    }
+    assert settings["trajectory"]["phi_deg"] == PHI_DEG
+    again = parse_experiment(settings, source="schema.yaml")
+    assert dataclasses.replace(again, raw=None) == dataclasses.replace(exp, raw=None)

@@ -111,7 +111,7 @@ def through_singularity(tmp_path_factory):
     path = folder / "through.yaml"
     path.write_text(yaml.safe_dump(doc), encoding="utf-8")
     exp = load_experiment(path)
-    run_experiment(exp, folder / "out", progress=False, mujoco=False, figures=True)
+    run_experiment(exp, folder / "out", progress=False, mujoco=False, figures=True, video=False)
     summary = json.loads((folder / "out" / "summary.json").read_text())
     return exp, read_rows(folder / "out" / "trajectory.csv"), summary, folder / "out"
 
@@ -156,7 +156,7 @@ def test_near_singular_huge_values_are_flagged(tmp_path):
         "variants": [{"name": "3-RRR", "redundant_legs": []}],
         "mujoco": {"static_check": False, "replay": False},
     }
-    run_experiment(parse_experiment(doc), tmp_path / "o", progress=False, mujoco=False, figures=False)
+    run_experiment(parse_experiment(doc), tmp_path / "o", progress=False, mujoco=False, figures=False, video=False)
     first = read_rows(tmp_path / "o" / "trajectory.csv")[0]
     # |τ| grows like 1/|det|, and |det| ≈ 19 /m · 1e-10 m here: |τ| ~ 46 N · 0.2 m / 2e-9 ≈ 5e9 N·m,
     # far beyond any physical value; the row says so.
@@ -275,7 +275,7 @@ def run_twice(tmp_path: Path, text: str, mujoco: bool) -> None:
     outs = []
     for k in range(2):
         out = tmp_path / f"run{k}"
-        run_experiment(load_experiment(path), out, progress=False, mujoco=mujoco, figures=False)
+        run_experiment(load_experiment(path), out, progress=False, mujoco=mujoco, figures=False, video=False)
         outs.append(out)
     for name in ("trajectory.csv", "summary.json"):
         a, b = ((o / name).read_bytes() for o in outs)

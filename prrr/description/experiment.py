@@ -53,6 +53,7 @@ __all__ = [
     "Experiment",
     "load_experiment",
     "parse_experiment",
+    "resolved_settings",
     "check_feasible",
     "leg_distance_range",
     "reachable_somewhere",
@@ -144,7 +145,8 @@ class Load:
 
     Attributes:
         force: magnitude [N].
-        direction: ``against_motion`` or a unit vector (ux, uy).
+        direction: ``against_motion`` or a vector (ux, uy): any non-zero vector, stored normalised to
+            unit length (a file's loader notes the change, see :func:`parse_experiment`).
         moment: moment about z [N·m], counter-clockwise positive.
     """
 
@@ -161,9 +163,10 @@ class Load:
             direction = choice(where, direction, [paper.LOAD_DIRECTION])
         else:
             ux, uy = number_list(where, direction, 2)
-            if abs(math.hypot(ux, uy) - 1.0) > 1e-6:
-                raise where.error(f"expected a unit vector [ux, uy], got one of length {math.hypot(ux, uy):.6g}")
-            direction = (ux, uy)
+            length = math.hypot(ux, uy)
+            if not 0.0 < length < math.inf:
+                raise where.error(f"expected a non-zero vector [ux, uy] (the direction of the force), got {[ux, uy]}")
+            direction = (ux, uy) if length == 1.0 else (ux / length, uy / length)
         for name, value in (("force", force), ("direction", direction), ("moment", moment)):
             object.__setattr__(self, name, value)
 
@@ -192,7 +195,7 @@ class OptimizerSpec:
     seed: int = 0
     ga: GASettings = field(default_factory=GASettings)
     exhaustive: ExhaustiveSettings = field(default_factory=ExhaustiveSettings)
-    path: PathSettings = field(default_factory=lambda: PathSettings(max_rail_step=0.001))
+    path: PathSettings = field(default_factory=lambda: PathSettings(max_rail_step=0.001, resolution=51))
 
 
 @dataclass(frozen=True)
@@ -227,7 +230,7 @@ class VideoSpec:
         camera: ``top`` (orthographic top view framing the base).
     """
 
-    enabled: bool = False
+    enabled: bool = True
     width: int = 640
     height: int = 480
     fps: int = 30
@@ -331,8 +334,22 @@ def _trajectory(ctx: Context, data: Any) -> Trajectory:
     return build(ctx, Trajectory, **kw)
 
 
-def _load(ctx: Context, data: Any) -> Load:
-    return build(ctx, Load, **check_keys(ctx, data, ("force", "direction", "moment")))
+#: How far from 1 the length of a given load direction may be before its normalisation is noted.
+_UNIT_TOL = 1e-9
+
+
+def _load(ctx: Context, data: Any) -> tuple[Load, tuple[str, ...]]:
+    """The load, and a note when its direction was not a unit vector (it is normalised)."""
+    load = build(ctx, Load, **check_keys(ctx, data, ("force", "direction", "moment")))
+    given = data.get("direction") if isinstance(data, dict) else None
+    if isinstance(given, list | tuple) and abs(math.hypot(*given) - 1.0) > _UNIT_TOL:
+        ux, uy = load.direction
+        note = (
+            f"{ctx.file}: {ctx.at('direction').path}: the direction {list(given)} has length {math.hypot(*given):.6g}; "
+            f"normalised to [{ux:.6g}, {uy:.6g}] (the force's magnitude is load.force)"
+        )
+        return load, (note,)
+    return load, ()
 
 
 def _optimizer(ctx: Context, data: Any, base: OptimizerSpec | None = None, n_points: int = 2) -> OptimizerSpec:
@@ -446,7 +463,7 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
         string(root.at("description"), data["description"])
     manipulator = _manipulator(root.at("manipulator"), data.get("manipulator"))
     trajectory = _trajectory(root.at("trajectory"), data.get("trajectory"))
-    load = _load(root.at("load"), data.get("load"))
+    load, load_notes = _load(root.at("load"), data.get("load"))
     optimizer = _optimizer(root.at("optimizer"), data.get("optimizer"), n_points=trajectory.count)
     variants = _variants(root.at("variants"), data.get("variants"), manipulator, optimizer, trajectory.count)
     thresholds = from_mapping(root.at("singularity"), Thresholds, data.get("singularity"))
@@ -465,7 +482,103 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
         source=source,
         raw=copy.deepcopy(data),
     )
-    return dataclasses.replace(exp, notes=check_feasible(exp))
+    return dataclasses.replace(exp, notes=(*load_notes, *check_feasible(exp)))
+
+
+def _degrees(radians: float) -> float:
+    """``radians`` in degrees, as the shortest decimal that reads back (through ``math.radians``) to it."""
+    for digits in range(1, 18):
+        deg = float(f"{math.degrees(radians):.{digits}g}")
+        if math.radians(deg) == radians:
+            return deg
+    return math.degrees(radians)
+
+
+def _one_or_three(values: tuple) -> Any:
+    """Three equal per-leg values as one (as a file may write them), else the list of three."""
+    items = [list(v) if isinstance(v, tuple) else v for v in values]
+    return items[0] if all(v == items[0] for v in items) else items
+
+
+def _fields(obj: Any) -> dict:
+    """A settings dataclass as a mapping of its fields (nested dataclasses as mappings, tuples as lists)."""
+    out = {}
+    for f in dataclasses.fields(obj):
+        if f.init and not f.name.startswith("_"):
+            value = getattr(obj, f.name)
+            if dataclasses.is_dataclass(value):
+                value = _fields(value)
+            elif isinstance(value, tuple):
+                value = list(value)
+            out[f.name] = value
+    return out
+
+
+def _optimizer_settings(spec: OptimizerSpec) -> dict:
+    return {
+        "method": spec.method,
+        "objective": spec.objective,
+        "characteristic_length": spec.characteristic_length,
+        "seed": spec.seed,
+        "ga": _fields(spec.ga),
+        "exhaustive": _fields(spec.exhaustive),
+        "path": _fields(spec.path),
+    }
+
+
+def _differences(mapping: dict, base: dict) -> dict:
+    """The entries of ``mapping`` that differ from ``base``'s, sub-mappings compared entry by entry."""
+    out = {}
+    for key, value in mapping.items():
+        if isinstance(value, dict):
+            sub = _differences(value, base[key])
+            if sub:
+                out[key] = sub
+        elif value != base[key] or type(value) is not type(base[key]):
+            out[key] = value
+    return out
+
+
+def resolved_settings(exp: Experiment) -> dict:
+    """Every setting of ``exp``, defaults filled in, as the mapping of an experiment file.
+
+    The keys and units are the file's (``rail_angles_deg``, ``phi_deg`` in degrees; ``max_rail_step``
+    where the file gave ``rail_speed`` and ``traversal_time``); a variant has ``optimizer`` only where
+    it differs from the experiment's (those entries only). ``parse_experiment(resolved_settings(exp))`` is ``exp`` again
+    (but for ``raw``); ``summary.json`` stores it as ``settings``, so that a results folder says exactly
+    what produced it.
+    """
+    m, t, load = exp.manipulator, exp.trajectory, exp.load
+    out: dict[str, Any] = {"name": exp.name}
+    if isinstance(exp.raw, dict) and "description" in exp.raw:
+        out["description"] = exp.raw["description"]
+    out["manipulator"] = {
+        "base_side": m.base_side,
+        "platform_side": m.platform_side,
+        "proximal": _one_or_three(m.proximal),
+        "distal": _one_or_three(m.distal),
+        "working_mode": m.working_mode,
+        "rail_angles_deg": [_degrees(a) for a in m.rail_angles],
+        "rail_limits": _one_or_three(m.rail_limits),
+    }
+    out["trajectory"] = {"start": list(t.start), "end": list(t.end), "step": t.step, "phi_deg": _degrees(t.phi)}
+    out["load"] = {
+        "force": load.force,
+        "direction": load.direction if isinstance(load.direction, str) else list(load.direction),
+        "moment": load.moment,
+    }
+    out["optimizer"] = _optimizer_settings(exp.optimizer)
+    out["variants"] = []
+    for v in exp.variants:
+        item: dict[str, Any] = {"name": v.name, "redundant_legs": list(v.manipulator.redundant_legs)}
+        if v.optimizer != exp.optimizer:
+            item["optimizer"] = _differences(_optimizer_settings(v.optimizer), out["optimizer"])
+        out["variants"].append(item)
+    out = {key: out[key] for key in TOP_KEYS if key in out}  # the file's order
+    out["singularity"] = _fields(exp.thresholds)
+    out["mujoco"] = _fields(exp.mujoco)
+    out["video"] = _fields(exp.video)
+    return out
 
 
 def leg_distance_range(manip: Manipulator, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

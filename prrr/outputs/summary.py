@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from prrr.description.experiment import resolved_settings
 from prrr.outputs.tables import versions
 from prrr.results import StudyResult
 
@@ -23,7 +24,7 @@ def summary_dict(study: StudyResult) -> dict:
     return {
         "experiment": exp.name,
         "source": exp.source,
-        "settings": exp.raw,
+        "settings": resolved_settings(exp),
         "seed": exp.optimizer.seed,
         "notes": list(getattr(exp, "notes", ())),
         "objective": exp.optimizer.objective,
