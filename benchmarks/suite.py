@@ -477,12 +477,13 @@ def bench_replay(config: Config, study, log: Log) -> dict:
     import mujoco
 
     from prrr.sim.model import build_model
+    from prrr.sim.settings import ReplaySettings
 
-    rp = importlib.import_module("prrr.sim.replay")  # the module (prrr.sim re-exports a function of that name)
+    rp = importlib.import_module("prrr.sim.replay")  # the module, whose mujoco is swapped for a counter below
     res = study.variants[-1]
     n = config.replay_points
     manip, poses, rho = res.variant.manipulator, res.poses[:n], res.rho[:n]
-    s = rp.ReplaySettings()
+    s = ReplaySettings()
     counter = _CountingMujoco(mujoco)
     rp.mujoco = counter  # count the steps once, untimed
     try:

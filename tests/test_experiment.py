@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,8 +13,9 @@ import pytest
 import yaml
 
 from prrr.description import paper
-from prrr.description.experiment import TOP_KEYS, load_experiment, parse_experiment, resolved_settings
+from prrr.description.experiment import TOP_KEYS, MujocoSpec, load_experiment, parse_experiment, resolved_settings
 from prrr.errors import ConfigError
+from prrr.sim.settings import TRACK_TOL, DynamicsSettings, Inertia, ReplaySettings
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "experiments" / "paper.yaml"
@@ -440,3 +443,18 @@ def test_general_manipulator_keys():
     np.testing.assert_allclose(np.degrees(m.rail_angles), [90, 210, -30], atol=1e-12)
     assert m.rail_limits == ((-0.05, 0.05), (-0.1, -0.02), (0.0, 0.1))
     assert all(v.manipulator.platform_points.tobytes() == m.platform_points.tobytes() for v in exp.variants)
+
+
+def test_mujoco_settings_are_typed_without_importing_mujoco():
+    """The experiment file types its MuJoCo settings from prrr.sim.settings, and neither imports MuJoCo."""
+    code = "import sys; import prrr.description.experiment, prrr.sim, prrr.sim.settings; print('mujoco' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
+    spec = parse_experiment({"name": "x"}).mujoco
+    assert spec.replay_settings == ReplaySettings() == MujocoSpec().replay_settings
+    assert spec.dynamics_settings == DynamicsSettings() == MujocoSpec().dynamics_settings
+    assert spec.replay_settings.track_tol == TRACK_TOL == 1e-3  # the documented 1 mm
+    custom = parse_experiment(
+        {"name": "x", "mujoco": {"replay_settings": {"kp": 2e5, "inertia": {"density": 8000.0}}}}
+    ).mujoco.replay_settings
+    assert custom == ReplaySettings(kp=2e5, inertia=Inertia(density=8000.0))

@@ -1,4 +1,4 @@
-"""MuJoCo's equations of motion at rest reproduce the analytic efforts to 1e-6 on the paper line."""
+"""MuJoCo's equations of motion at rest reproduce the analytic efforts on the paper line (to STATIC_TOL)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from conftest import PAPER_LINE, PAPER_WRENCH
 from prrr.errors import ConfigError
 from prrr.kinematics import inverse_kinematics
 from prrr.sim.model import PAPER_VARIANTS, Inertia, build_model, paper_manipulator, qpos_from_ik
+from prrr.sim.settings import STATIC_TOL
 from prrr.sim.static_check import split_efforts, static_efforts
 from prrr.singularity import indicators
 from prrr.statics import efforts
@@ -38,8 +39,8 @@ def test_static_efforts_match_analytic_on_the_paper_line(stem):
     worst_cond = 0.0
     for rho in rails:
         mj, an, err_tau, err_f = _check(manip, PAPER_LINE, rho, PAPER_WRENCH)
-        assert err_tau <= 1e-6, f"{stem}: max |tau_mj - tau| / max(1, |tau|) = {err_tau:.3g}"
-        assert err_f <= 1e-6, f"{stem}: max |f_mj - f| / max(1, |f|) = {err_f:.3g}"
+        assert err_tau <= STATIC_TOL, f"{stem}: max |tau_mj - tau| / max(1, |tau|) = {err_tau:.3g}"
+        assert err_f <= STATIC_TOL, f"{stem}: max |f_mj - f| / max(1, |f|) = {err_f:.3g}"
         assert np.all(mj.force[:, ~manip.redundant_mask] == 0.0)
         worst_cond = max(worst_cond, float(np.max(indicators(manip, inverse_kinematics(manip, PAPER_LINE, rho)).cond)))
     # The check reaches into the near-singular region (not only easy points).
@@ -53,7 +54,7 @@ def test_3rrr_singular_region_at_fine_steps():
     poses = np.stack([x, np.full_like(x, 0.144), np.zeros_like(x)], axis=-1)
     mj, an, err_tau, _ = _check(manip, poses, np.zeros(3), PAPER_WRENCH)
     assert np.max(np.abs(an.tau)) > 1e3
-    assert err_tau <= 1e-6
+    assert err_tau <= STATIC_TOL
 
 
 def test_random_wrenches_and_poses():
@@ -65,7 +66,7 @@ def test_random_wrenches_and_poses():
         rho = manip.full_rho(rng.uniform(0.05, 0.10, (40, manip.dokr)))
         wrench = rng.normal(0.0, [30.0, 30.0, 3.0], (40, 3))
         _, _, err_tau, err_f = _check(manip, poses, rho, wrench)
-        assert err_tau <= 1e-6 and err_f <= 1e-6
+        assert err_tau <= STATIC_TOL and err_f <= STATIC_TOL
 
 
 def test_result_does_not_depend_on_inertia_and_qfrc_inverse_alone_is_not_it():

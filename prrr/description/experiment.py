@@ -40,6 +40,7 @@ from prrr.kinematics import platform_points
 from prrr.optim.exhaustive import ExhaustiveSettings
 from prrr.optim.ga import GASettings
 from prrr.optim.path import PathSettings, max_step_from_speed
+from prrr.sim.settings import DynamicsSettings, ReplaySettings
 from prrr.singularity import Thresholds
 from prrr.statics import OBJECTIVES
 
@@ -209,13 +210,13 @@ class Variant:
 
 @dataclass(frozen=True)
 class MujocoSpec:
-    """Which MuJoCo checks run (see :mod:`prrr.sim`), and their settings as mappings of the sim's dataclasses."""
+    """Which MuJoCo checks run (see :mod:`prrr.sim.checks`), and their settings (:mod:`prrr.sim.settings`)."""
 
     static_check: bool = True
     replay: bool = True
     dynamics: bool = False
-    replay_settings: Any = None
-    dynamics_settings: Any = None
+    replay_settings: ReplaySettings = field(default_factory=ReplaySettings)
+    dynamics_settings: DynamicsSettings = field(default_factory=DynamicsSettings)
 
 
 @dataclass(frozen=True)
@@ -423,9 +424,6 @@ def _variants(
 
 
 def _mujoco(ctx: Context, data: Any) -> MujocoSpec:
-    from prrr.sim.dynamics import DynamicsSettings
-    from prrr.sim.replay import ReplaySettings
-
     data = check_keys(ctx, data, ("static_check", "replay", "dynamics", "replay_settings", "dynamics_settings"))
     d = MujocoSpec()
     return MujocoSpec(

@@ -14,8 +14,6 @@ efforts tend to the static ones as T grows (gravity does no work in the plane).
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import mujoco
@@ -24,31 +22,11 @@ import numpy as np
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.kinematics import inverse_kinematics
-from prrr.sim.model import Inertia, build_model, joint_names, qpos_from_ik
+from prrr.sim.model import build_model, joint_names, qpos_from_ik
+from prrr.sim.settings import DynamicsSettings
 from prrr.sim.static_check import check_inputs, efforts_from_actuators, split_efforts
 
-__all__ = ["DynamicsSettings", "DynamicEfforts", "TimedStates", "timed_states", "inverse_dynamics"]
-
-
-@dataclass(frozen=True)
-class DynamicsSettings:
-    """Settings of the inverse-dynamics run.
-
-    Attributes:
-        traversal_time: time to run through the whole trajectory [s]; the default 2.3 s is 0.1 m/s on
-            the paper's 0.23 m line.
-        inertia: masses and inertias of the moving parts (aluminium defaults, see :class:`Inertia`).
-    """
-
-    traversal_time: float = 2.3
-    inertia: Inertia = field(default_factory=Inertia)
-
-    def __post_init__(self) -> None:
-        t = self.traversal_time
-        if isinstance(t, bool) or not (isinstance(t, int | float) and math.isfinite(t) and t > 0):
-            raise ConfigError(f"DynamicsSettings.traversal_time must be a positive number of seconds, got {t!r}")
-        if not isinstance(self.inertia, Inertia):
-            raise ConfigError(f"DynamicsSettings.inertia must be an Inertia, got {self.inertia!r}")
+__all__ = ["DynamicEfforts", "TimedStates", "timed_states", "inverse_dynamics"]
 
 
 class DynamicEfforts(NamedTuple):

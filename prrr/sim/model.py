@@ -28,7 +28,6 @@ behave like a table-top mechanism. qpos order: per leg (rho_i if redundant, thet
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -38,10 +37,9 @@ from prrr.description import paper
 from prrr.errors import ConfigError, SimulationError
 from prrr.geometry import Manipulator
 from prrr.kinematics import LegSolution, inverse_kinematics
+from prrr.sim.settings import DEFAULT_TIMESTEP, RAIL_KP, RAIL_KV, SERVO_KP, SERVO_KV, Inertia
 
 __all__ = [
-    "Inertia",
-    "DEFAULT_TIMESTEP",
     "PAPER_HOME_POSE",
     "PAPER_VARIANTS",
     "build_spec",
@@ -54,9 +52,6 @@ __all__ = [
     "paper_manipulator",
 ]
 
-#: Integration step [s] of every model unless told otherwise.
-DEFAULT_TIMESTEP = 1.25e-4
-
 #: First pose of the paper's line, (x [m], y [m], φ [rad]): the models' ``home`` keyframe.
 PAPER_HOME_POSE = np.array(paper.HOME_POSE)
 
@@ -66,66 +61,6 @@ PAPER_VARIANTS: dict[str, tuple[int, ...]] = {
 }
 
 _Z = np.array([0.0, 0.0, 1.0])
-
-
-@dataclass(frozen=True)
-class Inertia:
-    """Masses and inertias of the moving parts, from a material density and cross-sections.
-
-    Defaults describe aluminium (2700 kg/m³) bars of 20 mm × 10 mm section, a 10 mm thick triangular
-    aluminium platform plate, and 0.2 kg rail carriages. Inertias are about each part's centre of
-    mass, principal axes along the body axes. None of this matters for statics (q̇ = q̈ = 0 and gravity
-    does no work in the plane); it sets the inertial torques of :mod:`prrr.sim.dynamics` and the
-    dynamics of the replay.
-
-    Attributes:
-        density: material density [kg/m³].
-        link_width: in-plane width of the proximal and distal bars [m].
-        link_thickness: out-of-plane thickness of the bars [m].
-        platform_thickness: thickness of the platform plate [m].
-        slider_mass: mass of each rail carriage [kg].
-        slider_size: edge of the (cubic) carriage [m], for its inertia and its drawing.
-        armature: reflected rotor inertia added to every actuated joint [kg·m²] for hinges
-            and [kg] for rails (MuJoCo ``armature``); 0 by default.
-    """
-
-    density: float = 2700.0
-    link_width: float = 0.02
-    link_thickness: float = 0.01
-    platform_thickness: float = 0.01
-    slider_mass: float = 0.2
-    slider_size: float = 0.03
-    armature: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("density", "link_width", "link_thickness", "platform_thickness", "slider_mass", "slider_size"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ConfigError(f"Inertia.{name} must be a positive finite number, got {value!r}")
-        if not (isinstance(self.armature, int | float) and math.isfinite(self.armature) and self.armature >= 0):
-            raise ConfigError(f"Inertia.armature must be a finite number >= 0, got {self.armature!r}")
-
-    def bar(self, length: float) -> tuple[float, np.ndarray]:
-        """Mass [kg] and principal inertia (about the bar axis x, in-plane normal y, z) [kg·m²]."""
-        w, t = self.link_width, self.link_thickness
-        m = self.density * length * w * t
-        return m, m / 12.0 * np.array([w**2 + t**2, length**2 + t**2, length**2 + w**2])
-
-    def plate(self, side: float) -> tuple[float, np.ndarray]:
-        """Mass [kg] and inertia about the centroid of an equilateral plate of the given side [kg·m²].
-
-        The polar moment of an equilateral triangle of side a about its centroid is m·a²/12; the two
-        in-plane moments are half of it (perpendicular-axis theorem) plus the thickness term.
-        """
-        t = self.platform_thickness
-        m = self.density * (math.sqrt(3.0) / 4.0) * side**2 * t
-        inplane = m * side**2 / 24.0 + m * t**2 / 12.0
-        return m, np.array([inplane, inplane, m * side**2 / 12.0])
-
-    def slider(self) -> tuple[float, np.ndarray]:
-        """Mass [kg] and inertia of a rail carriage (uniform cube) [kg·m²]."""
-        m = self.slider_mass
-        return m, np.full(3, m * self.slider_size**2 / 6.0)
 
 
 def paper_manipulator(redundant_legs=()) -> Manipulator:
@@ -222,10 +157,10 @@ def build_spec(
     inertia: Inertia = Inertia(),
     timestep: float = DEFAULT_TIMESTEP,
     *,
-    kp: float = 1.0e5,
-    kv: float = 60.0,
-    kp_rail: float = 1.0e7,
-    kv_rail: float = 1.0e4,
+    kp: float = SERVO_KP,
+    kv: float = SERVO_KV,
+    kp_rail: float = RAIL_KP,
+    kv_rail: float = RAIL_KV,
 ) -> mujoco.MjSpec:
     """The MuJoCo specification of a manipulator (see the module docstring for its structure).
 

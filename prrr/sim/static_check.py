@@ -28,7 +28,8 @@ import numpy as np
 from prrr.errors import ConfigError, SimulationError
 from prrr.geometry import Manipulator
 from prrr.kinematics import inverse_kinematics
-from prrr.sim.model import Inertia, actuator_names, build_model, qpos_from_ik
+from prrr.sim.model import actuator_names, build_model, qpos_from_ik
+from prrr.sim.settings import Inertia
 
 __all__ = ["MjEfforts", "static_efforts", "split_efforts", "check_inputs"]
 

@@ -1,0 +1,187 @@
+"""Settings and tolerances of the MuJoCo checks, without MuJoCo: the experiment file imports and types them.
+
+Every default of the simulation is written here once and referenced from everywhere else:
+the integration step, the servo gains, the tracking tolerance of the replay, and the tolerances the
+static check and the replay are judged by.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from prrr.errors import ConfigError
+
+__all__ = [
+    "DEFAULT_TIMESTEP",
+    "SERVO_KP",
+    "SERVO_KV",
+    "RAIL_KP",
+    "RAIL_KV",
+    "TRACK_TOL",
+    "MODE_TOL",
+    "STATIC_TOL",
+    "REPLAY_TOL",
+    "Inertia",
+    "ReplaySettings",
+    "DynamicsSettings",
+]
+
+#: Integration step [s] of every model unless told otherwise.
+DEFAULT_TIMESTEP = 1.25e-4
+#: Revolute position-servo gains: stiffness [N·m/rad] and damping [N·m·s/rad] (a stiff, roughly
+#: critically damped servo for the default aluminium links).
+SERVO_KP, SERVO_KV = 1.0e5, 60.0
+#: Rail position-servo gains: stiffness [N/m] and damping [N·s/m].
+RAIL_KP, RAIL_KV = 1.0e7, 1.0e4
+#: Largest tracking error |Δx, Δy| + R·|Δφ| [m] of a replayed point that counts as on the line (1 mm).
+TRACK_TOL = 1e-3
+#: Largest difference [rad] between a replayed actuated angle and the inverse-kinematic one of the
+#: working mode for the reached configuration to count as that working mode.
+MODE_TOL = 1e-3
+#: The static check passes when max |e_mj − e| / max(1, |e|) over the points is at most this.
+STATIC_TOL = 1e-6
+#: The replay passes when its relative error (see :func:`prrr.sim.checks.replay_check`) is at most this (2 %).
+REPLAY_TOL = 0.02
+
+
+def _positive(owner: str, name: str, value, allow_zero: bool = False) -> None:
+    ok = isinstance(value, int | float) and math.isfinite(value)
+    if not (ok and (value >= 0 if allow_zero else value > 0)):
+        what = "a finite number >= 0" if allow_zero else "a positive finite number"
+        raise ConfigError(f"{owner}.{name} must be {what}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Inertia:
+    """Masses and inertias of the moving parts, from a material density and cross-sections.
+
+    Defaults describe aluminium (2700 kg/m³) bars of 20 mm × 10 mm section, a 10 mm thick triangular
+    aluminium platform plate, and 0.2 kg rail carriages. Inertias are about each part's centre of
+    mass, principal axes along the body axes. None of this matters for statics (q̇ = q̈ = 0 and gravity
+    does no work in the plane); it sets the inertial torques of :mod:`prrr.sim.dynamics` and the
+    dynamics of the replay.
+
+    Attributes:
+        density: material density [kg/m³].
+        link_width: in-plane width of the proximal and distal bars [m].
+        link_thickness: out-of-plane thickness of the bars [m].
+        platform_thickness: thickness of the platform plate [m].
+        slider_mass: mass of each rail carriage [kg].
+        slider_size: edge of the (cubic) carriage [m], for its inertia and its drawing.
+        armature: reflected rotor inertia added to every actuated joint [kg·m²] for hinges
+            and [kg] for rails (MuJoCo ``armature``); 0 by default.
+    """
+
+    density: float = 2700.0
+    link_width: float = 0.02
+    link_thickness: float = 0.01
+    platform_thickness: float = 0.01
+    slider_mass: float = 0.2
+    slider_size: float = 0.03
+    armature: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("density", "link_width", "link_thickness", "platform_thickness", "slider_mass", "slider_size"):
+            _positive("Inertia", name, getattr(self, name))
+        _positive("Inertia", "armature", self.armature, allow_zero=True)
+
+    def bar(self, length: float) -> tuple[float, np.ndarray]:
+        """Mass [kg] and principal inertia (about the bar axis x, in-plane normal y, z) [kg·m²]."""
+        w, t = self.link_width, self.link_thickness
+        m = self.density * length * w * t
+        return m, m / 12.0 * np.array([w**2 + t**2, length**2 + t**2, length**2 + w**2])
+
+    def plate(self, side: float) -> tuple[float, np.ndarray]:
+        """Mass [kg] and inertia about the centroid of an equilateral plate of the given side [kg·m²].
+
+        The polar moment of an equilateral triangle of side a about its centroid is m·a²/12; the two
+        in-plane moments are half of it (perpendicular-axis theorem) plus the thickness term.
+        """
+        t = self.platform_thickness
+        m = self.density * (math.sqrt(3.0) / 4.0) * side**2 * t
+        inplane = m * side**2 / 24.0 + m * t**2 / 12.0
+        return m, np.array([inplane, inplane, m * side**2 / 12.0])
+
+    def slider(self) -> tuple[float, np.ndarray]:
+        """Mass [kg] and inertia of a rail carriage (uniform cube) [kg·m²]."""
+        m = self.slider_mass
+        return m, np.full(3, m * self.slider_size**2 / 6.0)
+
+
+@dataclass(frozen=True)
+class ReplaySettings:
+    """Settings of the quasi-static replay (:func:`prrr.sim.replay.replay`).
+
+    Attributes:
+        timestep: integration step [s].
+        kp, kv: revolute servo gains [N·m/rad], [N·m·s/rad] (:data:`SERVO_KP`, :data:`SERVO_KV`).
+        kp_rail, kv_rail: rail servo gains [N/m], [N·s/m] (:data:`RAIL_KP`, :data:`RAIL_KV`).
+        settle_time: shortest hold time at each point before recording [s].
+        max_settle_time: the hold goes on, in steps of ``settle_time``/4, until |q̇| ≤ ``settle_tol`` or
+            this much time has passed at the point [s]; points that do not settle are flagged.
+        initial_settle_time: hold time at the first point, where the load is first applied [s].
+        move_time: time to move the targets from one point to the next [s].
+        settle_tol: largest |q̇| [rad/s or m/s] at recording time for a point to count as settled.
+        frame_interval: simulated time between two qpos frames kept in ``frames_qpos`` [s].
+        track_tol: largest tracking error |Δx, Δy| + R·|Δφ| between reached and commanded pose (R the
+            platform circumradius) for a point to count as on the line [m] (:data:`TRACK_TOL`).
+        inertia: masses and inertias of the model.
+    """
+
+    timestep: float = DEFAULT_TIMESTEP
+    kp: float = SERVO_KP
+    kv: float = SERVO_KV
+    kp_rail: float = RAIL_KP
+    kv_rail: float = RAIL_KV
+    settle_time: float = 0.2
+    max_settle_time: float = 1.5
+    initial_settle_time: float = 0.5
+    move_time: float = 0.05
+    settle_tol: float = 1e-6
+    frame_interval: float = 0.01
+    track_tol: float = TRACK_TOL
+    inertia: Inertia = field(default_factory=Inertia)
+
+    def __post_init__(self) -> None:
+        for name in ("timestep", "kp", "kp_rail", "settle_time", "initial_settle_time", "move_time", "settle_tol"):
+            _positive("ReplaySettings", name, getattr(self, name))
+        for name in ("kv", "kv_rail"):
+            _positive("ReplaySettings", name, getattr(self, name), allow_zero=True)
+        if not (isinstance(self.max_settle_time, int | float) and self.max_settle_time >= self.settle_time):
+            raise ConfigError(
+                f"ReplaySettings.max_settle_time must be >= settle_time ({self.settle_time} s), "
+                f"got {self.max_settle_time!r}"
+            )
+        if self.move_time < self.timestep or self.settle_time < self.timestep:
+            raise ConfigError(
+                f"ReplaySettings.move_time and settle_time must be at least one timestep ({self.timestep} s), "
+                f"got {self.move_time} and {self.settle_time}"
+            )
+        for name in ("frame_interval", "track_tol"):
+            _positive("ReplaySettings", name, getattr(self, name))
+        if not isinstance(self.inertia, Inertia):
+            raise ConfigError(f"ReplaySettings.inertia must be an Inertia, got {self.inertia!r}")
+
+
+@dataclass(frozen=True)
+class DynamicsSettings:
+    """Settings of the inverse-dynamics run (:func:`prrr.sim.dynamics.inverse_dynamics`).
+
+    Attributes:
+        traversal_time: time to run through the whole trajectory [s]; the default 2.3 s is 0.1 m/s on
+            the paper's 0.23 m line.
+        inertia: masses and inertias of the moving parts (aluminium defaults, see :class:`Inertia`).
+    """
+
+    traversal_time: float = 2.3
+    inertia: Inertia = field(default_factory=Inertia)
+
+    def __post_init__(self) -> None:
+        t = self.traversal_time
+        if isinstance(t, bool) or not (isinstance(t, int | float) and math.isfinite(t) and t > 0):
+            raise ConfigError(f"DynamicsSettings.traversal_time must be a positive number of seconds, got {t!r}")
+        if not isinstance(self.inertia, Inertia):
+            raise ConfigError(f"DynamicsSettings.inertia must be an Inertia, got {self.inertia!r}")
