@@ -32,7 +32,7 @@ from prrr.outputs.tables import Results, load_results, write_csv, write_summary
 from prrr.outputs.video import gl_backend, render_variant, slug
 from prrr.progress import TqdmProgress
 from prrr.results import StudyResult, VariantResult
-from prrr.sim.checks import simulate_variant
+from prrr.sim.checks import SimChecks, simulate_variant
 from prrr.singularity import indicators
 from prrr.statics import efforts, objective
 
@@ -81,7 +81,11 @@ def optimise_rails(
 
 
 def run_variant(
-    exp: Experiment, variant: Variant, progress: Progress | None = None, mujoco: bool = False
+    exp: Experiment,
+    variant: Variant,
+    progress: Progress | None = None,
+    mujoco: bool = False,
+    log: Callable[[str], None] | None = None,
 ) -> VariantResult:
     """Optimise (for a redundant variant) and analyse one variant along the experiment's trajectory.
 
@@ -90,7 +94,10 @@ def run_variant(
         variant: one of ``exp.variants``.
         progress: ``progress(label, done, total)``, or None.
         mujoco: also run the MuJoCo checks that ``exp.mujoco`` enables.
+        log: where the one-line notes of MuJoCo problems go (``prrr: <variant>: MuJoCo ...``, one per
+            failed check and per replay problem); default stderr.
     """
+    log = log or _stderr
     tick = _optimiser_progress(variant, len(exp.poses()), progress)
     poses, wrench = exp.poses(), exp.wrench()
     manip = variant.manipulator
@@ -122,20 +129,35 @@ def run_variant(
                     "largest_rail_step": float(moves.max()) if moves.size else 0.0,
                 }
             )
-    res = VariantResult(variant, poses, wrench, rho, legs, eff, obj, ind, opt, seconds, {}, tradeoff)
-    return res._replace(sim=simulate_variant(exp, res, progress)) if mujoco else res
+    res = VariantResult(variant, poses, wrench, rho, legs, eff, obj, ind, opt, seconds, SimChecks(), tradeoff)
+    if not mujoco:
+        return res
+    sim = simulate_variant(exp, res, progress)
+    for problem in sim.problems():
+        log(f"prrr: {variant.name}: {problem}")
+    return res._replace(sim=sim)
 
 
-def run_study(exp: Experiment, progress: Progress | None = None, mujoco: bool = True) -> StudyResult:
+def _stderr(message: str) -> None:
+    print(message, file=sys.stderr)
+
+
+def run_study(
+    exp: Experiment,
+    progress: Progress | None = None,
+    mujoco: bool = True,
+    log: Callable[[str], None] | None = None,
+) -> StudyResult:
     """Run every variant of ``exp``, then the MuJoCo checks its ``mujoco`` section asks for.
 
     Args:
         exp: the experiment.
         progress: ``progress(label, done, total)`` callback, or None.
         mujoco: False skips every MuJoCo check whatever the file says.
+        log: where MuJoCo problems are noted (see :func:`run_variant`); default stderr.
     """
     t0 = time.perf_counter()
-    results = tuple(run_variant(exp, variant, progress, mujoco=mujoco) for variant in exp.variants)
+    results = tuple(run_variant(exp, variant, progress, mujoco=mujoco, log=log) for variant in exp.variants)
     return StudyResult(exp, results, time.perf_counter() - t0)
 
 
@@ -188,10 +210,10 @@ def run_experiment(
         mujoco: run the MuJoCo checks the file enables (False: none).
         video: write the videos (None: as the file says).
         figures: write the PNG figures.
-        log: where one-line notes go (e.g. a missing GL backend); default stderr.
+        log: where one-line notes go (MuJoCo problems, a missing GL backend); default stderr.
         label: put in front of every progress stage's label (``prrr report`` names the experiment).
     """
-    log = log or (lambda msg: print(msg, file=sys.stderr))
+    log = log or _stderr
     want_video = video if video is not None else exp.video.enabled
     source = Path(exp.source)
     keep = (source,) if source.is_file() else ()
@@ -199,7 +221,7 @@ def run_experiment(
     tick = (lambda stage, done, total: bars(f"{label}: {stage}", done, total)) if label else bars
     with atomic_folder(Path(out), force=force, keep=keep, expected=_expected(exp, mujoco, figures, want_video)) as tmp:
         try:
-            study = run_study(exp, tick, mujoco=mujoco)
+            study = run_study(exp, tick, mujoco=mujoco, log=log)
         finally:
             bars.close()
         write_csv(tmp / "trajectory.csv", study.variants)

@@ -1,6 +1,7 @@
 """Typed results of a study: one variant along the trajectory, and all variants of an experiment.
 
-Built once by :mod:`prrr.pipeline` and passed on, read-only, to the outputs.
+Built once by :mod:`prrr.pipeline` (a variant's MuJoCo checks are added with ``_replace``, which builds a new
+result) and passed on, read-only, to the outputs.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import numpy as np
 from prrr.description.experiment import Experiment, Variant
 from prrr.kinematics import LegSolution
 from prrr.optim.base import OptimResult
+from prrr.sim.checks import SimChecks
 from prrr.singularity import TYPE_II, Indicators
 from prrr.statics import Efforts
 
@@ -32,7 +34,7 @@ class VariantResult(NamedTuple):
         indicators: singularity indicators, with the classification.
         optim: the optimiser's own result (None for the 3-RRR).
         seconds: wall time of the optimisation [s].
-        sim: MuJoCo results by name (``static``, ``replay``, ``dynamics``), filled by the runner.
+        sim: the MuJoCo checks (:class:`prrr.sim.checks.SimChecks`; none when MuJoCo did not run).
         tradeoff: for the ``path`` method, one dict per rail-step bound of :data:`TRADEOFF_STEPS`
             (``max_rail_step`` [m], ``peak_torque_norm``, ``mean_torque_norm`` [N·m], ``rail_travel``,
             ``largest_rail_step`` [m]); None otherwise.
@@ -48,7 +50,7 @@ class VariantResult(NamedTuple):
     indicators: Indicators
     optim: OptimResult | None
     seconds: float
-    sim: dict
+    sim: SimChecks = SimChecks()
     tradeoff: list | None = None
 
     @property

@@ -8,9 +8,11 @@ from conftest import PAPER_LINE, PAPER_WRENCH
 
 from prrr.errors import ConfigError
 from prrr.kinematics import inverse_kinematics
+from prrr.sim.checks import replay_check
 from prrr.sim.model import PAPER_VARIANTS, joint_names, paper_manipulator
-from prrr.sim.replay import ReplaySettings, compare_with_statics, reached_legs, replay
-from prrr.singularity import indicators
+from prrr.sim.replay import reached_legs, replay
+from prrr.sim.settings import MODE_TOL, REPLAY_TOL, ReplaySettings
+from prrr.singularity import Thresholds, indicators
 from prrr.statics import efforts
 
 STRETCH = slice(0, 10)
@@ -44,19 +46,32 @@ def test_replay_matches_statics_at_the_reached_pose(stem):
     regular = indicators(manip, legs).cond <= 100.0
     assert np.all(regular)
     err = np.abs(res.tau - an.tau) / np.abs(an.tau)
-    assert np.max(err[regular]) <= 0.02, f"{stem}: max relative torque error {np.max(err):.3g}"
-    summary = compare_with_statics(manip, res, PAPER_WRENCH)
-    assert np.all(summary.compared) and summary.max_error <= 0.02
-    assert summary.max_error >= np.max(err) and np.isclose(summary.max_error, np.max(summary.rel_error))
+    assert np.max(err[regular]) <= REPLAY_TOL, f"{stem}: max relative torque error {np.max(err):.3g}"
+    # The pipeline's replay error (prrr.sim.checks.replay_check, against the configuration reached as
+    # recorded in qpos): every point compared, within 2 %, and equal to the same norm computed here from
+    # the inverse-kinematic configuration at the reached pose and rails, up to the loop-closure
+    # violation of the soft constraints (max violation / l2 ~ 2e-6).
+    L = 0.2
+    check = replay_check(manip, res, poses, PAPER_WRENCH, Thresholds(), L)
+    assert np.all(check.compared) and check.points_compared == len(poses) and check.within_tolerance
+    assert check.max_rel_error <= REPLAY_TOL and check.max_rel_error == np.max(check.rel_error)
+    assert check.max_rel_error_at_x == poses[np.argmax(check.rel_error), 0]
+    sim = np.concatenate([res.tau, L * res.force], axis=1)
+    ref = np.concatenate([an.tau, L * an.force], axis=1)
+    rel = np.max(np.abs(sim - ref), axis=1) / np.max(np.abs(ref), axis=1)
+    np.testing.assert_allclose(check.rel_error, rel, rtol=0, atol=1e-5)
+    np.testing.assert_allclose(check.tau_ref, an.tau, rtol=0, atol=1e-5 * np.max(np.abs(an.tau)))
+    np.testing.assert_allclose(check.cond, indicators(manip, legs).cond, rtol=1e-4)
+    assert check.off_line_points == 0 and check.mode_changes == 0 and check.unsettled_points == 0
     if manip.dokr:
         k = manip.redundant_index
         err_f = np.abs(res.force[:, k] - an.force[:, k]) / np.abs(an.force[:, k])
-        assert np.max(err_f[regular]) <= 0.02
+        assert np.max(err_f[regular]) <= REPLAY_TOL
     assert np.all(res.force[:, ~manip.redundant_mask] == 0.0)
     # The recorded configuration is the one the analysis assumes (working mode kept).
     reached, same = reached_legs(manip, res)
     assert np.all(same)
-    np.testing.assert_allclose(reached.theta, legs.theta, atol=1e-3)
+    np.testing.assert_allclose(reached.theta, legs.theta, atol=MODE_TOL)
     # A real video history: starts at the keyframe, ends at the last recorded state.
     assert res.frames_qpos.shape[1] == len(joint_names(manip)) and res.frames_qpos.shape[0] > 50
     assert np.max(np.abs(res.frames_qpos[-1] - res.qpos[-1])) < 1e-3

@@ -4,7 +4,8 @@ atomic writing (a failed run leaves nothing, an unrelated folder is never overwr
 The CSV is read back with the csv module only (not prrr.results), and every number checked here is
 recomputed from other columns of the same file with formulas written in this file: τᵀτ from the τ
 columns, loop closure |C_i − B_i| = l2 from (x, y, φ, ρ, θ), and the free-body balance of the
-platform from the torques (two-force distal links).
+platform from the torques (two-force distal links). The replay's reference torques are recomputed from
+its reached configuration's columns with the analytic core (not the code path that wrote them).
 """
 
 from __future__ import annotations
@@ -25,9 +26,11 @@ import prrr.pipeline
 from prrr.description import paper
 from prrr.description.experiment import parse_experiment
 from prrr.errors import PrrrError
+from prrr.kinematics import LegSolution, platform_points
 from prrr.outputs.folders import atomic_folder, is_prrr_results
 from prrr.outputs.tables import fmt
 from prrr.pipeline import run_experiment
+from prrr.statics import efforts
 
 ROOT = Path(__file__).resolve().parent.parent
 S, s_, L1, L2 = paper.BASE_SIDE, paper.PLATFORM_SIDE, paper.PROXIMAL, paper.DISTAL
@@ -99,20 +102,29 @@ def test_columns_are_readmes_without_mujoco(schema_run):
     assert [r["variant"] for r in rows] == [v["name"] for v in DOC["variants"] for _ in range(11)]
 
 
-def test_columns_are_readmes_with_mujoco(tmp_path):
-    doc = {
-        "name": "mj",
-        "trajectory": {"start": [0.3, 0.144], "end": [0.301, 0.144]},
-        "variants": [{"name": "3-RRR", "redundant_legs": []}, {"name": "2", "redundant_legs": [2]}],
-        "optimizer": {"ga": {"population": 6, "generations": 2}},
-        "mujoco": {
-            "static_check": True,
-            "replay": True,
-            "replay_settings": {"settle_time": 0.01, "max_settle_time": 0.02, "initial_settle_time": 0.02},
-        },
-    }
-    run_experiment(parse_experiment(doc), tmp_path / "mj", progress=False, figures=False, video=False)
-    header, rows = read_csv(tmp_path / "mj" / "trajectory.csv")
+MJ_DOC = {
+    "name": "mj",
+    "trajectory": {"start": [0.3, 0.144], "end": [0.301, 0.144]},
+    "variants": [{"name": "3-RRR", "redundant_legs": []}, {"name": "2", "redundant_legs": [2]}],
+    "optimizer": {"ga": {"population": 6, "generations": 2}},
+    "mujoco": {
+        "static_check": True,
+        "replay": True,
+        "replay_settings": {"settle_time": 0.01, "max_settle_time": 0.02, "initial_settle_time": 0.02},
+    },
+}
+
+
+@pytest.fixture(scope="module")
+def mujoco_run(tmp_path_factory):
+    """MJ_DOC run with MuJoCo: (header, rows) of its trajectory.csv."""
+    out = tmp_path_factory.mktemp("mj") / "mj"
+    run_experiment(parse_experiment(MJ_DOC), out, progress=False, figures=False, video=False, log=lambda note: None)
+    return read_csv(out / "trajectory.csv")
+
+
+def test_columns_are_readmes_with_mujoco(mujoco_run):
+    header, rows = mujoco_run
     base, static, replay = readme_columns()
     assert header == base + static + replay
     for r in rows:
@@ -121,6 +133,40 @@ def test_columns_are_readmes_with_mujoco(tmp_path):
             empty = i not in legs
             for col in (f"f{i}", f"f{i}_mj", f"f{i}_sim"):
                 assert (r[col] == "") == empty, (col, r)
+
+
+def test_replay_reference_torques_recomputed_from_the_csv(mujoco_run):
+    """``tau*_ref`` from the replay's own columns alone (reached pose, rails and actuated angles) with the
+    analytic core: A_i from ρ_i, B_i = A_i + l1 (cos θ_i, sin θ_i), C_i from the pose, n_i along B_i C_i."""
+    _, rows = mujoco_run
+    exp = parse_experiment(MJ_DOC)
+    checked = 0
+    for variant in exp.variants:
+        manip = variant.manipulator
+        mine = [r for r in rows if r["variant"] == variant.name]
+
+        def cols(name: str, mine=mine) -> np.ndarray:
+            return np.array([[float(r[name.replace("*", str(i))]) for i in (1, 2, 3)] for r in mine])
+
+        pose = np.array([[float(r["x_sim"]), float(r["y_sim"]), float(r["phi_sim"])] for r in mine])
+        rho, theta, ref = cols("rho*_sim"), cols("theta*_sim"), cols("tau*_ref")
+        assert np.all(np.abs(theta) <= math.pi)  # rad, not degrees
+        np.testing.assert_array_equal(rho[:, ~manip.redundant_mask], 0.0)  # fixed legs: ρ = 0
+        A = manip.rail_points(rho)
+        B = A + manip.l1[:, None] * np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+        C, r = platform_points(manip, pose)
+        n = (C - B) / np.linalg.norm(C - B, axis=-1, keepdims=True)
+        legs = LegSolution(theta, A, B, C, n, r, np.linalg.norm(C - A, axis=-1), np.ones((len(mine), 3), bool))
+        tau = efforts(manip, legs, exp.wrench()).tau
+        scale = np.max(np.abs(ref), axis=1, keepdims=True)
+        assert np.all(np.abs(tau - ref) <= 1e-8 * scale), np.max(np.abs(tau - ref) / scale)
+        # And the reached configuration is the planned one to servo compliance (a regular stretch).
+        planned = np.array([[float(r[c]) for c in ("x", "y", "phi")] for r in mine])
+        np.testing.assert_allclose(pose, planned, atol=1e-4)
+        np.testing.assert_allclose(theta, cols("theta*"), atol=1e-3)
+        np.testing.assert_allclose(rho, cols("rho*"), atol=1e-5)
+        checked += len(mine)
+    assert checked == len(rows) == 4
 
 
 def test_units_rails_and_empty_forces(schema_run):

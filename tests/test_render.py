@@ -22,6 +22,9 @@ from prrr.errors import ConfigError, RenderError
 from prrr.kinematics import inverse_kinematics
 from prrr.outputs import video as render
 from prrr.pipeline import render_videos, run_variant
+from prrr.sim.checks import SimChecks, replay_check
+from prrr.sim.replay import ReplayResult
+from prrr.singularity import Thresholds
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -185,7 +188,13 @@ def test_frame_qpos_prefers_the_replay_and_falls_back_to_inverse_kinematics(rrr)
     # A replay that reached points 0..6 and then went unstable: its qpos there, IK after.
     fake = q_ik + 1e-3
     fake[7:] = np.nan
-    res = rrr._replace(sim={"replay": {"qpos": fake}})
+    n = len(fake)
+    rr = ReplayResult(
+        fake[:, -3:], np.zeros((n, 3)), np.zeros((n, 3)), fake, fake[:1], [], False, rrr.rho,
+        np.arange(n) < 7, np.arange(n) < 7, np.zeros(n), np.zeros(n),
+    )  # fmt: skip
+    check = replay_check(rrr.variant.manipulator, rr, rrr.poses, rrr.wrench, Thresholds(), 0.2)
+    res = rrr._replace(sim=SimChecks(replay=check))
     q, pose, used = render.frame_qpos(res)
     np.testing.assert_array_equal(used, np.arange(10) < 7)
     np.testing.assert_array_equal(q[:7], fake[:7])
@@ -200,7 +209,10 @@ def test_replay_clip_and_run_experiment_writes_one_video_per_variant(exp, tmp_pa
     run_experiment(exp, tmp_path / "out", progress=False, figures=False, video=True, log=notes.append)
     out = tmp_path / "out"
     assert (out / "trajectory.csv").is_file() and (out / "summary.json").is_file()
-    assert notes == []
+    # No note but the replay's problems across the singularity (the video was not skipped).
+    assert notes and all(
+        note.startswith(("prrr: 3-RRR: MuJoCo replay ", "prrr: 1-DOKR path: MuJoCo replay ")) for note in notes
+    ), notes
     for name in ("3-RRR", "1-DOKR_path"):
         meta, frames = decode(out / f"{name}.mp4")
         assert frames.shape == (10, 300, 400, 3)

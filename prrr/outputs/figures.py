@@ -184,42 +184,36 @@ def fig_comparison(study, path: Path) -> Path:
 
 def fig_sim(res, path: Path) -> Path | None:
     """Analytic vs MuJoCo efforts along the line for one variant (static check, replay, dynamics)."""
-    sims = {k: v for k, v in res.sim.items() if "tau" in v}
-    if not sims:
+    st, rp, dyn = res.sim.static, res.sim.replay, res.sim.dynamics
+    if st is None and rp is None and dyn is None:
         return None
     x = res.poses[:, 0]
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
     for i in range(3):
         c = COLORS[f"tau{i + 1}"]
         axes[0].plot(x, res.efforts.tau[:, i], color=c, lw=2.2, alpha=0.45, label=f"τ{i + 1} analytic")
-        if "static" in sims:
-            axes[0].plot(x, sims["static"]["tau"][:, i], "--", color=c, lw=1.0, label=f"τ{i + 1} MuJoCo static")
-        if "replay" in sims:
-            axes[0].plot(
-                x, sims["replay"]["tau"][:, i], ":", color="k", lw=0.9, label="MuJoCo replay" if i == 0 else None
-            )
-        if "dynamics" in sims:
-            axes[0].plot(x, sims["dynamics"]["tau"][:, i], "-.", color=c, lw=0.9, label=f"τ{i + 1} with inertia")
-    if "replay" in sims:
-        off = np.asarray(sims["replay"]["result"].tracking_error > 1e-3)
-        _shade(axes[0], x, off, "#ff7f0e", "replay left the line")
+        if st is not None:
+            axes[0].plot(x, st.tau[:, i], "--", color=c, lw=1.0, label=f"τ{i + 1} MuJoCo static")
+        if rp is not None:
+            axes[0].plot(x, rp.replay.tau[:, i], ":", color="k", lw=0.9, label="MuJoCo replay" if i == 0 else None)
+        if dyn is not None:
+            axes[0].plot(x, dyn.tau[:, i], "-.", color=c, lw=0.9, label=f"τ{i + 1} with inertia")
+    if rp is not None:
+        _shade(axes[0], x, rp.off_line, "#ff7f0e", "replay left the line")
     axes[0].set_xlabel("platform x [m]")
     axes[0].set_ylabel("actuator torque [N·m]")
     axes[0].set_title(f"{res.variant.name}: analytic vs MuJoCo", fontsize=9)
     axes[0].legend(loc="best", ncol=2, fontsize=6)
-    scale = np.maximum(1.0, np.abs(res.efforts.tau))
-    if "static" in sims:
-        err = np.max(np.abs(sims["static"]["tau"] - res.efforts.tau) / scale, axis=1)
-        axes[1].semilogy(x, np.maximum(err, 1e-17), color="#1f77b4", lw=1.2, label="static check / max(1,|τ|)")
-        axes[1].axhline(1e-6, color="#1f77b4", ls="--", lw=0.8)
-    if "replay" in sims:
-        ref = sims["replay"]["tau_ref"]
-        rel = np.max(np.abs(sims["replay"]["tau"] - ref), axis=1) / np.maximum(np.max(np.abs(ref), axis=1), 1e-12)
-        axes[1].semilogy(x, np.maximum(rel, 1e-17), color="#ff7f0e", lw=1.2, label="replay (relative, reached pose)")
-        axes[1].axhline(0.02, color="#ff7f0e", ls="--", lw=0.8)
-    if "dynamics" in sims:
-        d = np.max(np.abs(sims["dynamics"]["tau"] - res.efforts.tau), axis=1)
-        axes[1].semilogy(x, np.maximum(d, 1e-17), color="#2ca02c", lw=1.2, label="|τ with inertia − τ static| [N·m]")
+    if st is not None:
+        axes[1].semilogy(x, np.maximum(st.error, 1e-17), color="#1f77b4", lw=1.2, label="static check / max(1,|e|)")
+        axes[1].axhline(st.tolerance, color="#1f77b4", ls="--", lw=0.8)
+    if rp is not None:
+        rel = np.maximum(rp.rel_error, 1e-17)
+        axes[1].semilogy(x, rel, color="#ff7f0e", lw=1.2, label="replay (relative, reached configuration)")
+        axes[1].axhline(rp.tolerance, color="#ff7f0e", ls="--", lw=0.8)
+    if dyn is not None:
+        d = np.maximum(dyn.difference, 1e-17)
+        axes[1].semilogy(x, d, color="#2ca02c", lw=1.2, label="|τ with inertia − τ static| [N·m]")
     _shade_singular(axes[1], res)
     axes[1].set_xlabel("platform x [m]")
     axes[1].set_ylabel("difference")

@@ -46,6 +46,7 @@ SIM_COLUMNS = {
     "static": ("tau1_mj", "tau2_mj", "tau3_mj", "f1_mj", "f2_mj", "f3_mj"),
     "replay": (
         "x_sim", "y_sim", "phi_sim",
+        "rho1_sim", "rho2_sim", "rho3_sim", "theta1_sim", "theta2_sim", "theta3_sim",
         "tau1_sim", "tau2_sim", "tau3_sim", "f1_sim", "f2_sim", "f3_sim",
         "tau1_ref", "tau2_ref", "tau3_ref",
     ),
@@ -72,7 +73,7 @@ def trajectory_rows(result) -> tuple[list[str], list[list[Any]]]:
     manip = result.variant.manipulator
     mask = manip.redundant_mask
     header = list(BASE_COLUMNS)
-    sims = [name for name in SIM_COLUMNS if "tau" in result.sim.get(name, {})]  # failed checks: no columns
+    sims = [name for name in SIM_COLUMNS if getattr(result.sim, name) is not None]  # failed checks: no columns
     for name in sims:
         header += SIM_COLUMNS[name]
     rows = []
@@ -88,14 +89,15 @@ def trajectory_rows(result) -> tuple[list[str], list[list[Any]]]:
             # the statics makes efforts NaN only at flagged poses).
             row[FLAG], row[FLAG + 1] = True, "non-finite"
         for name in sims:
-            sim = result.sim[name]
+            check = getattr(result.sim, name)
             if name == "replay":
-                row += [*sim["pose"][p], *sim["tau"][p]]
-                row += [sim["force"][p, i] if mask[i] else None for i in range(3)]
-                row += [*sim["tau_ref"][p]]
+                rr = check.replay
+                row += [*rr.pose[p], *rr.rho[p], *check.theta[p], *rr.tau[p]]
+                row += [rr.force[p, i] if mask[i] else None for i in range(3)]
+                row += [*check.tau_ref[p]]
             else:
-                row += [*sim["tau"][p]]
-                row += [sim["force"][p, i] if mask[i] else None for i in range(3)]
+                row += [*check.tau[p]]
+                row += [check.force[p, i] if mask[i] else None for i in range(3)]
         rows.append(row)
     return header, rows
 

@@ -67,7 +67,6 @@ _PATH = (90, 40, 140)
 _LOAD = (200, 20, 30)
 _PANEL_FRACTION = 0.31  # share of the frame width taken by the side panel
 _MARGIN = 0.02  # [m] around the framed region
-_TRACK_TOL = 1e-3  # [m] replay tracking error beyond which the panel says the platform left the line
 _OFFSAMPLES = 4  # multisampling of the offscreen buffer (anti-aliased edges)
 
 
@@ -174,8 +173,8 @@ def frame_qpos(res) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     manip = res.variant.manipulator
     q = qpos_from_ik(manip, res.legs, res.poses, res.rho)
-    replay = res.sim.get("replay") if isinstance(res.sim, dict) else None
-    rq = None if replay is None else replay.get("qpos")
+    replay = res.sim.replay
+    rq = None if replay is None else replay.replay.qpos
     if rq is not None and np.shape(rq) == q.shape:
         rq = np.asarray(rq, dtype=float)
         used = np.all(np.isfinite(rq), axis=1)
@@ -461,17 +460,15 @@ class _Overlay:
         self.frame = frame
         self.redundant = list(res.variant.manipulator.redundant_legs)
         self.from_replay = from_replay
-        replay = res.sim.get("replay") if isinstance(res.sim, dict) else None
-        self.mj_tau = None if replay is None else np.asarray(replay["tau"], dtype=float)
-        self.mj_force = None if replay is None else np.asarray(replay["force"], dtype=float)
+        replay = res.sim.replay
+        self.mj_tau = None if replay is None else replay.replay.tau
+        self.mj_force = None if replay is None else replay.replay.force
         self.near = np.asarray(res.indicators.kind != 0) | np.asarray(res.efforts.singular)
         # Where the replay's mechanism is not the analysed one: off the line, or in another working mode.
         n = len(res.poses)
-        rr = None if replay is None else replay.get("result")
-        track = getattr(rr, "tracking_error", None)
-        self.off_line = np.full(n, np.nan) if track is None else np.asarray(track, dtype=float)
-        same = getattr(rr, "same_mode", None)
-        self.other_mode = np.zeros(n, dtype=bool) if same is None else ~np.asarray(same, dtype=bool)
+        self.tracking = np.full(n, np.nan) if replay is None else replay.replay.tracking_error
+        self.off_line = np.zeros(n, dtype=bool) if replay is None else replay.off_line
+        self.other_mode = np.zeros(n, dtype=bool) if replay is None else ~replay.replay.same_mode
         self.path_px = frame.to_pixels(pose[:, :2])
         self.plan_px = frame.to_pixels(res.poses[[0, -1], :2])
         w = np.asarray(res.wrench, dtype=float)
@@ -643,8 +640,8 @@ class _Overlay:
         )
         src = "pose: MuJoCo replay" if self.from_replay[k] else "pose: inverse kinematics"
         fill = (110, 110, 110)
-        if self.from_replay[k] and self.off_line[k] > _TRACK_TOL:
-            src, fill = f"replay {1000 * self.off_line[k]:.0f} mm off the line", _rgb255(_ALERT)
+        if self.from_replay[k] and self.off_line[k]:
+            src, fill = f"replay {1000 * self.tracking[k]:.0f} mm off the line", _rgb255(_ALERT)
         elif self.from_replay[k] and self.other_mode[k]:
             src, fill = "replay in another mode", _rgb255(_ALERT)
         d.text((self.x0, self.y_source), src, font=self.small, fill=fill)
@@ -702,7 +699,7 @@ def render_variant(res, path: Path, video: VideoSpec, progress: bool = True) -> 
     """Render one variant along its trajectory to an H.264 MP4.
 
     Args:
-        res: a :class:`prrr.results.VariantResult`; ``res.sim["replay"]``, when there, supplies the
+        res: a :class:`prrr.results.VariantResult`; ``res.sim.replay``, when there, supplies the
             configurations shown (see :func:`frame_qpos`) and the MuJoCo efforts in the panel.
         path: the MP4 file to write (its folder is created); written to a temporary name, then renamed.
         video: size [px] (rounded down to even numbers, as yuv420p needs), fps, stride (one frame per
@@ -711,7 +708,8 @@ def render_variant(res, path: Path, video: VideoSpec, progress: bool = True) -> 
 
     The view is :func:`framing` of the planned poses, so every variant of one geometry and trajectory
     is framed alike; the panel's efforts are the statics at the planned pose (and MuJoCo's replay
-    efforts beside them), and it says when the replayed platform has left the line by more than 1 mm.
+    efforts beside them), and it says when the replayed platform has left the line (by more than the
+    replay's ``track_tol``).
 
     Returns:
         ``path``.

@@ -1,193 +1,399 @@
-"""MuJoCo checks of a study variant: the glue between :mod:`prrr.pipeline` and :mod:`prrr.sim`.
+"""MuJoCo checks of a study variant, as typed results: the glue between :mod:`prrr.pipeline` and :mod:`prrr.sim`.
 
-Each check stores a dict in ``VariantResult.sim`` (arrays of shape (P, 3) and a ``summary`` dict):
-
-- ``static``: efforts recovered from MuJoCo's equations of motion at the analytic configuration;
-  summary ``max_error`` = max |e_mj − e| / max(1, |e|) over every effort and point, and where.
-- ``replay``: the quasi-static forward simulation; ``tau_ref`` are the analytic efforts of the
-  configuration MuJoCo actually reached (its pose, rails and elbows, even where it left the working mode
-  or the line), and ``max_rel_error`` = max over settled points with cond(J_x) ≤ cond_max of
-  ‖e_sim − e_ref‖∞ / ‖e_ref‖∞ (the revolute torques and, for rails, the forces times L). Where the
-  simulated platform left the line or the working mode is counted and reported separately: that is the
-  mechanism failing to do what the analysis assumes, not a disagreement of the two computations.
-- ``dynamics``: efforts including inertia along a timed traversal, and how far they are from the static ones.
+- :class:`StaticCheck` (:func:`static_check`): efforts recovered from MuJoCo's equations of motion at
+  the analytic configuration, against the analytic efforts.
+- :class:`ReplayCheck` (:func:`replay_check`): the quasi-static forward simulation against the analytic
+  efforts *of the configuration MuJoCo actually reached* (its pose, rails and elbows, even where it left
+  the working mode or the line). This is the one definition of the replay error, used by the pipeline
+  and tested: per point ‖e_sim − e_ref‖∞ / ‖e_ref‖∞ over the revolute torques and, times the
+  characteristic length L, the rail forces; compared over the settled points with cond(J_x) ≤ cond_max.
+  Where the simulated platform left the line or the working mode is counted and reported separately:
+  that is the mechanism failing to do what the analysis assumes, not a disagreement of the two
+  computations.
+- :class:`DynamicsCheck` (:func:`dynamics_check`): efforts including inertia along a timed traversal,
+  and how far they are from the static ones.
+- :class:`SimChecks` (:func:`simulate_variant`): the checks of one variant, each None when it did not
+  run, with the message of a check that failed.
 """
 
 from __future__ import annotations
 
-import sys
+from typing import NamedTuple
 
 import numpy as np
 
 from prrr.errors import SimulationError
-from prrr.sim.dynamics import DynamicsSettings, inverse_dynamics
-from prrr.sim.replay import ReplaySettings, reached_legs, replay
+from prrr.geometry import Manipulator
+from prrr.sim.dynamics import inverse_dynamics
+from prrr.sim.replay import ReplayResult, reached_legs, replay
+from prrr.sim.settings import REPLAY_TOL, STATIC_TOL, TRACK_TOL
 from prrr.sim.static_check import static_efforts
-from prrr.singularity import indicators
-from prrr.statics import efforts
+from prrr.singularity import Thresholds, indicators
+from prrr.statics import Efforts, efforts
 
-__all__ = ["simulate_variant", "static_summary", "replay_summary"]
+__all__ = [
+    "CHECKS",
+    "StaticCheck",
+    "ReplayCheck",
+    "DynamicsCheck",
+    "SimChecks",
+    "static_check",
+    "replay_check",
+    "dynamics_check",
+    "simulate_variant",
+]
+
+#: The checks, in the order they run and are reported.
+CHECKS = ("static", "replay", "dynamics")
 
 
-def static_summary(x: np.ndarray, tau, force, tau_mj, force_mj) -> dict:
-    """Largest scaled disagreement between MuJoCo and analytic efforts, and where."""
+class StaticCheck(NamedTuple):
+    """MuJoCo's static efforts at the analytic configuration, against the analytic ones.
+
+    Attributes:
+        tau: revolute torques from MuJoCo, shape (P, 3) [N·m].
+        force: rail forces from MuJoCo, shape (P, 3) [N]; 0 for legs without an actuated rail.
+        error: per point, max over the six efforts of |e_mj − e| / max(1, |e|) (efforts in N·m and N,
+            so the scale is 1 N·m or 1 N), shape (P,); NaN where an effort is not finite.
+        max_error: largest ``error`` over the points compared (None when none is).
+        max_error_at_x: platform x of that point [m] (the first point's when none is compared).
+        points_compared: points where every effort is finite.
+        tolerance: :data:`~prrr.sim.settings.STATIC_TOL`.
+        within_tolerance: some point was compared and every compared ``error`` is at most ``tolerance``.
+    """
+
+    tau: np.ndarray
+    force: np.ndarray
+    error: np.ndarray
+    max_error: float | None
+    max_error_at_x: float
+    points_compared: int
+    tolerance: float
+    within_tolerance: bool
+
+
+class ReplayCheck(NamedTuple):
+    """The quasi-static replay against the analytic efforts of the configuration it reached.
+
+    Attributes:
+        replay: what the simulation measured (reached pose, rails, efforts, qpos, frames, flags).
+        x: platform x of the commanded poses, shape (P,) [m] (where the ``*_at_x`` fields point).
+        theta: actuated angles reached (from the recorded qpos), shape (P, 3) [rad] in (−π, π].
+        tau_ref: analytic revolute torques of the reached configuration, shape (P, 3) [N·m].
+        force_ref: analytic rail forces there, shape (P, 3) [N]; 0 for legs without a rail.
+        cond: cond of the dimensionless J_x of the reached configuration, shape (P,).
+        rel_error: per point ‖e_sim − e_ref‖∞ / ‖e_ref‖∞ over the torques and L × the rail forces,
+            shape (P,); NaN where the replay did not get there.
+        compared: points in the comparison (finite, settled, cond ≤ ``cond_max``), shape (P,) bool.
+        off_line: points where the tracking error exceeds ``track_tol``, shape (P,) bool.
+        points_compared: number of ``compared`` points.
+        max_rel_error: largest ``rel_error`` over the compared points (None when none is).
+        max_rel_error_at_x: platform x of that point [m] (None when none is).
+        tolerance: :data:`~prrr.sim.settings.REPLAY_TOL`.
+        within_tolerance: some point was compared and every compared ``rel_error`` is at most ``tolerance``.
+        near_singular_points_not_compared: finite points left out because cond > ``cond_max``.
+        near_singular_max_rel_error: largest ``rel_error`` among those (None when none).
+        unsettled_points: points that did not settle (left out of the comparison).
+        mode_changes: points where the simulated mechanism was not in the analysed working mode.
+        max_tracking_error: largest tracking error [m] (None when no point was reached).
+        off_line_points: number of ``off_line`` points.
+        first_off_line_x: platform x of the first of them [m] (None when none).
+        track_tol: tracking tolerance used [m].
+        cond_max: conditioning bound of a compared point.
+    """
+
+    replay: ReplayResult
+    x: np.ndarray
+    theta: np.ndarray
+    tau_ref: np.ndarray
+    force_ref: np.ndarray
+    cond: np.ndarray
+    rel_error: np.ndarray
+    compared: np.ndarray
+    off_line: np.ndarray
+    points_compared: int
+    max_rel_error: float | None
+    max_rel_error_at_x: float | None
+    tolerance: float
+    within_tolerance: bool
+    near_singular_points_not_compared: int
+    near_singular_max_rel_error: float | None
+    unsettled_points: int
+    mode_changes: int
+    max_tracking_error: float | None
+    off_line_points: int
+    first_off_line_x: float | None
+    track_tol: float
+    cond_max: float
+
+    @property
+    def points_left_out(self) -> int:
+        """Trajectory points not in the comparison (unsettled, near-singular, or not reached)."""
+        return int(self.compared.size - self.points_compared)
+
+    def problems(self) -> list[str]:
+        """One sentence per thing that went wrong in the replay, each starting ``MuJoCo replay``."""
+        rr = self.replay
+
+        def first(mask: np.ndarray) -> str:
+            return f"first at x = {self.x[int(np.argmax(mask))]:.4g} m"
+
+        out = []
+        if not rr.stable:
+            out.append(f"MuJoCo replay went unstable: {'; '.join(rr.warnings) or 'non-finite state'}")
+        if self.unsettled_points:
+            out.append(
+                f"MuJoCo replay did not settle at {self.unsettled_points} point(s) ({first(~rr.settled)}); "
+                "they are left out of the comparison"
+            )
+        if self.off_line_points:
+            out.append(
+                f"MuJoCo replay left the line by more than {self.track_tol:g} m at {self.off_line_points} "
+                f"point(s) ({first(self.off_line)}, up to {self.max_tracking_error:.3g} m)"
+            )
+        if self.mode_changes:
+            out.append(
+                f"MuJoCo replay left the working mode at {self.mode_changes} point(s) ({first(~rr.same_mode)}); "
+                "its efforts there are compared with those of the configuration it reached"
+            )
+        if self.points_compared and not self.within_tolerance:
+            out.append(
+                f"MuJoCo replay disagrees with the statics: relative error {self.max_rel_error:.3g} at "
+                f"x = {self.max_rel_error_at_x:.4g} m (tolerance {self.tolerance:g})"
+            )
+        if not self.points_compared:
+            out.append(
+                f"MuJoCo replay compared no point with the statics (none settled with cond(J_x) <= {self.cond_max:g})"
+            )
+        return out
+
+
+class DynamicsCheck(NamedTuple):
+    """Efforts with inertia along the timed traversal, against the static ones.
+
+    Attributes:
+        tau: revolute torques with inertia, shape (P, 3) [N·m].
+        force: rail forces with inertia, shape (P, 3) [N].
+        difference: per point max |τ_dyn − τ| over the revolute actuators, shape (P,) [N·m].
+        traversal_time: time to run through the trajectory [s].
+        max_abs_difference_from_static: largest ``difference`` [N·m].
+        max_abs_difference_at_x: platform x of that point [m].
+        median_abs_difference_from_static: median of ``difference`` [N·m].
+        median_rel_difference_from_static: median of ``difference`` / max |τ| over the regular points
+            (None when no point is regular).
+    """
+
+    tau: np.ndarray
+    force: np.ndarray
+    difference: np.ndarray
+    traversal_time: float
+    max_abs_difference_from_static: float
+    max_abs_difference_at_x: float
+    median_abs_difference_from_static: float
+    median_rel_difference_from_static: float | None
+
+
+class SimChecks(NamedTuple):
+    """The MuJoCo checks of one variant: each None when it did not run or failed.
+
+    Attributes:
+        static, replay, dynamics: the checks' results.
+        static_error, replay_error, dynamics_error: the message of a check that failed in MuJoCo
+            (a model that does not compile, for instance), else None.
+    """
+
+    static: StaticCheck | None = None
+    replay: ReplayCheck | None = None
+    dynamics: DynamicsCheck | None = None
+    static_error: str | None = None
+    replay_error: str | None = None
+    dynamics_error: str | None = None
+
+    def ran(self) -> list[tuple[str, StaticCheck | ReplayCheck | DynamicsCheck | None, str | None]]:
+        """(name, result, error) of every check that ran, succeeded or failed, in :data:`CHECKS` order."""
+        out = []
+        for name in CHECKS:
+            result, error = getattr(self, name), getattr(self, f"{name}_error")
+            if result is not None or error is not None:
+                out.append((name, result, error))
+        return out
+
+    def problems(self) -> list[str]:
+        """One sentence per failed check and per replay problem, each starting ``MuJoCo <check>``."""
+        out = [f"MuJoCo {name} failed: {error}" for name, _, error in self.ran() if error is not None]
+        return out + (self.replay.problems() if self.replay is not None else [])
+
+
+def static_check(manip: Manipulator, poses: np.ndarray, rho: np.ndarray, wrench: np.ndarray, analytic: Efforts):
+    """MuJoCo's static efforts at (poses, rho) under ``wrench`` against the ``analytic`` ones.
+
+    Args:
+        poses: shape (P, 3) [m, m, rad]; rho: full rail vectors, shape (P, 3) [m].
+        wrench: shape (3,) or (P, 3) [N, N, N·m].
+        analytic: :func:`prrr.statics.efforts` at the same configuration.
+
+    Returns:
+        :class:`StaticCheck`.
+    """
+    mj = static_efforts(manip, poses, rho, np.broadcast_to(wrench, poses.shape))
+    x = poses[:, 0]
     err = np.concatenate(
         [
-            np.abs(tau_mj - tau) / np.maximum(1.0, np.abs(tau)),
-            np.abs(force_mj - force) / np.maximum(1.0, np.abs(force)),
+            np.abs(mj.tau - analytic.tau) / np.maximum(1.0, np.abs(analytic.tau)),
+            np.abs(mj.force - analytic.force) / np.maximum(1.0, np.abs(analytic.force)),
         ],
         axis=1,
     )
     finite = np.isfinite(err).all(axis=1)
     per_point = np.where(finite, err.max(axis=1, initial=0.0, where=np.isfinite(err)), np.nan)
     i = int(np.nanargmax(per_point)) if finite.any() else 0
-    return {
-        "max_error": float(per_point[i]) if finite.any() else None,
-        "max_error_at_x": float(x[i]),
-        "points_compared": int(finite.sum()),
-        "tolerance": 1e-6,
-        "within_tolerance": bool(finite.any() and np.nanmax(per_point) <= 1e-6),
-    }
+    return StaticCheck(
+        tau=mj.tau,
+        force=mj.force,
+        error=per_point,
+        max_error=float(per_point[i]) if finite.any() else None,
+        max_error_at_x=float(x[i]),
+        points_compared=int(finite.sum()),
+        tolerance=STATIC_TOL,
+        within_tolerance=bool(finite.any() and np.nanmax(per_point) <= STATIC_TOL),
+    )
 
 
-def replay_summary(
-    x, sim_tau, sim_force, ref_tau, ref_force, cond, cond_max: float, length: float, rr, track_tol: float = 1e-3
-) -> dict:
-    """Relative disagreement of the replay with the analytic efforts at the reached pose."""
-    sim = np.concatenate([sim_tau, length * sim_force], axis=1)
-    ref = np.concatenate([ref_tau, length * ref_force], axis=1)
-    scale = np.max(np.abs(ref), axis=1)
-    rel = np.max(np.abs(sim - ref), axis=1) / np.maximum(scale, 1e-12)
-    regular = np.isfinite(rel) & (cond <= cond_max) & rr.settled
-    i = int(np.nanargmax(np.where(regular, rel, -1.0))) if regular.any() else 0
-    out = {
-        "stable": bool(rr.stable),
-        "warnings": list(rr.warnings),
-        "points_compared": int(regular.sum()),
-        "max_rel_error": float(rel[i]) if regular.any() else None,
-        "max_rel_error_at_x": float(x[i]) if regular.any() else None,
-        "tolerance": 0.02,
-        "within_tolerance": bool(regular.any() and rel[regular].max() <= 0.02),
-        "near_singular_points_not_compared": int(np.count_nonzero(np.isfinite(rel) & ~(cond <= cond_max))),
-        "near_singular_max_rel_error": (
-            float(np.nanmax(rel[~(cond <= cond_max)])) if np.any(np.isfinite(rel) & ~(cond <= cond_max)) else None
-        ),
-        "unsettled_points": int(np.count_nonzero(~rr.settled)),
-        "mode_changes": int(np.count_nonzero(~rr.same_mode)),
-        "max_tracking_error": float(np.nanmax(rr.tracking_error)) if np.isfinite(rr.tracking_error).any() else None,
-        "off_line_points": int(np.count_nonzero(rr.tracking_error > track_tol)),
-        "first_off_line_x": (
-            float(x[np.argmax(rr.tracking_error > track_tol)]) if np.any(rr.tracking_error > track_tol) else None
-        ),
-    }
-    return out
+def replay_check(
+    manip: Manipulator,
+    result: ReplayResult,
+    poses: np.ndarray,
+    wrench: np.ndarray,
+    thresholds: Thresholds,
+    length: float,
+    track_tol: float = TRACK_TOL,
+) -> ReplayCheck:
+    """The replay's efforts against the analytic efforts of the configuration it reached (see the module).
 
-
-def simulate_variant(exp, res, progress=None) -> dict:
-    """Run the MuJoCo checks that ``exp.mujoco`` enables for one variant; returns them by name.
-
-    A model that fails to compile, or a check that fails in MuJoCo, is reported for that variant (one line
-    on stderr, and ``{"summary": {"error": ...}}``); the other variants and checks go on.
+    Args:
+        result: :func:`prrr.sim.replay.replay` along ``poses``.
+        poses: the commanded poses, shape (P, 3) [m, m, rad] (their x locates the points).
+        wrench: the load of the replay, shape (3,) or (P, 3) [N, N, N·m].
+        thresholds: ``cond_max`` bounds the compared points.
+        length: characteristic length L [m] that makes rail forces comparable with torques.
+        track_tol: tracking error [m] beyond which a point is off the line.
     """
-    sim = {}
-    for check in ("static", "replay", "dynamics"):
-        if not getattr(exp.mujoco, {"static": "static_check"}.get(check, check)):
+    x = poses[:, 0]
+    rr = result
+    with np.errstate(all="ignore"):
+        legs, _ = reached_legs(manip, rr)
+        ref = efforts(manip, legs, wrench)
+        cond = indicators(manip, legs, thresholds).cond
+        sim = np.concatenate([rr.tau, length * rr.force], axis=1)
+        target = np.concatenate([ref.tau, length * ref.force], axis=1)
+        scale = np.max(np.abs(target), axis=1)
+        rel = np.max(np.abs(sim - target), axis=1) / np.maximum(scale, 1e-12)
+    cond_max = thresholds.cond_max
+    regular_cond = cond <= cond_max
+    compared = np.isfinite(rel) & regular_cond & rr.settled
+    near = np.isfinite(rel) & ~regular_cond
+    i = int(np.nanargmax(np.where(compared, rel, -1.0))) if compared.any() else 0
+    off = rr.tracking_error > track_tol
+    track_finite = np.isfinite(rr.tracking_error)
+    return ReplayCheck(
+        replay=rr,
+        x=x,
+        theta=legs.theta,
+        tau_ref=ref.tau,
+        force_ref=ref.force,
+        cond=cond,
+        rel_error=rel,
+        compared=compared,
+        off_line=off,
+        points_compared=int(compared.sum()),
+        max_rel_error=float(rel[i]) if compared.any() else None,
+        max_rel_error_at_x=float(x[i]) if compared.any() else None,
+        tolerance=REPLAY_TOL,
+        within_tolerance=bool(compared.any() and rel[compared].max() <= REPLAY_TOL),
+        near_singular_points_not_compared=int(np.count_nonzero(near)),
+        near_singular_max_rel_error=float(np.nanmax(rel[~regular_cond])) if near.any() else None,
+        unsettled_points=int(np.count_nonzero(~rr.settled)),
+        mode_changes=int(np.count_nonzero(~rr.same_mode)),
+        max_tracking_error=float(np.nanmax(rr.tracking_error)) if track_finite.any() else None,
+        off_line_points=int(np.count_nonzero(off)),
+        first_off_line_x=float(x[np.argmax(off)]) if off.any() else None,
+        track_tol=float(track_tol),
+        cond_max=float(cond_max),
+    )
+
+
+def dynamics_check(manip, poses, rho, wrench, analytic: Efforts, singular: np.ndarray, settings) -> DynamicsCheck:
+    """Inverse dynamics along the timed traversal against the ``analytic`` static efforts.
+
+    Args:
+        poses: shape (P, 3); rho: shape (P, 3) [m]; wrench: shape (3,) or (P, 3).
+        analytic: the static efforts there; singular: near-singular points, shape (P,) bool, left out
+            of the relative median.
+        settings: :class:`prrr.sim.settings.DynamicsSettings`.
+    """
+    dyn = inverse_dynamics(manip, poses, rho, np.broadcast_to(wrench, poses.shape), settings)
+    per_point = np.nanmax(np.abs(dyn.tau - analytic.tau), axis=1)
+    scale = np.nanmax(np.abs(analytic.tau), axis=1)
+    regular = ~singular & np.isfinite(per_point)
+    i = int(np.nanargmax(per_point))
+    return DynamicsCheck(
+        tau=dyn.tau,
+        force=dyn.force,
+        difference=per_point,
+        traversal_time=settings.traversal_time,
+        max_abs_difference_from_static=float(per_point[i]),
+        max_abs_difference_at_x=float(poses[i, 0]),
+        median_abs_difference_from_static=float(np.nanmedian(per_point)),
+        median_rel_difference_from_static=(
+            float(np.nanmedian(per_point[regular] / scale[regular])) if regular.any() else None
+        ),
+    )
+
+
+def simulate_variant(exp, res, progress=None) -> SimChecks:
+    """Run the MuJoCo checks that ``exp.mujoco`` enables for one variant (a :class:`prrr.results.VariantResult`).
+
+    A model that fails to compile, or a check that fails in MuJoCo, is recorded for that check
+    (``<check>_error``); the other checks go on. Nothing is printed: :meth:`SimChecks.problems` says
+    what went wrong, and the pipeline logs it.
+    """
+    spec = exp.mujoco
+    enabled = {"static": spec.static_check, "replay": spec.replay, "dynamics": spec.dynamics}
+    found: dict[str, object] = {}
+    for name in CHECKS:
+        if not enabled[name]:
             continue
         try:
-            sim[check] = _CHECKS[check](exp, res, progress)
+            found[name] = _CHECKS[name](exp, res, progress)
         except SimulationError as exc:
-            print(f"prrr: {res.variant.name}: MuJoCo {check} failed: {exc}", file=sys.stderr)
-            sim[check] = {"summary": {"error": str(exc)}}
-    return sim
+            found[f"{name}_error"] = str(exc)
+    return SimChecks(**found)
 
 
-def _static(exp, res, progress=None) -> dict:
+def _static(exp, res, progress=None) -> StaticCheck:
+    return static_check(res.variant.manipulator, res.poses, res.rho, res.wrench, res.efforts)
+
+
+def _replay(exp, res, progress=None) -> ReplayCheck:
     manip = res.variant.manipulator
-    wrench = np.broadcast_to(res.wrench, res.poses.shape)
-    mj = static_efforts(manip, res.poses, res.rho, wrench)
-    out = {
-        "tau": mj.tau,
-        "force": mj.force,
-        "summary": static_summary(res.poses[:, 0], res.efforts.tau, res.efforts.force, mj.tau, mj.force),
-    }
-    return out
-
-
-def _replay(exp, res, progress=None) -> dict:
-    spec = exp.mujoco
-    manip = res.variant.manipulator
-    x = res.poses[:, 0]
-    wrench = np.broadcast_to(res.wrench, res.poses.shape)
-    name = res.variant.name
-    settings = spec.replay_settings or ReplaySettings()
-    label = f"{name} replay"
+    settings = exp.mujoco.replay_settings
+    label = f"{res.variant.name} replay"
 
     def tick(done: int, total: int) -> None:
         if progress is not None:
             progress(label, done, total)
 
-    rr = replay(manip, res.poses, res.rho, wrench, settings, progress=tick)
-    with np.errstate(all="ignore"):
-        legs, _ = reached_legs(manip, rr)
-        ref = efforts(manip, legs, res.wrench)
-        cond = indicators(manip, legs, exp.thresholds).cond
-    summary = replay_summary(
-        x,
-        rr.tau,
-        rr.force,
-        ref.tau,
-        ref.force,
-        cond,
-        exp.thresholds.cond_max,
-        res.variant.optimizer.characteristic_length,
-        rr,
-        settings.track_tol,
-    )
-    out = {
-        "pose": rr.pose,
-        "tau": rr.tau,
-        "force": rr.force,
-        "tau_ref": ref.tau,
-        "force_ref": ref.force,
-        "qpos": rr.qpos,
-        "frames_qpos": rr.frames_qpos,
-        "result": rr,
-        "summary": summary,
-    }
-    if not rr.stable:
-        print(
-            f"prrr: {name}: MuJoCo replay went unstable: {'; '.join(rr.warnings) or 'non-finite state'}",
-            file=sys.stderr,
-        )
-    return out
-
-
-def _dynamics(exp, res, progress=None) -> dict:
-    spec = exp.mujoco
-    manip = res.variant.manipulator
     wrench = np.broadcast_to(res.wrench, res.poses.shape)
-    settings = spec.dynamics_settings or DynamicsSettings()
-    dyn = inverse_dynamics(manip, res.poses, res.rho, wrench, settings)
-    tau, force = dyn[0], dyn[1]
-    diff = np.abs(tau - res.efforts.tau)
-    per_point = np.nanmax(diff, axis=1)
-    scale = np.nanmax(np.abs(res.efforts.tau), axis=1)
-    regular = ~res.singular & np.isfinite(per_point)
-    i = int(np.nanargmax(per_point))
-    out = {
-        "tau": tau,
-        "force": force,
-        "summary": {
-            "traversal_time": settings.traversal_time,
-            "max_abs_difference_from_static": float(per_point[i]),
-            "max_abs_difference_at_x": float(res.poses[i, 0]),
-            "median_abs_difference_from_static": float(np.nanmedian(per_point)),
-            "median_rel_difference_from_static": float(np.nanmedian(per_point[regular] / scale[regular]))
-            if regular.any()
-            else None,
-        },
-    }
-    return out
+    rr = replay(manip, res.poses, res.rho, wrench, settings, progress=tick)
+    length = res.variant.optimizer.characteristic_length
+    return replay_check(manip, rr, res.poses, res.wrench, exp.thresholds, length, settings.track_tol)
+
+
+def _dynamics(exp, res, progress=None) -> DynamicsCheck:
+    manip = res.variant.manipulator
+    return dynamics_check(
+        manip, res.poses, res.rho, res.wrench, res.efforts, res.singular, exp.mujoco.dynamics_settings
+    )
 
 
 _CHECKS = {"static": _static, "replay": _replay, "dynamics": _dynamics}

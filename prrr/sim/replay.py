@@ -16,9 +16,7 @@ Failure is loud: any MuJoCo warning (``data.warning``) or a non-finite state end
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import mujoco
@@ -26,81 +24,12 @@ import numpy as np
 
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
-from prrr.kinematics import inverse_kinematics
-from prrr.sim.model import Inertia, build_model
+from prrr.kinematics import LegSolution, inverse_kinematics, platform_points
+from prrr.sim.model import build_model, joint_names
+from prrr.sim.settings import MODE_TOL, ReplaySettings
 from prrr.sim.static_check import check_inputs, efforts_from_actuators
 
-__all__ = [
-    "ReplaySettings",
-    "ReplayResult",
-    "ReplayComparison",
-    "replay",
-    "reached_legs",
-    "compare_with_statics",
-    "warning_text",
-]
-
-
-@dataclass(frozen=True)
-class ReplaySettings:
-    """Settings of the quasi-static replay.
-
-    Attributes:
-        timestep: integration step [s].
-        kp, kv: revolute servo gains [N·m/rad], [N·m·s/rad]. Defaults: a stiff, roughly critically
-            damped servo for the default aluminium links.
-        kp_rail, kv_rail: rail servo gains [N/m], [N·s/m].
-        settle_time: shortest hold time at each point before recording [s].
-        max_settle_time: the hold goes on, in steps of ``settle_time``/4, until |q̇| ≤ ``settle_tol`` or
-            this much time has passed at the point [s]; points that do not settle are flagged.
-        initial_settle_time: hold time at the first point, where the load is first applied [s].
-        move_time: time to move the targets from one point to the next [s].
-        settle_tol: largest |q̇| [rad/s or m/s] at recording time for a point to count as settled.
-        frame_interval: simulated time between two qpos frames kept in ``frames_qpos`` [s].
-        track_tol: largest tracking error |Δx, Δy| + R·|Δφ| between reached and commanded pose (R the
-            platform circumradius) for a point to count as on the line [m].
-        inertia: masses and inertias of the model.
-    """
-
-    timestep: float = 1.25e-4
-    kp: float = 1.0e5
-    kv: float = 60.0
-    kp_rail: float = 1.0e7
-    kv_rail: float = 1.0e4
-    settle_time: float = 0.2
-    max_settle_time: float = 1.5
-    initial_settle_time: float = 0.5
-    move_time: float = 0.05
-    settle_tol: float = 1e-6
-    frame_interval: float = 0.01
-    track_tol: float = 1e-3
-    inertia: Inertia = field(default_factory=Inertia)
-
-    def __post_init__(self) -> None:
-        for name in ("timestep", "kp", "kp_rail", "settle_time", "initial_settle_time", "move_time", "settle_tol"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ConfigError(f"ReplaySettings.{name} must be a positive finite number, got {value!r}")
-        for name in ("kv", "kv_rail"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise ConfigError(f"ReplaySettings.{name} must be a finite number >= 0, got {value!r}")
-        if not (isinstance(self.max_settle_time, int | float) and self.max_settle_time >= self.settle_time):
-            raise ConfigError(
-                f"ReplaySettings.max_settle_time must be >= settle_time ({self.settle_time} s), "
-                f"got {self.max_settle_time!r}"
-            )
-        if self.move_time < self.timestep or self.settle_time < self.timestep:
-            raise ConfigError(
-                f"ReplaySettings.move_time and settle_time must be at least one timestep ({self.timestep} s), "
-                f"got {self.move_time} and {self.settle_time}"
-            )
-        for name in ("frame_interval", "track_tol"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ConfigError(f"ReplaySettings.{name} must be a positive finite number, got {value!r}")
-        if not isinstance(self.inertia, Inertia):
-            raise ConfigError(f"ReplaySettings.inertia must be an Inertia, got {self.inertia!r}")
+__all__ = ["ReplayResult", "replay", "reached_legs", "warning_text"]
 
 
 class ReplayResult(NamedTuple):
@@ -117,8 +46,9 @@ class ReplayResult(NamedTuple):
         rho: rail positions reached, shape (P, 3) [m] (the fixed value for legs without a rail).
         settled: |q̇| ≤ ``settle_tol`` at recording time, shape (P,) bool.
         same_mode: the reached configuration is the inverse-kinematic one of the working mode at the
-            reached pose (actuated angles within 1e-3 rad), shape (P,) bool; False where the simulated
-            mechanism has changed working or assembly mode, where servo targets and geometry disagree.
+            reached pose (actuated angles within :data:`~prrr.sim.settings.MODE_TOL`), shape (P,) bool;
+            False where the simulated mechanism has changed working or assembly mode, where servo
+            targets and geometry disagree.
         violation: largest loop-closure violation |C_i − (B_i + l2 n_i)| at recording time, shape (P,) [m].
         tracking_error: |Δx, Δy| + R·|Δφ| between reached and commanded pose, shape (P,) [m]; beyond
             ``track_tol`` the platform has left the line (servo compliance near a singularity, or a jump
@@ -316,11 +246,8 @@ def reached_legs(manip: Manipulator, result: ReplayResult):
     Returns:
         (legs, same_mode): the LegSolution, batch shape (P,), and a bool mask (P,) telling where the
         reached configuration is the inverse-kinematic one of the manipulator's working mode at the
-        reached pose (actuated angles within 1e-3 rad).
+        reached pose (actuated angles within :data:`prrr.sim.settings.MODE_TOL`).
     """
-    from prrr.kinematics import LegSolution, platform_points
-    from prrr.sim.model import joint_names
-
     names = joint_names(manip)
     q = result.qpos
     theta = np.stack([q[:, names.index(f"theta{i}")] for i in (1, 2, 3)], axis=-1)
@@ -338,58 +265,5 @@ def reached_legs(manip: Manipulator, result: ReplayResult):
             manip, np.where(finite[:, None], result.pose, 0.0), np.where(finite[:, None], result.rho, 0.0)
         )
         diff = np.abs(np.angle(np.exp(1j * (ik.theta - legs.theta))))
-        same = finite & ik.ok & np.all(diff < 1e-3, axis=1)
+        same = finite & ik.ok & np.all(diff < MODE_TOL, axis=1)
     return legs, same
-
-
-class ReplayComparison(NamedTuple):
-    """Replay efforts against the analytic statics at the reached pose.
-
-    Attributes:
-        rel_error: per point, max over the actuators of |e_sim − e| / |e| (torques and rail forces),
-            shape (P,); NaN where the replay did not get there.
-        compared: points that count: settled, working mode kept, on the line (tracking error ≤
-            ``track_tol``) and cond(J_x) ≤ ``cond_max`` at the reached pose, shape (P,) bool.
-        cond: cond of the dimensionless J_x at the reached pose, shape (P,).
-        max_error: largest ``rel_error`` over the compared points (NaN when none).
-        worst: index of that point (−1 when none).
-    """
-
-    rel_error: np.ndarray
-    compared: np.ndarray
-    cond: np.ndarray
-    max_error: float
-    worst: int
-
-
-def compare_with_statics(
-    manip: Manipulator, result: ReplayResult, wrench, cond_max: float = 100.0, track_tol: float = 1e-3
-) -> ReplayComparison:
-    """Relative error of the replay efforts against :func:`prrr.statics.efforts` at the reached pose and rails.
-
-    Args:
-        wrench: the load of the replay, shape (P, 3) or (3,) [N, N, N·m].
-        cond_max: largest cond(J_x) of a compared point.
-        track_tol: largest tracking error of a compared point [m].
-    """
-    from prrr.singularity import indicators
-    from prrr.statics import efforts
-
-    finite = np.all(np.isfinite(result.pose), axis=1)
-    pose = np.where(finite[:, None], result.pose, 0.0)
-    rho = np.where(finite[:, None], result.rho, 0.0)
-    with np.errstate(all="ignore"):
-        legs = inverse_kinematics(manip, pose, rho)
-        an = efforts(manip, legs, np.asarray(wrench, dtype=float))
-        cond = np.where(finite & legs.ok, indicators(manip, legs).cond, np.nan)
-        cols = [0, 1, 2] + [3 + int(i) for i in manip.redundant_index]
-        sim = np.concatenate([result.tau, result.force], axis=1)[:, cols]
-        ref = np.concatenate([an.tau, an.force], axis=1)[:, cols]
-        rel = np.max(np.abs(sim - ref) / np.abs(ref), axis=1)
-    rel = np.where(finite, rel, np.nan)
-    compared = finite & result.settled & result.same_mode & (result.tracking_error <= track_tol) & (cond <= cond_max)
-    compared &= np.isfinite(rel)
-    if np.any(compared):
-        worst = int(np.argmax(np.where(compared, rel, -np.inf)))
-        return ReplayComparison(rel, compared, cond, float(rel[worst]), worst)
-    return ReplayComparison(rel, compared, cond, float("nan"), -1)
