@@ -89,7 +89,7 @@ def summary_dict(study: StudyResult) -> dict:
 def summary_table(study: StudyResult) -> str:
     """One screen of text: per variant the peak and mean torque norm, where the peak is, singular points."""
     head = f"{'variant':<16}{'method':<11}{'peak ‖τ‖ [N·m]':>16}{'at x [m]':>10}{'mean ‖τ‖':>11}{'near-sing.':>11}"
-    head += f"{'max|f| [N]':>12}{'MJ static':>11}{'replay (at x)':>17}{'off line':>9}"
+    head += f"{'max|f| [N]':>12}{'MJ static':>11}{'replay (at x)':>18}{'off line':>9}"
     lines = [
         f"{study.experiment.name}: {len(study.experiment.poses())} points, "
         f"load {study.experiment.load.force:g} N, objective {study.experiment.optimizer.objective}",
@@ -120,7 +120,7 @@ def summary_table(study: StudyResult) -> str:
             )
         lines.append(
             f"{s['name']:<16}{s['method']:<11}{s['peak_torque_norm']:>16.4g}{s['peak_at_x']:>10.3f}"
-            f"{s['mean_torque_norm']:>11.4g}{s['near_singular_points']:>11d}{f:>12}{mj:>11}{replay:>17}{off:>9}"
+            f"{s['mean_torque_norm']:>11.4g}{s['near_singular_points']:>11d}{f:>12}{mj:>11}{replay:>18}{off:>9}"
         )
     track_mm = 1e3 * study.experiment.mujoco.replay_settings.track_tol
     lines.append("MJ static: max |e_mj - e| / max(1, |e|) over the points.  replay: max relative error against the")
