@@ -9,8 +9,8 @@ from conftest import PAPER_LINE, PAPER_WRENCH
 
 from prrr.errors import ConfigError
 from prrr.kinematics import inverse_kinematics
-from prrr.sim.model import PAPER_VARIANTS, Inertia, build_model, paper_manipulator, qpos_from_ik
-from prrr.sim.settings import STATIC_TOL
+from prrr.sim.model import PAPER_VARIANTS, build_model, paper_manipulator, qpos_from_ik
+from prrr.sim.settings import STATIC_TOL, Inertia
 from prrr.sim.static_check import split_efforts, static_efforts
 from prrr.singularity import indicators
 from prrr.statics import efforts
