@@ -1,7 +1,7 @@
 """Benchmark of the path optimiser: 3-DOKR, 41³ lattice, the 231-point paper line.
 
 Run: ``.venv/bin/python benchmarks/bench_path.py [max_rail_step ...]``. Prints the wall time split
-into objective evaluation (the fastest objective available) and the rest (DP, refinement, glue).
+into objective evaluation (the fused objective) and the rest (DP, refinement, glue).
 """
 
 from __future__ import annotations
@@ -14,12 +14,8 @@ import numpy as np
 from prrr.description import paper
 from prrr.description.experiment import Trajectory
 from prrr.geometry import Manipulator
+from prrr.objective import fast_rail_objective as factory
 from prrr.optim.path import PathSettings, path_minimize, schedule_stats
-
-try:
-    from prrr.objective import fast_rail_objective as factory
-except ImportError:  # pragma: no cover
-    from prrr.optim.base import rail_objective as factory
 
 
 def main(steps: list[float]) -> None:

@@ -39,7 +39,7 @@ def _statics(fig: dict) -> list[str]:
         speed = _s(sp, ".3g") + " ×" if sp else "1"
         out.append(f"| `{name}` | {_s(r, '.3g')} | {speed} | {diff} |")
     out += _profile(fig, what=" by `fast_objective_values`")
-    return out + _profile(fig, "profile_objective_values", " by `statics.objective_values`")
+    return out + _profile(fig, "profile_objective_values", " by `objective.objective_values`")
 
 
 def _ga(fig: dict) -> list[str]:

@@ -134,8 +134,7 @@ def _target(figure: dict, key: str, value: float, at_least: bool, config: Config
 
 def bench_statics(config: Config, log: Log) -> dict:
     """Candidates per second of the batch statics vs the scalar reference (3-DOKR, paper line)."""
-    from prrr.objective import fast_objective_values, fast_rail_objective
-    from prrr.statics import objective_values
+    from prrr.objective import fast_objective_values, fast_rail_objective, objective_values
 
     manip = Manipulator(redundant_legs=(1, 2, 3))
     poses = paper_poses()
@@ -155,9 +154,9 @@ def bench_statics(config: Config, log: Log) -> dict:
 
     fns = {
         "scalar": scalar,
-        "statics.objective_values": lambda: objective_values(manip, pose_b, full, PAPER_WRENCH),
-        "fastobjective.fast_objective_values": lambda: fast_objective_values(manip, pose_b, full, PAPER_WRENCH),
-        "fastobjective.fast_rail_objective": lambda: f_rail(rho_k, idx),
+        "objective.objective_values": lambda: objective_values(manip, pose_b, full, PAPER_WRENCH),
+        "objective.fast_objective_values": lambda: fast_objective_values(manip, pose_b, full, PAPER_WRENCH),
+        "objective.fast_rail_objective": lambda: f_rail(rho_k, idx),
     }
     # Agreement first: a speed-up of a different number would mean nothing.
     ref = scalar()
@@ -185,13 +184,13 @@ def bench_statics(config: Config, log: Log) -> dict:
         "speedup": speedups,
         "agreement_with_scalar": agree,
     }
-    headline = speedups["fastobjective.fast_objective_values"]["median"]
-    _target(fig, "statics_speedup", headline, True, config, fns["fastobjective.fast_objective_values"])
-    fig["target"]["for"] = "fastobjective.fast_objective_values; statics.objective_values is reported alongside"
-    ov = speedups["statics.objective_values"]["median"]
+    headline = speedups["objective.fast_objective_values"]["median"]
+    _target(fig, "statics_speedup", headline, True, config, fns["objective.fast_objective_values"])
+    fig["target"]["for"] = "objective.fast_objective_values; objective.objective_values is reported alongside"
+    ov = speedups["objective.objective_values"]["median"]
     fig["target"]["objective_values_met"] = bool(ov >= TARGETS["statics_speedup"])
     if ov < TARGETS["statics_speedup"] and config.profile:
-        fig["profile_objective_values"] = profile_top(fns["statics.objective_values"])
+        fig["profile_objective_values"] = profile_top(fns["objective.objective_values"])
     return fig
 
 

@@ -2,15 +2,17 @@
 
 The pipeline reads top to bottom: :mod:`prrr.geometry` (the description) → :mod:`prrr.kinematics`
 (IK/FK) → :mod:`prrr.jacobians` → :mod:`prrr.singularity` → :mod:`prrr.statics` (efforts) →
-:mod:`prrr.optim` (rail positions) → :mod:`prrr.sim` (MuJoCo) → :mod:`prrr.pipeline` and the outputs.
+:mod:`prrr.objective` (Eq. 15) → :mod:`prrr.optim` (rail positions) → :mod:`prrr.sim` (MuJoCo) →
+:mod:`prrr.pipeline` and the outputs.
 """
 
 from prrr.errors import ConfigError, PrrrError, RenderError, SimulationError, SingularPose, UnreachablePose
 from prrr.geometry import DEFAULT_WORKING_MODE, WORKING_MODES, Manipulator
 from prrr.jacobians import Jacobians, jacobians
 from prrr.kinematics import LegSolution, forward_kinematics, inverse_kinematics, inverse_kinematics_one
+from prrr.objective import objective_of, objective_values
 from prrr.singularity import Indicators, Thresholds, indicators
-from prrr.statics import Efforts, efforts, objective
+from prrr.statics import Efforts, efforts
 
 __version__ = "0.1.0"
 
@@ -36,5 +38,6 @@ __all__ = [
     "inverse_kinematics",
     "inverse_kinematics_one",
     "jacobians",
-    "objective",
+    "objective_of",
+    "objective_values",
 ]

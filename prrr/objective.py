@@ -1,25 +1,40 @@
-"""A fused, trig-free evaluation of the rail objective (Eq. 15) for optimiser batches.
+"""The rail objective of the paper (Eq. 15), general and fused, side by side.
 
-:func:`prrr.statics.objective_values` goes through the general pipeline (inverse kinematics with
-``arctan2``/``arccos``, Jacobian rows, Cramer's rule) and allocates a stack of intermediate arrays;
-an optimiser calls it millions of times. This module computes the same number with far fewer
-operations, and nothing here is used for anything but the fitness:
+Definition (Eq. 15, with the project's homogenisation choice, see README.md), from the efforts
+e = −JᵀF of :mod:`prrr.statics`:
 
-- Elbow by the law of cosines, no angles: with d = C_i − A_i, d = |d|,
-  a = (l1² − l2² + d²)/(2d) and h = √(l1² − a²), the elbow is B_i = A_i + a·d̂ + σ_i·h·d̂⊥
-  (d̂⊥ = d̂ turned by +90°, σ_i = ±1 the working-mode sign), so n_i = (C_i − B_i)/l2.
-- The sine that enters λ_i needs no θ_i either: n·[sin θ, −cos θ] = −(e × n)_z with
-  e = (B − A)/l1, and (B − A) × (C − B) = (B − A) × d = −σ·h·d, so n·[sin θ, −cos θ] = σ·h·d/(l1·l2)
-  and τ_i = l1·t_i·σ·h·d/(l1·l2) = t_i·σ·h·d/l2.
-- Platform balance Σ t_i a_i = F (rows a_i = [n_i, (r_i × n_i)/R]) by Cramer's rule, as in
-  :func:`prrr.statics.efforts`, with the same exact-singularity threshold
-  :data:`prrr.statics.SINGULAR_DET` on the unit-free determinant.
-- In :func:`fast_rail_objective`, legs without a rail do not depend on the candidate: their rows are
-  computed once per trajectory point and broadcast, so a k-DOKR candidate costs only k legs.
+- ``revolute``: τᵀτ = Σ_i τ_i², the three revolute torques [N²·m²];
+- ``all``: τᵀτ + L²·fᵀf, adding the prismatic forces f_i of the redundant legs times the
+  characteristic length L [m] (the paper calls its Jacobians "dimensionally homogenized" without
+  saying how; this is the project's choice).
 
-Unreachable legs (|A_i C_i| outside [|l1 − l2|, l1 + l2], or zero) and exactly singular poses score
-``inf``, exactly as :func:`prrr.statics.objective_values` (tests/test_fastobjective.py checks the two
-against each other to 1e-10 relative on random inputs, every working mode and every redundancy set).
+Unreachable legs (|A_i C_i| outside [|l1 − l2|, l1 + l2], or zero) and exactly singular poses
+(|det| ≤ :data:`prrr.statics.SINGULAR_DET` of the unit-free J_x) score ``inf`` in the fitness
+functions, so that no optimiser picks them.
+
+Two implementations of the same number:
+
+- General (:func:`objective_of`, :func:`objective_values`, :func:`rail_objective`): through the
+  analytic core, :func:`prrr.kinematics.inverse_kinematics` (elbow by the law of cosines, θ_i by one
+  ``arctan2``) and :func:`prrr.statics.efforts` (Cramer's rule on the Jacobian rows). It builds the
+  whole :class:`~prrr.kinematics.LegSolution` and :class:`~prrr.statics.Efforts` stacks; the
+  reference, and what the study reports.
+- Fused (:func:`fast_objective_values`, :func:`fast_rail_objective`): the fitness of the optimisers,
+  which call it millions of times; the same arithmetic with far fewer operations and temporaries:
+
+  - Elbow by the law of cosines, no angles: with d = C_i − A_i, d = |d|,
+    a = (l1² − l2² + d²)/(2d) and h = √(l1² − a²), the elbow is B_i = A_i + a·d̂ + σ_i·h·d̂⊥
+    (d̂⊥ = d̂ turned by +90°, σ_i = ±1 the working-mode sign), so n_i = (C_i − B_i)/l2.
+  - The sine that enters λ_i needs no θ_i either: n·[sin θ, −cos θ] = −(e × n)_z with
+    e = (B − A)/l1, and (B − A) × (C − B) = (B − A) × d = −σ·h·d, so n·[sin θ, −cos θ] = σ·h·d/(l1·l2)
+    and τ_i = l1·t_i·σ·h·d/(l1·l2) = t_i·σ·h·d/l2.
+  - Platform balance Σ t_i a_i = F (rows a_i = [n_i, (r_i × n_i)/R]) by Cramer's rule, as in
+    :func:`prrr.statics.efforts`, with the same exact-singularity threshold.
+  - In :func:`fast_rail_objective`, legs without a rail do not depend on the candidate: their rows
+    are computed once per trajectory point and broadcast, so a k-DOKR candidate costs only k legs.
+
+tests/test_fastobjective.py checks the two against each other to 1e-10 relative on random inputs,
+every working mode and every redundancy set.
 """
 
 from __future__ import annotations
@@ -28,10 +43,110 @@ import numpy as np
 
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
+from prrr.kinematics import inverse_kinematics
 from prrr.optim.base import ObjectiveFn
-from prrr.statics import OBJECTIVES, SINGULAR_DET
+from prrr.statics import SINGULAR_DET, Efforts, efforts
 
-__all__ = ["fast_objective_values", "fast_rail_objective"]
+__all__ = [
+    "OBJECTIVES",
+    "EVALUATION_BYTES",
+    "check_objective",
+    "objective_of",
+    "objective_values",
+    "rail_objective",
+    "fast_objective_values",
+    "fast_rail_objective",
+]
+
+#: The objectives of Eq. 15 (see the module docstring).
+OBJECTIVES = ("revolute", "all")
+
+#: Bytes of temporaries that :func:`fast_rail_objective` allocates at its peak per candidate and
+#: trajectory point evaluated in one call (36 float64 arrays of the candidates' shape; tracemalloc
+#: measures 160–270 for 1–3 rails and a few thousand candidates, tests/test_memory.py); the
+#: optimisers' memory estimates use it.
+EVALUATION_BYTES = 288
+
+
+def check_objective(kind: str) -> None:
+    """Refuse an objective that is not one of :data:`OBJECTIVES` (ConfigError)."""
+    if kind not in OBJECTIVES:
+        raise ConfigError(f"objective must be one of {OBJECTIVES}, got {kind!r}")
+
+
+# --------------------------------------------------------------------------------------------------
+# General: through the analytic core
+
+
+def objective_of(manip: Manipulator, eff: Efforts, kind: str = "revolute", length: float = 0.2) -> np.ndarray:
+    """The objective of given efforts, shape (...) [N²·m²]; NaN where they are undefined (singular, unreachable).
+
+    Args:
+        manip: the manipulator (unused by the formula; kept so that every objective takes it first).
+        eff: from :func:`prrr.statics.efforts`, batch shape (...).
+        kind: ``revolute`` (Σ τ_i²) or ``all`` (Σ τ_i² + L²·Σ f_i² over the redundant legs).
+        length: characteristic length L [m] for ``all``.
+    """
+    check_objective(kind)
+    value = np.sum(eff.tau**2, axis=-1)
+    if kind == "all":
+        value = value + length**2 * np.sum(eff.force**2, axis=-1)
+    return value
+
+
+def objective_values(
+    manip: Manipulator,
+    pose: np.ndarray,
+    rho: np.ndarray,
+    wrench: np.ndarray,
+    kind: str = "revolute",
+    length: float = 0.2,
+) -> np.ndarray:
+    """Objective at poses and full rail vectors, shape (...) (the broadcast batch shape).
+
+    Unreachable or exactly singular configurations score ``inf``. Rail positions outside
+    ``manip.rail_limits`` are evaluated like any other (the optimisers keep to the limits themselves).
+
+    Args:
+        pose: shape (..., 3) [m, m, rad]; rho: full rail vectors, shape (..., 3) [m];
+            wrench: applied wrench [F_x, F_y, M_z], shape (..., 3) [N, N, N·m]; all broadcasting.
+        kind, length: as :func:`objective_of`.
+    """
+    legs = inverse_kinematics(manip, pose, rho)
+    value = objective_of(manip, efforts(manip, legs, wrench), kind, length)
+    return np.where(legs.ok & np.isfinite(value), value, np.inf)
+
+
+def rail_objective(
+    manip: Manipulator, poses: np.ndarray, wrench: np.ndarray, kind: str = "revolute", length: float = 0.2
+) -> ObjectiveFn:
+    """The objective over a trajectory, as the :data:`prrr.optim.base.ObjectiveFn` of the optimisers.
+
+    Args:
+        manip: a :class:`prrr.geometry.Manipulator` with k ≥ 0 redundant legs.
+        poses: trajectory poses, shape (P, 3) [m, m, rad].
+        wrench: applied wrench per point, shape (P, 3) or (3,) [N, N, N·m].
+        kind: ``revolute`` or ``all``.
+        length: characteristic length for ``all`` [m].
+
+    Returns:
+        ``f(rho, idx)``: rho shape (P', N, k) [m], idx int shape (P',) -> shape (P', N); ``inf`` for
+        infeasible candidates.
+    """
+    check_objective(kind)
+    poses = np.asarray(poses, dtype=float)
+    wrench = np.broadcast_to(np.asarray(wrench, dtype=float), poses.shape)
+
+    def f(rho: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        idx = np.asarray(idx)
+        full = manip.full_rho(rho)  # (P', N, 3)
+        return objective_values(manip, poses[idx][:, None, :], full, wrench[idx][:, None, :], kind, length)
+
+    return f
+
+
+# --------------------------------------------------------------------------------------------------
+# Fused: the optimisers' fitness
 
 
 def _leg(dx, dy, l1: float, l2: float, sigma: float, rxs, rys):
@@ -103,11 +218,6 @@ def _value(rows, gs, fx, fy, fm):
     return value, t, regular
 
 
-def _check_kind(kind: str) -> None:
-    if kind not in OBJECTIVES:
-        raise ConfigError(f"objective must be one of {OBJECTIVES}, got {kind!r}")
-
-
 def fast_objective_values(
     manip: Manipulator,
     pose: np.ndarray,
@@ -116,7 +226,7 @@ def fast_objective_values(
     kind: str = "revolute",
     length: float = 0.2,
 ) -> np.ndarray:
-    """Drop-in for :func:`prrr.statics.objective_values`, without trigonometry of the legs.
+    """Drop-in for :func:`objective_values`, without trigonometry of the legs.
 
     Args:
         pose: shape (..., 3) [m, m, rad]; rho: full rail vectors, shape (..., 3) [m];
@@ -127,7 +237,7 @@ def fast_objective_values(
     Returns:
         shape (...) (the broadcast batch shape); ``inf`` where a leg cannot reach or J_x is singular.
     """
-    _check_kind(kind)
+    check_objective(kind)
     pose = np.asarray(pose, dtype=float)
     rho = np.asarray(rho, dtype=float)
     wrench = np.asarray(wrench, dtype=float)
@@ -159,7 +269,7 @@ def fast_objective_values(
 def fast_rail_objective(
     manip: Manipulator, poses: np.ndarray, wrench: np.ndarray, kind: str = "revolute", length: float = 0.2
 ) -> ObjectiveFn:
-    """Same signature and semantics as :func:`prrr.optim.base.rail_objective`, evaluated fast.
+    """Same signature and semantics as :func:`rail_objective`, evaluated fast.
 
     Everything that does not depend on the candidate rail positions (platform joints, the legs
     without a rail, the scaled wrench) is computed once here, per trajectory point.
@@ -175,7 +285,7 @@ def fast_rail_objective(
         ``f(rho, idx)``: rho shape (P', N, k) [m], idx int shape (P',) -> shape (P', N); ``inf`` for
         infeasible candidates.
     """
-    _check_kind(kind)
+    check_objective(kind)
     poses = np.asarray(poses, dtype=float)
     if poses.ndim != 2 or poses.shape[1] != 3:
         raise ConfigError(f"poses must have shape (P, 3) [m, m, rad], got {poses.shape}")

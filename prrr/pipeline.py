@@ -19,11 +19,9 @@ import numpy as np
 from prrr.description.experiment import EXPERIMENTS_DIR, Experiment, Variant, load_experiment
 from prrr.errors import ConfigError, RenderError
 from prrr.kinematics import inverse_kinematics
-from prrr.objective import fast_rail_objective
-from prrr.optim.base import OptimResult
-from prrr.optim.exhaustive import exhaustive_minimize
-from prrr.optim.ga import ga_minimize
-from prrr.optim.path import path_sweep
+from prrr.objective import fast_rail_objective, objective_of
+from prrr.optim import OPTIMISERS
+from prrr.optim.base import OptimProgress, OptimResult
 from prrr.outputs.figures import write_figures
 from prrr.outputs.folders import Contents, atomic_folder
 from prrr.outputs.report import REPORT_EXPERIMENTS, write_report
@@ -34,7 +32,7 @@ from prrr.progress import TqdmProgress
 from prrr.results import StudyResult, VariantResult
 from prrr.sim.checks import SimChecks, simulate_variant
 from prrr.singularity import indicators
-from prrr.statics import efforts, objective
+from prrr.statics import efforts
 
 __all__ = [
     "optimise_rails",
@@ -43,12 +41,8 @@ __all__ = [
     "run_experiment",
     "render_videos",
     "report",
-    "TRADEOFF_STEPS",
     "Progress",
 ]
-
-#: Rail-step bounds [m] of the path optimiser's trade-off curve (the experiment's own bound is added).
-TRADEOFF_STEPS = (0.0, 0.0005, 0.001, 0.002, 0.005, 0.01, 0.02, float("inf"))
 
 Progress = Callable[[str, int, int], None]
 """progress(label, done, total): ``done`` of ``total`` units of work finished so far (a running count);
@@ -56,28 +50,33 @@ called as work advances (the CLI feeds a tqdm bar)."""
 
 
 def optimise_rails(
-    variant: Variant, poses: np.ndarray, wrench: np.ndarray, progress: Callable[[int], None] | None = None
+    variant: Variant, poses: np.ndarray, wrench: np.ndarray, progress: OptimProgress | None = None
 ) -> tuple[OptimResult, list[tuple[float, OptimResult]] | None]:
-    """Optimal redundant rail positions along the trajectory for one variant.
+    """Optimal redundant rail positions along the trajectory for one variant, by its method's registry entry.
+
+    Args:
+        variant: the variant (its manipulator's redundant rails and its optimiser settings).
+        poses: trajectory poses, shape (P, 3) [m, m, rad]; wrench: applied wrench, shape (3,) or (P, 3).
+        progress: ``progress(done, total)``, a running count (see :mod:`prrr.optim.base`).
 
     Returns:
-        (result, sweep): the optimiser's result (rho of shape (P, k)); for the ``path`` method also the
-        schedules for every bound of :data:`TRADEOFF_STEPS` as (max_rail_step, result), from one
-        lattice evaluation; None for the other methods.
+        (result, sweep): the optimiser's result (rho of shape (P, k)); for a method with a trade-off
+        sweep (``path``: :data:`prrr.optim.path.TRADEOFF_STEPS` and the experiment's own bound) also
+        every swept value's result as (value, result), from one evaluation; None for the others.
     """
     manip, spec = variant.manipulator, variant.optimizer
+    entry = OPTIMISERS[spec.method]
+    settings = getattr(spec, spec.method)
     f = fast_rail_objective(manip, poses, wrench, spec.objective, spec.characteristic_length)
     k = manip.redundant_index
     lower, upper = manip.rho_lower[k], manip.rho_upper[k]
-    n = len(poses)
-    if spec.method == "ga":
-        return ga_minimize(f, lower, upper, n, spec.ga, np.random.default_rng(spec.seed), progress), None
-    if spec.method == "exhaustive":
-        return exhaustive_minimize(f, lower, upper, n, spec.exhaustive, progress), None
-    steps = sorted(set(TRADEOFF_STEPS) | {spec.path.max_rail_step})
-    sweep = path_sweep(f, lower, upper, n, steps, spec.path, progress)
-    chosen = sweep[steps.index(spec.path.max_rail_step)]
-    return chosen, list(zip(steps, sweep, strict=True))
+    n, rng = len(poses), np.random.default_rng(spec.seed)
+    if entry.tradeoff is None:
+        return entry.minimise(f, lower, upper, n, settings, rng, progress), None
+    own = getattr(settings, entry.tradeoff.setting)
+    values = sorted(set(entry.tradeoff.values) | {own})
+    sweep = entry.tradeoff.run(f, lower, upper, n, settings, rng, progress, values)
+    return sweep[values.index(own)], list(zip(values, sweep, strict=True))
 
 
 def run_variant(
@@ -98,7 +97,7 @@ def run_variant(
             failed check and per replay problem); default stderr.
     """
     log = log or _stderr
-    tick = _optimiser_progress(variant, len(exp.poses()), progress)
+    tick = _optimiser_progress(variant, progress)
     poses, wrench = exp.poses(), exp.wrench()
     manip = variant.manipulator
     t0 = time.perf_counter()
@@ -111,7 +110,7 @@ def run_variant(
     seconds = time.perf_counter() - t0
     legs = inverse_kinematics(manip, poses, rho)
     eff = efforts(manip, legs, wrench)
-    obj = objective(manip, eff, variant.optimizer.objective, variant.optimizer.characteristic_length)
+    obj = objective_of(manip, eff, variant.optimizer.objective, variant.optimizer.characteristic_length)
     ind = indicators(manip, legs, exp.thresholds)
     tradeoff = None
     if sweep is not None:
@@ -161,31 +160,11 @@ def run_study(
     return StudyResult(exp, results, time.perf_counter() - t0)
 
 
-def _optimiser_progress(variant: Variant, n_points: int, progress: Progress | None) -> Callable[[int], None]:
-    """The optimiser's ``progress(n)`` turned into ``progress(variant name, done, total)``."""
-    total = _iterations(variant, n_points)
-    cumulative = variant.optimizer.method == "path"
-    count = [0]
-
-    def tick(n: int) -> None:
-        # GA and exhaustive report increments, the path optimiser a running count.
-        count[0] = n if cumulative else count[0] + n
-        if progress is not None:
-            progress(variant.name, count[0], total)
-
-    return tick
-
-
-def _iterations(variant: Variant, n_points: int) -> int:
-    """The total the optimiser's progress counts to (generations, rounds or points)."""
-    spec = variant.optimizer
-    if not variant.manipulator.dokr:
-        return 0
-    if spec.method == "ga":
-        return spec.ga.generations
-    if spec.method == "exhaustive":
-        return spec.exhaustive.refine_rounds + 1
-    return n_points
+def _optimiser_progress(variant: Variant, progress: Progress | None) -> OptimProgress | None:
+    """The optimiser's ``progress(done, total)`` as ``progress(variant name, done, total)``."""
+    if progress is None:
+        return None
+    return lambda done, total: progress(variant.name, done, total)
 
 
 def run_experiment(

@@ -13,10 +13,7 @@ two differ only by sign. Computation: v = J_x⁻ᵀ F by Cramer's rule, then τ_
 f_i = ξ_i v_i (J_q is block-diagonal per leg). v_i·l2_i is the tension of distal link i [N]
 (positive when the link pulls the platform towards B_i... see :func:`link_forces`).
 
-Objectives (Eq. 15, with the project's homogenisation choice, see README.md):
-- ``revolute``: τᵀτ over the three revolute torques [N²·m²];
-- ``all``: τᵀτ + L²·fᵀf, adding the prismatic forces of the redundant legs times the characteristic
-  length L [m].
+The objective of the paper (Eq. 15) built on these efforts is in :mod:`prrr.objective`.
 """
 
 from __future__ import annotations
@@ -25,22 +22,16 @@ from typing import NamedTuple
 
 import numpy as np
 
-from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.jacobians import SINGULAR_DET, cross2
-from prrr.kinematics import LegSolution, inverse_kinematics
+from prrr.kinematics import LegSolution
 
 __all__ = [
     "Efforts",
-    "OBJECTIVES",
     "SINGULAR_DET",
     "efforts",
-    "objective",
-    "objective_values",
     "link_forces",
 ]
-
-OBJECTIVES = ("revolute", "all")
 
 
 class Efforts(NamedTuple):
@@ -115,41 +106,3 @@ def link_forces(manip: Manipulator, legs: LegSolution, wrench: np.ndarray) -> np
     """Force each distal link exerts on the platform, shape (..., 3, 2) [N] (free-body view)."""
     e = efforts(manip, legs, wrench)
     return -e.tension[..., None] * legs.n
-
-
-def objective(manip: Manipulator, eff: Efforts, kind: str = "revolute", length: float = 0.2) -> np.ndarray:
-    """The paper's τᵀτ, shape (...) [N²·m²]; NaN where the efforts are singular.
-
-    Args:
-        eff: from :func:`efforts`.
-        kind: ``revolute`` (Σ τ_i²) or ``all`` (Σ τ_i² + L²·Σ f_i² over the redundant legs).
-        length: characteristic length L [m] for ``all``.
-    """
-    if kind not in OBJECTIVES:
-        raise ConfigError(f"objective must be one of {OBJECTIVES}, got {kind!r}")
-    value = np.sum(eff.tau**2, axis=-1)
-    if kind == "all":
-        value = value + length**2 * np.sum(eff.force**2, axis=-1)
-    return value
-
-
-def objective_values(
-    manip: Manipulator,
-    pose: np.ndarray,
-    rho: np.ndarray,
-    wrench: np.ndarray,
-    kind: str = "revolute",
-    length: float = 0.2,
-) -> np.ndarray:
-    """Objective at poses and full rail vectors: the optimisers' fitness, shape (...).
-
-    Unreachable or exactly singular configurations score ``inf`` so that no optimiser picks them. Rail
-    positions outside ``manip.rail_limits`` are evaluated like any other (the optimisers keep to the
-    limits themselves).
-
-    Args:
-        pose: shape (..., 3); rho: shape (..., 3) [m]; wrench: shape (..., 3), all broadcasting.
-    """
-    legs = inverse_kinematics(manip, pose, rho)
-    value = objective(manip, efforts(manip, legs, wrench), kind, length)
-    return np.where(legs.ok & np.isfinite(value), value, np.inf)

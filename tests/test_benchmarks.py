@@ -24,10 +24,9 @@ from benchmarks.__main__ import run  # noqa: E402
 from benchmarks.peers import PeerSettings, _Stall, available, run_peer  # noqa: E402
 from benchmarks.scalar import scalar_objective  # noqa: E402
 from prrr.geometry import Manipulator  # noqa: E402
-from prrr.objective import fast_rail_objective  # noqa: E402
+from prrr.objective import fast_rail_objective, objective_values  # noqa: E402
 from prrr.optim.exhaustive import exhaustive_minimize  # noqa: E402
 from prrr.optim.ga import GASettings  # noqa: E402
-from prrr.statics import objective_values  # noqa: E402
 
 TINY = suite.Config(
     mode="tiny",
@@ -116,7 +115,7 @@ def test_harness_tiny_run_writes_a_complete_report(tmp_path, monkeypatch):
     assert {"statics", "ga", "study", "static_check", "replay", "video", "path"} <= figs.keys()
     errors = {k: f["error"] for k, f in figs.items() if "error" in f}
     assert not errors
-    for name in ("statics.objective_values", "fastobjective.fast_objective_values"):
+    for name in ("objective.objective_values", "objective.fast_objective_values"):
         _check_stats(figs["statics"]["speedup"][name])
         assert figs["statics"]["agreement_with_scalar"][name]["max_rel_difference"] < 1e-9
     assert "skipped" in figs["ga"]["peers"]["pymoo"] and any("pymoo" in n for n in figs["ga"]["notes"])

@@ -120,8 +120,8 @@ def test_counts_progress_chunking_and_no_rails():
     f = quadratic(rng.uniform(0.04, 0.11, (P, 2)))
     calls = []
     s = ExhaustiveSettings(resolution=6, refine_rounds=5, starts=2)
-    res = exhaustive_minimize(f, LO2, HI2, P, s, progress=calls.append)
-    assert calls == [1] * 6 and res.iterations == 5
+    res = exhaustive_minimize(f, LO2, HI2, P, s, progress=lambda *a: calls.append(a))
+    assert calls == [(n, 6) for n in range(1, 7)] and res.iterations == 5  # lattice, then 5 rounds
     assert res.evaluations == P * 36 + 5 * P * 2 * (2 * 9 + 4)  # stencils about x and x + Δ, leaps
     small = exhaustive_minimize(f, LO2, HI2, P, ExhaustiveSettings(resolution=6, refine_rounds=5, starts=2, chunk=7))
     assert small.rho.tobytes() == res.rho.tobytes() and small.value.tobytes() == res.value.tobytes()

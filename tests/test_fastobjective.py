@@ -1,4 +1,4 @@
-"""The fused objective against the general pipeline (prrr.statics.objective_values)."""
+"""The fused objective against the general one (prrr.objective.objective_values)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,8 @@ from conftest import PAPER_LINE, PAPER_WRENCH
 from prrr.errors import ConfigError
 from prrr.geometry import WORKING_MODES, Manipulator
 from prrr.kinematics import inverse_kinematics
-from prrr.objective import fast_objective_values, fast_rail_objective
-from prrr.optim.base import rail_objective
+from prrr.objective import fast_objective_values, fast_rail_objective, objective_values, rail_objective
 from prrr.singularity import dimensionless_jx, indicators
-from prrr.statics import objective_values
 
 LEG_SETS = [(), (1,), (2,), (3,), (1, 2), (1, 3), (2, 3), (1, 2, 3)]
 

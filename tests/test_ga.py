@@ -11,7 +11,7 @@ from conftest import PAPER_LINE, PAPER_WRENCH
 
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
-from prrr.optim.base import rail_objective
+from prrr.objective import objective_values, rail_objective
 from prrr.optim.ga import (
     GASettings,
     bits_to_int,
@@ -24,7 +24,6 @@ from prrr.optim.ga import (
     roulette_select,
     tournament_select,
 )
-from prrr.statics import objective_values
 
 
 def quadratic(targets: np.ndarray):
@@ -305,8 +304,8 @@ def test_generation_cap_progress_and_evaluations():
     f = quadratic(np.full((P, 1), 0.3))
     calls = []
     s = GASettings(bits=8, population=N, elite=E, generations=9, stall_generations=1000)
-    res = ga_minimize(f, np.zeros(1), np.ones(1), P, s, np.random.default_rng(0), progress=calls.append)
-    assert res.iterations == 9 and calls == [1] * 9
+    res = ga_minimize(f, np.zeros(1), np.ones(1), P, s, np.random.default_rng(0), progress=lambda *a: calls.append(a))
+    assert res.iterations == 9 and calls == [(g, 9) for g in range(1, 10)]  # a running count
     assert res.evaluations == P * N + 9 * P * (N - E)
     assert f.calls == 10
 
@@ -317,8 +316,9 @@ def test_stall_termination_per_point():
     # An impossible improvement threshold: every generation stalls, all points stop after 4.
     s = GASettings(bits=8, population=10, tolerance=1e300, stall_generations=4)
     calls = []
-    res = ga_minimize(f, np.zeros(1), np.ones(1), P, s, np.random.default_rng(0), progress=calls.append)
-    assert res.iterations == 4 and len(calls) == 4
+    res = ga_minimize(f, np.zeros(1), np.ones(1), P, s, np.random.default_rng(0), progress=lambda *a: calls.append(a))
+    # Four generations counted, then the early stop reported as the whole run done.
+    assert res.iterations == 4 and calls == [(1, 300), (2, 300), (3, 300), (4, 300), (300, 300)]
     # Defaults on an easy problem stop long before the cap, and land on the best string.
     res = ga_minimize(f, np.zeros(1), np.ones(1), P, GASettings(), np.random.default_rng(0))
     assert res.iterations < GASettings().generations

@@ -8,8 +8,7 @@ import pytest
 from conftest import PAPER_LINE, PAPER_WRENCH, PAPER_X
 
 from prrr.geometry import Manipulator
-from prrr.objective import fast_rail_objective
-from prrr.optim.base import rail_objective
+from prrr.objective import fast_rail_objective, rail_objective
 from prrr.optim.exhaustive import exhaustive_minimize
 from prrr.optim.ga import GASettings, ga_minimize
 

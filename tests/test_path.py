@@ -17,7 +17,7 @@ from scipy.ndimage import minimum_filter1d
 
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
-from prrr.optim.base import rail_objective
+from prrr.objective import rail_objective
 from prrr.optim.path import (
     PathSettings,
     max_step_from_speed,
@@ -277,12 +277,12 @@ def test_deterministic_and_sweep_matches_single_runs():
     b = path_minimize(f, lower, upper, P, settings)
     assert np.array_equal(a.rho, b.rho) and np.array_equal(a.value, b.value)
     steps = [0.0, 0.003, math.inf]
-    sweep = path_sweep(f, lower, upper, P, steps, settings)
+    sweep = path_sweep(f, lower, upper, P, settings, max_rail_steps=steps)
     for d, r in zip(steps, sweep, strict=True):
         single = path_minimize(f, lower, upper, P, PathSettings(d, resolution=11))
         assert np.array_equal(r.rho, single.rho) and np.array_equal(r.value, single.value)
     # Looser bounds can only help the lattice optimum (the feasible sets are nested).
-    lattice = path_sweep(f, lower, upper, P, steps, PathSettings(0.0, resolution=11, refine=False))
+    lattice = path_sweep(f, lower, upper, P, PathSettings(0.0, resolution=11, refine=False), max_rail_steps=steps)
     totals = [r.value.sum() for r in lattice]
     assert totals[0] >= totals[1] >= totals[2]
 
@@ -313,8 +313,8 @@ def test_degenerate_rail_is_the_one_rail_problem():
 def test_progress_counts_points():
     f, lower, upper, P = paper_objective((1,), every=10)
     seen = []
-    path_minimize(f, lower, upper, P, PathSettings(0.002, chunk=7), seen.append)
-    assert seen == list(range(7, P, 7)) + [P]
+    path_minimize(f, lower, upper, P, PathSettings(0.002, chunk=7), None, lambda *a: seen.append(a))
+    assert seen == [(n, P) for n in list(range(7, P, 7)) + [P]]
 
 
 @pytest.mark.parametrize(

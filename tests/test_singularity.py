@@ -12,8 +12,9 @@ from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.jacobians import jacobians
 from prrr.kinematics import inverse_kinematics
+from prrr.objective import objective_of, objective_values
 from prrr.singularity import REGULAR, TYPE_I, TYPE_II, UNREACHABLE, Thresholds, indicators
-from prrr.statics import efforts, objective, objective_values
+from prrr.statics import efforts
 
 
 def line_pose(x: float) -> np.ndarray:
@@ -61,7 +62,7 @@ def test_exact_type_ii(singular_x):
     assert eff.singular
     # NaN, not huge numbers.
     assert np.all(np.isnan(eff.tau)) and np.all(np.isnan(eff.tension))
-    assert np.isnan(objective(m, eff))
+    assert np.isnan(objective_of(m, eff))
     assert np.isinf(objective_values(m, line_pose(singular_x), np.zeros(3), PAPER_WRENCH))
     # Batch: the singular pose flagged alone among regular ones.
     poses = np.stack([line_pose(0.30), line_pose(singular_x), line_pose(0.45)])

@@ -17,7 +17,8 @@ from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.jacobians import jacobians
 from prrr.kinematics import inverse_kinematics
-from prrr.statics import efforts, link_forces, objective, objective_values
+from prrr.objective import objective_of, objective_values
+from prrr.statics import efforts, link_forces
 
 H = 1e-6
 
@@ -160,14 +161,14 @@ def test_objectives(rng):
     tau, rail, _ = free_body(m, sol.A, sol.B, sol.C, cfg.pose[:, :2], F)
     eff = efforts(m, sol, F)
     want_rev = np.sum(tau**2, -1)
-    np.testing.assert_allclose(objective(m, eff), want_rev, rtol=1e-9)
-    np.testing.assert_allclose(objective(m, eff, "revolute"), want_rev, rtol=1e-9)
+    np.testing.assert_allclose(objective_of(m, eff), want_rev, rtol=1e-9)
+    np.testing.assert_allclose(objective_of(m, eff, "revolute"), want_rev, rtol=1e-9)
     L = 0.3
     want_all = want_rev + L**2 * (rail[:, 0] ** 2 + rail[:, 2] ** 2)
-    np.testing.assert_allclose(objective(m, eff, "all", length=L), want_all, rtol=1e-9)
+    np.testing.assert_allclose(objective_of(m, eff, "all", length=L), want_all, rtol=1e-9)
     np.testing.assert_allclose(objective_values(m, cfg.pose, cfg.rho, F, "all", L), want_all, rtol=1e-9)
     with pytest.raises(ConfigError, match="objective must be one of"):
-        objective(m, eff, "sum")
+        objective_of(m, eff, "sum")
 
 
 def test_objective_values_inf_where_unreachable(paper_manip):

@@ -37,12 +37,14 @@ from prrr.description.schema import (
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.kinematics import platform_points
+from prrr.objective import EVALUATION_BYTES, OBJECTIVES
+from prrr.optim import OPTIMISERS
+from prrr.optim.base import memory_limit
 from prrr.optim.exhaustive import ExhaustiveSettings
 from prrr.optim.ga import GASettings
 from prrr.optim.path import PathSettings, max_step_from_speed
 from prrr.sim.settings import DynamicsSettings, ReplaySettings
 from prrr.singularity import Thresholds
-from prrr.statics import OBJECTIVES
 
 __all__ = [
     "Trajectory",
@@ -62,7 +64,8 @@ __all__ = [
     "MAX_POINTS",
 ]
 
-METHODS = ("ga", "exhaustive", "path")
+#: The optimisation methods: the keys of :data:`prrr.optim.OPTIMISERS`.
+METHODS = tuple(OPTIMISERS)
 
 #: Most trajectory points an experiment may ask for (a step far too small for the path is refused).
 MAX_POINTS = 1_000_000
@@ -367,7 +370,7 @@ def _optimizer(ctx: Context, data: Any, base: OptimizerSpec | None = None, n_poi
         )
     if "seed" in data:
         kw["seed"] = integer(ctx.at("seed"), data["seed"], low=0)
-    for key, cls in (("ga", GASettings), ("exhaustive", ExhaustiveSettings), ("path", PathSettings)):
+    for key, cls in ((name, entry.settings) for name, entry in OPTIMISERS.items()):
         if key in data:
             merged = {f: getattr(getattr(base, key), f) for f in _field_names(cls)}
             extra = ("rail_speed", "traversal_time") if key == "path" else ()
@@ -390,6 +393,37 @@ def _rail_speed(ctx: Context, sub: dict, n_points: int) -> dict:
     time = number(ctx.at("traversal_time"), sub.pop("traversal_time"), low=0.0, strict_low=True)
     sub["max_rail_step"] = max_step_from_speed(speed, time, max(n_points, 2))
     return sub
+
+
+def _check_memory(root: Context, data: Any, variants: tuple[Variant, ...], n_points: int) -> None:
+    """Refuse an optimiser whose estimated peak memory exceeds :func:`prrr.optim.base.memory_limit`.
+
+    The key path is that of the setting sizing the largest part of the estimate, in the section
+    the variant takes that method's settings from: its own ``optimizer.<method>`` when it has one,
+    the top-level one otherwise.
+    """
+    limit = None
+    for i, variant in enumerate(variants):
+        k = variant.manipulator.dokr
+        if not k:
+            continue
+        spec = variant.optimizer
+        settings = getattr(spec, spec.method)
+        need = OPTIMISERS[spec.method].memory(settings, k, n_points, EVALUATION_BYTES)
+        limit = memory_limit() if limit is None else limit
+        if need.bytes <= limit:
+            continue
+        own = isinstance(data, list) and spec.method in (data[i].get("optimizer") or {})
+        where = (root.at("variants").at(i) if own else root).at("optimizer").at(spec.method).at(need.key)
+        raise where.error(
+            f"the {spec.method} optimiser of variant {variant.name!r} would need about {_gib(need.bytes)} "
+            f"({n_points} trajectory points, {k} redundant rails), more than the limit of {_gib(limit)} "
+            f"(min(8 GiB, half of MemAvailable)); expected a smaller {need.key}, got {getattr(settings, need.key)!r}"
+        )
+
+
+def _gib(n: int) -> str:
+    return f"{n / 2**30:.3g} GiB"
 
 
 def _field_names(cls: type) -> list[str]:
@@ -464,6 +498,7 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
     load, load_notes = _load(root.at("load"), data.get("load"))
     optimizer = _optimizer(root.at("optimizer"), data.get("optimizer"), n_points=trajectory.count)
     variants = _variants(root.at("variants"), data.get("variants"), manipulator, optimizer, trajectory.count)
+    _check_memory(root, data.get("variants"), variants, trajectory.count)
     thresholds = from_mapping(root.at("singularity"), Thresholds, data.get("singularity"))
     mujoco = _mujoco(root.at("mujoco"), data.get("mujoco"))
     video = _video(root.at("video"), data.get("video"))

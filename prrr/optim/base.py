@@ -1,23 +1,50 @@
-"""What every rail optimiser takes and returns.
+"""What every rail optimiser takes and returns, and the helpers they share.
 
 An optimiser sees the problem only through an :data:`ObjectiveFn`: it knows nothing of the
 mechanism. ``f(rho, idx)`` evaluates the objective of candidate rail positions ``rho`` of shape
 (P', N, k) [m] (N candidates at each of P' trajectory points, k redundant rails) at the trajectory
 points ``idx`` (int array of shape (P',)) and returns shape (P', N); ``inf`` marks an infeasible
 candidate (unreachable or singular). Optimisers may call it with any subset of points and any N, so
-that they can chunk to bound memory.
+that they can chunk to bound memory. The objectives themselves are in :mod:`prrr.objective`.
+
+Progress is one convention for all: ``progress(done, total)`` with ``done`` a running count of
+``total`` units of work (generations, refinement rounds, trajectory points); an optimiser's last call
+is ``progress(total, total)``, also when it stops early (its work is then done).
+
+Memory: every optimiser estimates its peak from its settings, k and P before it runs
+(:class:`MemoryEstimate`); the experiment file refuses what exceeds :func:`memory_limit`.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["ObjectiveFn", "OptimResult", "rail_objective"]
+from prrr.errors import ConfigError
+
+__all__ = [
+    "ObjectiveFn",
+    "OptimProgress",
+    "OptimResult",
+    "MemoryEstimate",
+    "MEMORY_CAP",
+    "memory_limit",
+    "check_box",
+    "is_int",
+    "is_real",
+    "nbytes",
+]
 
 ObjectiveFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+OptimProgress = Callable[[int, int], None]
+"""``progress(done, total)``: ``done`` of ``total`` units finished so far (a running count)."""
+
+#: Upper bound of :func:`memory_limit` [bytes]: 8 GiB.
+MEMORY_CAP = 8 * 2**30
 
 
 class OptimResult(NamedTuple):
@@ -36,26 +63,66 @@ class OptimResult(NamedTuple):
     iterations: int
 
 
-def rail_objective(
-    manip, poses: np.ndarray, wrench: np.ndarray, kind: str = "revolute", length: float = 0.2
-) -> ObjectiveFn:
-    """The objective of the paper (Eq. 15) over a trajectory, as an :data:`ObjectiveFn`.
+class MemoryEstimate(NamedTuple):
+    """An optimiser's estimated peak memory, before it runs.
 
-    Args:
-        manip: a :class:`prrr.geometry.Manipulator` with k ≥ 0 redundant legs.
-        poses: trajectory poses, shape (P, 3) [m, m, rad].
-        wrench: applied wrench per point, shape (P, 3) or (3,) [N, N, N·m].
-        kind: ``revolute`` or ``all`` (see :mod:`prrr.statics`).
-        length: characteristic length for ``all`` [m].
+    Attributes:
+        bytes: estimated peak of the arrays it allocates, the objective's temporaries included [bytes].
+        key: the settings field that sizes the largest part (the one to lower), e.g. ``population``.
     """
-    from prrr.statics import objective_values
 
-    poses = np.asarray(poses, dtype=float)
-    wrench = np.broadcast_to(np.asarray(wrench, dtype=float), poses.shape)
+    bytes: int
+    key: str
 
-    def f(rho: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        idx = np.asarray(idx)
-        full = manip.full_rho(rho)  # (P', N, 3)
-        return objective_values(manip, poses[idx][:, None, :], full, wrench[idx][:, None, :], kind, length)
 
-    return f
+def memory_limit() -> int:
+    """The most memory an optimiser may be estimated to need [bytes]: min(8 GiB, ½ MemAvailable).
+
+    MemAvailable is read from ``/proc/meminfo`` (Linux); where it cannot be read the limit is
+    :data:`MEMORY_CAP`.
+    """
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(min(MEMORY_CAP, 0.5 * int(line.split()[1]) * 1024))
+    except (OSError, ValueError, IndexError):
+        pass
+    return MEMORY_CAP
+
+
+def is_int(value) -> bool:
+    """An integer (Python or NumPy), not a bool."""
+    return isinstance(value, int | np.integer) and not isinstance(value, bool)
+
+
+def is_real(value) -> bool:
+    """A finite real number (Python or NumPy), not a bool."""
+    return (
+        isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool) and np.isfinite(value)
+    )
+
+
+def check_box(lower, upper, n_points) -> tuple[np.ndarray, np.ndarray]:
+    """The rail box as float arrays of shape (k,) [m], and a number of points that is an integer ≥ 1.
+
+    Raises:
+        ConfigError: shapes that differ or are not (k,), non-finite bounds, lower > upper, or a bad
+            ``n_points``.
+    """
+    lower = np.atleast_1d(np.asarray(lower, dtype=float))
+    upper = np.atleast_1d(np.asarray(upper, dtype=float))
+    if lower.ndim != 1 or lower.shape != upper.shape:
+        raise ConfigError(f"lower and upper must both have shape (k,), got {lower.shape} and {upper.shape}")
+    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(lower <= upper)):
+        raise ConfigError(
+            f"rail bounds must be finite with lower <= upper [m], got {lower.tolist()} and {upper.tolist()}"
+        )
+    if not is_int(n_points) or n_points < 1:
+        raise ConfigError(f"n_points must be an integer >= 1, got {n_points!r}")
+    return lower, upper
+
+
+def nbytes(*shape: int, itemsize: int = 8) -> int:
+    """Bytes of an array of ``shape`` (float64 unless ``itemsize`` says otherwise), exact for huge sizes."""
+    return math.prod(int(n) for n in shape) * itemsize

@@ -22,19 +22,26 @@ tests/test_exhaustive.py checks that a finer lattice and more rounds do not impr
 more than 1e-6 relative.
 
 Everything is vectorised over trajectory points (chunked to bound memory) and starts.
+:func:`memory_estimate` gives the peak memory of a run before it starts.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from prrr.errors import ConfigError
-from prrr.optim.base import ObjectiveFn, OptimResult
+from prrr.optim.base import MemoryEstimate, ObjectiveFn, OptimProgress, OptimResult, check_box, is_int, nbytes
 
-__all__ = ["ExhaustiveSettings", "exhaustive_minimize", "DEFAULT_RESOLUTION", "lattice"]
+__all__ = [
+    "ExhaustiveSettings",
+    "exhaustive_minimize",
+    "progress_total",
+    "memory_estimate",
+    "DEFAULT_RESOLUTION",
+    "lattice",
+]
 
 #: Lattice points per rail axis when ``ExhaustiveSettings.resolution`` is ``None``, by k: about
 #: 2000, 40 000 and 69 000 candidates per point (spacings 25 µm, 0.25 mm and 1.25 mm on the paper's
@@ -44,10 +51,6 @@ DEFAULT_RESOLUTION = {1: 2001, 2: 201, 3: 41}
 
 #: Pattern moves per refinement round: x + Δ, x + 2Δ, x + 4Δ, x + 8Δ along the last accepted move Δ.
 _LEAPS = 4
-
-
-def _is_int(value) -> bool:
-    return isinstance(value, int | np.integer) and not isinstance(value, bool)
 
 
 @dataclass(frozen=True)
@@ -68,6 +71,11 @@ class ExhaustiveSettings:
         expand: factor on the stencil half-width after a successful round, in [1, 4]. 1 is
             classic Hooke–Jeeves (the pattern step alone carries the search); 1.5 also follows
             valleys slanted to the axes that 1 creeps along (tests/test_exhaustive.py).
+
+    Memory: the lattice (resolution^k nodes) is held whole, its values ``chunk`` candidates at a
+    time, and the refinement holds every point's starts × (2·stencil^k + 4) candidates at once
+    (:func:`memory_estimate`). An experiment file whose estimate exceeds
+    :func:`prrr.optim.base.memory_limit` (min(8 GiB, half of MemAvailable)) is refused.
     """
 
     resolution: int | None = None
@@ -78,19 +86,19 @@ class ExhaustiveSettings:
     expand: float = 1.5
 
     def __post_init__(self) -> None:
-        if self.resolution is not None and (not _is_int(self.resolution) or self.resolution < 2):
+        if self.resolution is not None and (not is_int(self.resolution) or self.resolution < 2):
             raise ConfigError(
                 f"resolution must be an integer >= 2 (lattice points per rail axis) or None, got {self.resolution!r}"
             )
-        if not _is_int(self.refine_rounds) or self.refine_rounds < 0:
+        if not is_int(self.refine_rounds) or self.refine_rounds < 0:
             raise ConfigError(f"refine_rounds must be an integer >= 0, got {self.refine_rounds!r}")
-        if not _is_int(self.starts) or self.starts < 1:
+        if not is_int(self.starts) or self.starts < 1:
             raise ConfigError(f"starts must be an integer >= 1, got {self.starts!r}")
-        if not _is_int(self.stencil) or self.stencil < 3 or self.stencil % 2 == 0:
+        if not is_int(self.stencil) or self.stencil < 3 or self.stencil % 2 == 0:
             raise ConfigError(f"stencil must be an odd integer >= 3, got {self.stencil!r}")
         if not (isinstance(self.expand, int | float) and 1.0 <= self.expand <= 4.0):
             raise ConfigError(f"expand must be a number in [1, 4], got {self.expand!r}")
-        if not _is_int(self.chunk) or self.chunk < 1:
+        if not is_int(self.chunk) or self.chunk < 1:
             raise ConfigError(f"chunk must be an integer >= 1, got {self.chunk!r}")
 
     def resolution_for(self, k: int) -> int:
@@ -100,14 +108,54 @@ class ExhaustiveSettings:
         return DEFAULT_RESOLUTION.get(k, 11)
 
 
-def _check_bounds(lower, upper) -> tuple[np.ndarray, np.ndarray]:
-    lower = np.asarray(lower, dtype=float)
-    upper = np.asarray(upper, dtype=float)
-    if lower.ndim != 1 or lower.shape != upper.shape:
-        raise ConfigError(f"lower and upper must both have shape (k,), got {lower.shape} and {upper.shape}")
-    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(lower <= upper)):
-        raise ConfigError(f"bounds must be finite with lower <= upper, got {lower.tolist()} and {upper.tolist()}")
-    return lower, upper
+def progress_total(settings: ExhaustiveSettings, k: int, n_points: int) -> int:
+    """The total that :func:`exhaustive_minimize` counts its progress to: the lattice, then each round."""
+    return 1 + settings.refine_rounds
+
+
+def _candidates(settings: ExhaustiveSettings, k: int) -> int:
+    """Candidates per start in a refinement round: stencils about x and x + Δ, and the pattern moves."""
+    return 2 * settings.stencil**k + _LEAPS
+
+
+def memory_estimate(settings: ExhaustiveSettings, k: int, n_points: int, evaluation_bytes: int) -> MemoryEstimate:
+    """Peak memory of :func:`exhaustive_minimize` [bytes], and the setting that sizes its largest part.
+
+    Args:
+        settings: the settings; k: redundant rails; n_points: trajectory points P.
+        evaluation_bytes: the objective's temporaries per candidate and point in one call
+            (:data:`prrr.objective.EVALUATION_BYTES`).
+
+    The parts (float64 unless said): the lattice, G = resolution^k nodes × k, twice while it is
+    built; per objective call of the lattice stage, the values, sort keys and order of the points
+    it covers (G × 26 bytes per point) or the objective's temporaries of ``chunk`` candidates;
+    in the refinement, about nine arrays of P × starts × stencil^k × k (the step, the stencils about
+    x and x + Δ, the candidates of the round before, the new ones and their clipped copy, two each)
+    and the values, plus the objective's chunk.
+    """
+    if k == 0:
+        return MemoryEstimate(nbytes(n_points, 1) * (2 + evaluation_bytes // 8), "chunk")
+    res = settings.resolution_for(k)
+    G = res**k
+    S = min(settings.starts, G)
+    P = int(n_points)
+    n_pts = min(P, max(1, settings.chunk // G))
+    per_slice = min(G, settings.chunk)
+    grid = nbytes(G, k)
+    sort = n_pts * G * 26  # values, key (int64), lexsort order (int64), two bool masks
+    lattice_eval = n_pts * per_slice * (evaluation_bytes + 8)
+    lattice_stage = 2 * grid + max(sort, nbytes(n_pts, G) + lattice_eval)
+    n_cand = _candidates(settings, k)
+    per_call = min(P, max(1, settings.chunk // (S * n_cand)))
+    arrays = 9 * P * S * (settings.stencil**k) * k * 8 + nbytes(P, S, n_cand)
+    refine_eval = per_call * S * n_cand * (evaluation_bytes + 8 * (k + 1))
+    refine_stage = grid + arrays + refine_eval
+    parts = {
+        "resolution": lattice_stage - lattice_eval,
+        "chunk": lattice_eval + refine_eval,
+        "starts" if n_cand < S else "stencil": arrays,
+    }
+    return MemoryEstimate(int(max(lattice_stage, refine_stage)), max(parts, key=parts.get))
 
 
 def lattice(lower: np.ndarray, upper: np.ndarray, resolution: int) -> np.ndarray:
@@ -145,7 +193,8 @@ def exhaustive_minimize(
     upper: np.ndarray,
     n_points: int,
     settings: ExhaustiveSettings = ExhaustiveSettings(),
-    progress: Callable[[int], None] | None = None,
+    rng: np.random.Generator | None = None,
+    progress: OptimProgress | None = None,
 ) -> OptimResult:
     """Minimise the objective at every trajectory point by lattice search and pattern refinement.
 
@@ -154,23 +203,23 @@ def exhaustive_minimize(
         lower, upper: rail limits, shape (k,) [m].
         n_points: number P of trajectory points.
         settings: :class:`ExhaustiveSettings`.
-        progress: called with 1 after the lattice stage and after each refinement round
-            (``1 + refine_rounds`` calls in all).
+        rng: unused (the search is deterministic); taken so that every optimiser has one signature.
+        progress: ``progress(done, total)`` with total = 1 + refine_rounds: done = 1 after the
+            lattice stage, then 1 + r after refinement round r.
 
     Returns:
         :class:`OptimResult` with rho (P, k) [m], value (P,), evaluations, and iterations =
         refinement rounds done.
     """
-    lower, upper = _check_bounds(lower, upper)
+    lower, upper = check_box(lower, upper, n_points)
     k = lower.shape[0]
     P = int(n_points)
-    if P < 1:
-        raise ConfigError(f"n_points must be >= 1, got {n_points!r}")
+    total = progress_total(settings, k, P)
     all_idx = np.arange(P)
     if k == 0:
         value = np.asarray(f(np.zeros((P, 1, 0)), all_idx), dtype=float)[:, 0]
         if progress is not None:
-            progress(1 + settings.refine_rounds)
+            progress(total, total)
         return OptimResult(np.zeros((P, 0)), value, P, 0)
 
     res = settings.resolution_for(k)
@@ -195,17 +244,17 @@ def exhaustive_minimize(
         x[idx] = grid[order]
         fx[idx] = np.take_along_axis(vals, order, axis=1)
     if progress is not None:
-        progress(1)
+        progress(1, total)
 
     span = upper - lower
     m = settings.stencil
     offsets = lattice(-np.ones(k), np.ones(k), m)  # (m^k, k) in [-1, 1]^k
     leaps = 2.0 ** np.arange(_LEAPS)  # pattern moves x + 2^j·Δ
-    n_cand = 2 * offsets.shape[0] + _LEAPS
+    n_cand = _candidates(settings, k)
     w = np.full((P, S), 1.0 / (res - 1))  # half-width as a fraction of the box
     delta = np.zeros((P, S, k))  # the last accepted move [m]
     per_call = max(1, settings.chunk // (S * n_cand))
-    for _ in range(settings.refine_rounds):
+    for r in range(settings.refine_rounds):
         step = (w[:, :, None, None] * offsets) * span
         around_x = x[:, :, None, :] + step
         around_p = (x + delta)[:, :, None, :] + step
@@ -226,7 +275,7 @@ def exhaustive_minimize(
         fx = np.where(moved, best, fx)
         w = np.where(moved, np.minimum(settings.expand * w, 0.5), 0.5 * w)
         if progress is not None:
-            progress(1)
+            progress(2 + r, total)
 
     b = np.argmin(fx, axis=1)
     rho = x[all_idx, b]

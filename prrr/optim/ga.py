@@ -23,23 +23,23 @@ objective has improved by no more than ``tolerance`` relative for ``stall_genera
 generations; the run ends when every point has stopped or after ``generations`` generations.
 
 Randomness comes only from the ``numpy.random.Generator`` passed in: the same seed gives the same
-result bit for bit.
+result bit for bit. :func:`memory_estimate` gives the peak memory of a run before it starts.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from prrr.errors import ConfigError
-from prrr.optim.base import ObjectiveFn, OptimResult
-from prrr.optim.exhaustive import _check_bounds, _is_int
+from prrr.optim.base import MemoryEstimate, ObjectiveFn, OptimProgress, OptimResult, check_box, is_int, is_real
 
 __all__ = [
     "GASettings",
     "ga_minimize",
+    "progress_total",
+    "memory_estimate",
     "SELECTIONS",
     "CROSSOVERS",
     "bits_to_int",
@@ -61,7 +61,7 @@ class GASettings:
     """Settings of :func:`ga_minimize`.
 
     The defaults are tuned on the paper problem (1-, 2- and 3-DOKR, 231 points, rails in
-    [0.05, 0.10] m, the objective of :func:`prrr.optim.base.rail_objective`) to meet both targets of
+    [0.05, 0.10] m, the objective of :func:`prrr.objective.rail_objective`) to meet both targets of
     the project: the objective within 0.1 % of the exhaustive optimum at ≥ 99 % of the points
     (tests/test_ga_quality.py), and the whole paper study in well under 2 s on two cores (about
     0.5–0.8 s with :func:`prrr.objective.fast_rail_objective`). Measured with seeds 0–4 (the
@@ -102,6 +102,12 @@ class GASettings:
         tournament_size: contestants per tournament, 1 ≤ size ≤ population.
         crossover: ``single``, ``two_point`` or ``uniform``.
         gray: Gray-code the strings.
+
+    Memory: all P points are evolved at once, so a run holds a few copies of the P × population
+    strings and the objective's temporaries for P × population candidates, and a tournament
+    P × population × tournament_size indices (:func:`memory_estimate`). An experiment file whose
+    estimate exceeds :func:`prrr.optim.base.memory_limit` (min(8 GiB, half of MemAvailable)) is
+    refused.
     """
 
     bits: int = 16
@@ -122,38 +128,38 @@ class GASettings:
             if not ok:
                 raise ConfigError(message)
 
-        need(_is_int(self.bits) and 1 <= self.bits <= 52, f"bits must be an integer in [1, 52], got {self.bits!r}")
+        need(is_int(self.bits) and 1 <= self.bits <= 52, f"bits must be an integer in [1, 52], got {self.bits!r}")
         need(
-            _is_int(self.population) and self.population >= 2,
+            is_int(self.population) and self.population >= 2,
             f"population must be an integer >= 2, got {self.population!r}",
         )
         need(
-            _is_int(self.generations) and self.generations >= 0,
+            is_int(self.generations) and self.generations >= 0,
             f"generations must be an integer >= 0, got {self.generations!r}",
         )
         need(
-            _is_real(self.crossover_rate) and 0.0 <= self.crossover_rate <= 1.0,
+            is_real(self.crossover_rate) and 0.0 <= self.crossover_rate <= 1.0,
             f"crossover_rate must be a number in [0, 1], got {self.crossover_rate!r}",
         )
         need(
-            self.mutation_rate is None or (_is_real(self.mutation_rate) and 0.0 <= self.mutation_rate <= 1.0),
+            self.mutation_rate is None or (is_real(self.mutation_rate) and 0.0 <= self.mutation_rate <= 1.0),
             f"mutation_rate must be a number in [0, 1] or None (for 1/(k*bits)), got {self.mutation_rate!r}",
         )
         need(
-            _is_int(self.elite) and 0 <= self.elite < (self.population if _is_int(self.population) else 0),
+            is_int(self.elite) and 0 <= self.elite < (self.population if is_int(self.population) else 0),
             f"elite must be an integer with 0 <= elite < population ({self.population!r}), got {self.elite!r}",
         )
         need(
-            _is_real(self.tolerance) and self.tolerance >= 0.0,
+            is_real(self.tolerance) and self.tolerance >= 0.0,
             f"tolerance must be a number >= 0, got {self.tolerance!r}",
         )
         need(
-            _is_int(self.stall_generations) and self.stall_generations >= 1,
+            is_int(self.stall_generations) and self.stall_generations >= 1,
             f"stall_generations must be an integer >= 1, got {self.stall_generations!r}",
         )
         need(self.selection in SELECTIONS, f"selection must be one of {SELECTIONS}, got {self.selection!r}")
         need(
-            _is_int(self.tournament_size) and 1 <= self.tournament_size <= self.population,
+            is_int(self.tournament_size) and 1 <= self.tournament_size <= self.population,
             f"tournament_size must be an integer in [1, population = {self.population}], got {self.tournament_size!r}",
         )
         need(self.crossover in CROSSOVERS, f"crossover must be one of {CROSSOVERS}, got {self.crossover!r}")
@@ -164,10 +170,35 @@ class GASettings:
         return 1.0 / (self.bits * k) if self.mutation_rate is None else float(self.mutation_rate)
 
 
-def _is_real(value) -> bool:
-    return (
-        isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool) and np.isfinite(value)
-    )
+def progress_total(settings: GASettings, k: int, n_points: int) -> int:
+    """The total that :func:`ga_minimize` counts its progress to: the generation cap."""
+    return settings.generations
+
+
+def memory_estimate(settings: GASettings, k: int, n_points: int, evaluation_bytes: int) -> MemoryEstimate:
+    """Peak memory of :func:`ga_minimize` [bytes], and the setting that sizes its largest part.
+
+    Args:
+        settings: the settings; k: redundant rails; n_points: trajectory points P.
+        evaluation_bytes: the objective's temporaries per candidate and point in one call
+            (:data:`prrr.objective.EVALUATION_BYTES`).
+
+    Per trajectory point and individual, the fitness and the parents' indices (8 bytes each), and
+    the largest of the three stages of a generation: selection (the population's k·bits-byte
+    strings, and a tournament's contestants and their fitness, 16 bytes per contestant; roulette
+    weighs about like a tournament of 4), crossover and mutation (about five copies of the
+    strings: population, parents, both children, the mutated copy) and evaluation (four copies of
+    the strings, the decoding, about four float64 arrays of k rails, and the objective's temporaries).
+    """
+    P, N = int(n_points), int(settings.population)
+    L = k * int(settings.bits)
+    t = int(settings.tournament_size) if settings.selection == "tournament" else 4
+    stages = {
+        "tournament_size": L + 16 * t + 8,
+        "population": max(5 * L + 24, 4 * L + evaluation_bytes + 8 * (4 * k + 1)),
+    }
+    key = max(stages, key=stages.get)
+    return MemoryEstimate(P * N * (16 + stages[key]), key)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -364,7 +395,7 @@ def ga_minimize(
     n_points: int,
     settings: GASettings,
     rng: np.random.Generator,
-    progress: Callable[[int], None] | None = None,
+    progress: OptimProgress | None = None,
 ) -> OptimResult:
     """Minimise the objective at every trajectory point with the binary-coded GA.
 
@@ -374,23 +405,25 @@ def ga_minimize(
         n_points: number P of trajectory points.
         settings: :class:`GASettings`.
         rng: the only source of randomness.
-        progress: called with 1 after each generation (at most ``settings.generations`` calls).
+        progress: ``progress(done, total)`` with total = ``settings.generations``: done = g after
+            generation g, and (total, total) when every point has stopped earlier.
 
     Returns:
         :class:`OptimResult`: rho (P, k) [m] decoded from the best string of each point, its value
         (P,), evaluations (candidate-point pairs evaluated), iterations (generations run; a point
         may have stopped earlier).
     """
-    lower, upper = _check_bounds(lower, upper)
+    lower, upper = check_box(lower, upper, n_points)
     if not isinstance(settings, GASettings):
         raise ConfigError(f"settings must be GASettings, got {type(settings).__name__}")
     k = lower.shape[0]
     P = int(n_points)
-    if P < 1:
-        raise ConfigError(f"n_points must be >= 1, got {n_points!r}")
+    total = progress_total(settings, k, P)
     all_idx = np.arange(P)
     if k == 0:
         value = np.asarray(f(np.zeros((P, 1, 0)), all_idx), dtype=float)[:, 0]
+        if progress is not None:
+            progress(total, total)
         return OptimResult(np.zeros((P, 0)), value, P, 0)
 
     nb, N, E = settings.bits, settings.population, settings.elite
@@ -443,7 +476,7 @@ def ga_minimize(
         stall[active] = np.where(improved, 0, stall[active] + 1)
         best[active] = new_best
         if progress is not None:
-            progress(1)
+            progress(generation, total)
         done = stall[active] >= settings.stall_generations
         if np.any(done):
             retire(np.nonzero(done)[0])
@@ -451,5 +484,7 @@ def ga_minimize(
             active, pop, fit = active[keep], pop[keep], fit[keep]
     if active.size:
         retire(np.arange(active.size))
+    if progress is not None and generation < total:  # every point stopped early: the work is done
+        progress(total, total)
     rho = decode(out_bits, lower, upper, nb, settings.gray)
     return OptimResult(rho, out_val, int(evaluations), generation)

@@ -37,25 +37,31 @@ resolution 51 (1 mm) at 16327).
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from prrr.errors import ConfigError
-from prrr.optim.base import ObjectiveFn, OptimResult
+from prrr.optim.base import MemoryEstimate, ObjectiveFn, OptimProgress, OptimResult, check_box, is_int, nbytes
 
 __all__ = [
     "PathSettings",
     "path_minimize",
     "path_sweep",
+    "progress_total",
+    "memory_estimate",
+    "TRADEOFF_STEPS",
     "running_min",
     "schedule_stats",
     "max_step_from_speed",
 ]
 
 CRITERIA = ("sum", "max")
+#: Rail-step bounds [m] of the study's trade-off curve (:func:`path_sweep`; the experiment's own bound is added).
+TRADEOFF_STEPS = (0.0, 0.0005, 0.001, 0.002, 0.005, 0.01, 0.02, float("inf"))
 #: Tolerance in lattice units when turning max_rail_step into a whole number of lattice steps.
 _STEP_TOL = 1e-9
 #: Refinement: scales h/2, h/4, … (h the lattice spacing), and sweeps per scale at most.
@@ -78,6 +84,12 @@ class PathSettings:
         refine: refine the lattice schedule locally in continuous ρ, keeping the step bound.
         chunk: trajectory points per objective call (each call evaluates every lattice node at
             ``chunk`` points), which bounds the objective's memory.
+
+    Memory: the DP keeps its value function, P × resolution^k float64, and :func:`path_sweep` (what
+    the study runs) also the lattice costs, P × resolution^k more, and a penalised copy when no
+    schedule avoids infeasible nodes (:func:`memory_estimate`: 127 MB per copy for 41³ nodes over
+    231 points). An experiment file whose estimate exceeds :func:`prrr.optim.base.memory_limit`
+    (min(8 GiB, half of MemAvailable)) is refused.
     """
 
     max_rail_step: float
@@ -93,7 +105,7 @@ class PathSettings:
         object.__setattr__(self, "max_rail_step", float(d))
         for name, least in (("resolution", 2), ("chunk", 1)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < least:
+            if not is_int(v) or v < least:
                 raise ConfigError(f"{name} must be an integer >= {least}, got {v!r}")
             object.__setattr__(self, name, int(v))
         if self.criterion not in CRITERIA:
@@ -119,9 +131,39 @@ def max_step_from_speed(speed: float, traversal_time: float, n_points: int) -> f
         or traversal_time <= 0
     ):
         raise ConfigError(f"traversal time must be a positive finite number [s], got {traversal_time!r}")
-    if isinstance(n_points, bool) or not isinstance(n_points, int | np.integer) or n_points < 2:
+    if not is_int(n_points) or n_points < 2:
         raise ConfigError(f"n_points must be an integer >= 2, got {n_points!r}")
     return float(speed) * float(traversal_time) / (int(n_points) - 1)
+
+
+def progress_total(settings: PathSettings, k: int, n_points: int) -> int:
+    """The total that :func:`path_minimize` and :func:`path_sweep` count their progress to: P."""
+    return int(n_points)
+
+
+def memory_estimate(settings: PathSettings, k: int, n_points: int, evaluation_bytes: int) -> MemoryEstimate:
+    """Peak memory of :func:`path_sweep` (and so of :func:`path_minimize`) [bytes], and the setting that sizes it.
+
+    Args:
+        settings: the settings; k: redundant rails; n_points: trajectory points P.
+        evaluation_bytes: the objective's temporaries per candidate and point in one call
+            (:data:`prrr.objective.EVALUATION_BYTES`).
+
+    For G = resolution^k lattice nodes (float64): the node coordinates (twice while built), then the
+    larger of two stages. Evaluation: P × G (the value function of :func:`path_minimize`, or the
+    stored costs of :func:`path_sweep`) and, per objective call, the candidates of ``chunk``
+    points, their values and the objective's temporaries. DP: the stored costs, a penalised copy
+    (when no schedule avoids infeasible nodes) and the value function, 3 × P × G, and the DP's
+    padded buffers, at most 9·G per axis.
+    """
+    P, G = int(n_points), int(settings.resolution) ** k
+    n = min(P, int(settings.chunk))
+    points = 2 * nbytes(G, k)
+    chunk = n * G * (evaluation_bytes + 8 * (k + 2))
+    evaluation = nbytes(P, G) + chunk
+    dp = 3 * nbytes(P, G) + 9 * k * nbytes(G) + nbytes(G)
+    key = "chunk" if evaluation > dp and chunk > nbytes(P, G) else "resolution"
+    return MemoryEstimate(points + max(evaluation, dp), key)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -173,7 +215,7 @@ def running_min(a: np.ndarray, w: int, axis: int = -1) -> np.ndarray:
         the window minima, same shape as a, float64.
     """
     a = np.asarray(a, dtype=float)
-    if isinstance(w, bool) or not isinstance(w, int | np.integer) or w < 0:
+    if not is_int(w) or w < 0:
         raise ConfigError(f"running_min half-width must be an integer >= 0, got {w!r}")
     if a.ndim == 0:
         raise ConfigError("running_min needs an array with at least one axis")
@@ -191,18 +233,6 @@ def running_min(a: np.ndarray, w: int, axis: int = -1) -> np.ndarray:
 
 # --------------------------------------------------------------------------------------------------
 # Lattice and dynamic programming
-
-
-def _check_box(lower: np.ndarray, upper: np.ndarray, n_points: int) -> tuple[np.ndarray, np.ndarray]:
-    lower = np.atleast_1d(np.asarray(lower, dtype=float))
-    upper = np.atleast_1d(np.asarray(upper, dtype=float))
-    if lower.ndim != 1 or lower.shape != upper.shape:
-        raise ConfigError(f"lower and upper must have the same shape (k,), got {lower.shape} and {upper.shape}")
-    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))) or np.any(lower > upper):
-        raise ConfigError(f"rail bounds must be finite with lower <= upper [m], got {lower} and {upper}")
-    if isinstance(n_points, bool) or not isinstance(n_points, int | np.integer) or n_points < 1:
-        raise ConfigError(f"n_points must be an integer >= 1, got {n_points!r}")
-    return lower, upper
 
 
 class _Lattice:
@@ -237,11 +267,12 @@ def _lattice_costs(
     lat: _Lattice,
     n_points: int,
     chunk: int,
-    progress: Callable[[int], None] | None,
+    progress: OptimProgress | None,
 ) -> Iterator[np.ndarray]:
     """Objective at every lattice node, one trajectory point at a time, shape ``lat.dims``.
 
-    Evaluates ``chunk`` points per objective call; NaN counts as infeasible (inf).
+    Evaluates ``chunk`` points per objective call; NaN counts as infeasible (inf). Progress:
+    ``progress(points evaluated, n_points)`` after each call.
     """
     for start in range(0, n_points, chunk):
         idx = np.arange(start, min(start + chunk, n_points))
@@ -253,7 +284,7 @@ def _lattice_costs(
         for row in c:
             yield row.reshape(lat.dims)
         if progress is not None:
-            progress(int(idx[-1]) + 1)
+            progress(int(idx[-1]) + 1, n_points)
 
 
 def _dp(
@@ -430,7 +461,8 @@ def path_minimize(
     upper: np.ndarray,
     n_points: int,
     settings: PathSettings,
-    progress: Callable[[int], None] | None = None,
+    rng: np.random.Generator | None = None,
+    progress: OptimProgress | None = None,
 ) -> OptimResult:
     """The best rail schedule under a rail-step bound, by dynamic programming on a lattice.
 
@@ -440,7 +472,9 @@ def path_minimize(
             the trajectory).
         n_points: trajectory points P (the objective is called with indices 0 … P−1).
         settings: step bound, lattice resolution, criterion, refinement and chunk size.
-        progress: called with the number of trajectory points evaluated so far, after each chunk.
+        rng: unused (the DP is deterministic); taken so that every optimiser has one signature.
+        progress: ``progress(done, total)`` with total = P: the trajectory points whose lattice
+            costs are evaluated, after each chunk.
 
     Returns:
         rho (P, k) [m] with |Δρ_i| ≤ max_rail_step between consecutive points (up to rounding:
@@ -455,7 +489,7 @@ def path_minimize(
     """
     if not isinstance(settings, PathSettings):
         raise ConfigError(f"settings must be a PathSettings, got {type(settings).__name__}")
-    lower, upper = _check_box(lower, upper, n_points)
+    lower, upper = check_box(lower, upper, n_points)
     lat = _Lattice(lower, upper, settings.resolution)
     w = lat.half_widths(settings.max_rail_step)
     costs = _lattice_costs(f, lat, n_points, settings.chunk, progress)
@@ -473,22 +507,24 @@ def path_sweep(
     lower: np.ndarray,
     upper: np.ndarray,
     n_points: int,
-    max_rail_steps: Sequence[float],
     settings: PathSettings,
-    progress: Callable[[int], None] | None = None,
+    rng: np.random.Generator | None = None,
+    progress: OptimProgress | None = None,
+    *,
+    max_rail_steps: Sequence[float],
 ) -> list[OptimResult]:
     """:func:`path_minimize` for several step bounds, evaluating the lattice only once.
 
-    For trade-off curves (peak or mean objective against max_rail_step). ``settings.max_rail_step``
-    is replaced by each entry of ``max_rail_steps`` [m]; the rest of ``settings`` applies to all.
-    The lattice costs are stored (P × resolution^k float64). Each result's ``evaluations`` counts
-    the shared lattice evaluation (P × lattice size) plus its own refinement.
+    For trade-off curves (peak or mean objective against max_rail_step). The arguments are those
+    of :func:`path_minimize`, and ``settings.max_rail_step`` is replaced by each entry of
+    ``max_rail_steps`` [m]; the rest of ``settings`` applies to all. The lattice costs are stored
+    (P × resolution^k float64). Each result's ``evaluations`` counts the shared lattice evaluation
+    (P × lattice size) plus its own refinement. Progress as :func:`path_minimize` (the refinements
+    after the lattice are not counted).
     """
-    import dataclasses
-
     if not isinstance(settings, PathSettings):
         raise ConfigError(f"settings must be a PathSettings, got {type(settings).__name__}")
-    lower, upper = _check_box(lower, upper, n_points)
+    lower, upper = check_box(lower, upper, n_points)
     all_settings = [dataclasses.replace(settings, max_rail_step=d) for d in max_rail_steps]
     lat = _Lattice(lower, upper, settings.resolution)
     stored = list(_lattice_costs(f, lat, n_points, settings.chunk, progress))

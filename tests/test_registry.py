@@ -1,0 +1,123 @@
+"""One registry of optimisers: one signature, one progress convention (a running count), used by the
+experiment file's ``method`` and by the study alike."""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+
+import numpy as np
+import pytest
+
+from prrr.description.experiment import METHODS, OptimizerSpec, parse_experiment
+from prrr.geometry import Manipulator
+from prrr.objective import fast_rail_objective
+from prrr.optim import OPTIMISERS
+from prrr.optim.exhaustive import ExhaustiveSettings
+from prrr.optim.ga import GASettings
+from prrr.optim.path import TRADEOFF_STEPS, PathSettings
+from prrr.pipeline import optimise_rails, run_variant
+
+#: Small settings of each method (fast), different from the defaults where that is cheaper.
+SMALL = {
+    "ga": GASettings(bits=10, population=12, generations=40, stall_generations=5),
+    "exhaustive": ExhaustiveSettings(resolution=21, refine_rounds=6),
+    "path": PathSettings(max_rail_step=0.002, resolution=11),
+}
+POSES = np.stack([np.linspace(0.30, 0.40, 15), np.full(15, 0.144), np.zeros(15)], axis=-1)
+WRENCH = np.array([-46.46, 0.0, 0.0])
+
+
+def test_the_experiment_file_and_the_registry_name_the_same_methods():
+    assert METHODS == tuple(OPTIMISERS) == ("ga", "exhaustive", "path")
+    spec = OptimizerSpec()
+    for name, entry in OPTIMISERS.items():
+        assert entry.name == name
+        # The experiment file's settings section of each method is the entry's settings class.
+        assert type(getattr(spec, name)) is entry.settings
+        assert dataclasses.is_dataclass(entry.settings)
+    # One signature for every minimiser.
+    params = {tuple(inspect.signature(e.minimise).parameters) for e in OPTIMISERS.values()}
+    assert params == {("f", "lower", "upper", "n_points", "settings", "rng", "progress")}
+
+
+@pytest.mark.parametrize("method", list(OPTIMISERS))
+def test_progress_is_a_running_count_ending_at_the_total(method):
+    entry = OPTIMISERS[method]
+    manip = Manipulator(redundant_legs=(1, 2))
+    f = fast_rail_objective(manip, POSES, WRENCH)
+    k = manip.redundant_index
+    calls = []
+    res = entry.minimise(
+        f, manip.rho_lower[k], manip.rho_upper[k], len(POSES), SMALL[method], np.random.default_rng(3),
+        lambda done, total: calls.append((done, total)),
+    )  # fmt: skip
+    total = entry.total(SMALL[method], 2, len(POSES))
+    assert total > 1 and calls[-1] == (total, total)
+    assert all(t == total for _, t in calls)
+    done = [d for d, _ in calls]
+    assert done[0] >= 1 and all(b > a for a, b in zip(done, done[1:], strict=False)), done
+    assert res.rho.shape == (len(POSES), 2)
+
+
+def test_deterministic_methods_ignore_the_generator():
+    manip = Manipulator(redundant_legs=(3,))
+    f = fast_rail_objective(manip, POSES, WRENCH)
+    lo, hi = manip.rho_lower[[2]], manip.rho_upper[[2]]
+    for method in ("exhaustive", "path"):
+        entry = OPTIMISERS[method]
+        a = entry.minimise(f, lo, hi, len(POSES), SMALL[method], None, None)
+        b = entry.minimise(f, lo, hi, len(POSES), SMALL[method], np.random.default_rng(9), None)
+        assert a.rho.tobytes() == b.rho.tobytes() and a.value.tobytes() == b.value.tobytes()
+
+
+def _experiment(method: str):
+    settings = {f.name: getattr(SMALL[method], f.name) for f in dataclasses.fields(SMALL[method])}
+    return parse_experiment(
+        {
+            "name": "registry",
+            "trajectory": {"start": [0.30, 0.144], "end": [0.314, 0.144], "step": 0.001},
+            "optimizer": {"method": method, "seed": 5, method: settings},
+            "variants": [{"name": f"2-DOKR {method}", "redundant_legs": [1, 2]}],
+        }
+    )
+
+
+@pytest.mark.parametrize("method", list(OPTIMISERS))
+def test_the_study_reports_a_running_count_per_variant(method):
+    """What ``prrr run`` and ``prrr render`` feed their bars: never stuck at 1 (increments were passed)."""
+    exp = _experiment(method)
+    calls = []
+    run_variant(exp, exp.variants[0], lambda label, done, total: calls.append((label, done, total)))
+    total = OPTIMISERS[method].total(SMALL[method], 2, len(exp.poses()))
+    assert {c[0] for c in calls} == {f"2-DOKR {method}"}
+    done = [c[1] for c in calls]
+    assert all(c[2] == total for c in calls) and done[-1] == total
+    assert all(b > a for a, b in zip(done, done[1:], strict=False)), done
+
+
+@pytest.mark.parametrize("method", list(OPTIMISERS))
+def test_the_study_runs_the_registry_entry(method):
+    exp = _experiment(method)
+    variant = exp.variants[0]
+    manip = variant.manipulator
+    k = manip.redundant_index
+    poses, wrench = exp.poses(), exp.wrench()
+    res, sweep = optimise_rails(variant, poses, wrench)
+    f = fast_rail_objective(manip, poses, wrench)
+    entry = OPTIMISERS[method]
+    direct = entry.minimise(
+        f, manip.rho_lower[k], manip.rho_upper[k], len(poses), SMALL[method], np.random.default_rng(5), None
+    )
+    assert res.rho.tobytes() == direct.rho.tobytes() and res.value.tobytes() == direct.value.tobytes()
+    if entry.tradeoff is None:
+        assert sweep is None
+    else:  # the trade-off sweep: every bound of TRADEOFF_STEPS and the experiment's own, in order
+        steps = [s for s, _ in sweep]
+        assert steps == sorted(set(TRADEOFF_STEPS) | {SMALL[method].max_rail_step})
+        for step, r in sweep:
+            one = entry.minimise(
+                f, manip.rho_lower[k], manip.rho_upper[k], len(poses),
+                dataclasses.replace(SMALL[method], max_rail_step=step), None, None,
+            )  # fmt: skip
+            assert r.rho.tobytes() == one.rho.tobytes()
