@@ -1,37 +1,84 @@
-"""Progress on stderr: a tqdm bar per stage, one stage at a time."""
+"""Progress of a run's stages on stderr: a tqdm bar on a terminal, a few plain lines anywhere else."""
 
 from __future__ import annotations
 
 import sys
+import time
+from typing import IO
+
+from tqdm import tqdm
 
 __all__ = ["TqdmProgress"]
 
 
-class TqdmProgress:
-    """A ``progress(label, done, total)`` callback drawing one tqdm bar per label on stderr."""
+def _is_terminal(stream: IO[str]) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, OSError, ValueError):  # no isatty, or a closed stream
+        return False
 
-    def __init__(self, enabled: bool = True) -> None:
+
+class TqdmProgress:
+    """A ``progress(label, done, total)`` callback: one stage per label, one stage at a time.
+
+    ``done`` is a running count of ``total`` (0 or less: unknown). A new label finishes the stage
+    before it; :meth:`close` finishes the last one (a stage that stopped early, e.g. a GA whose
+    points all converged, has finished).
+
+    On a terminal the stage is a tqdm bar. On anything else (a pipe, a log file, CI, ``nohup``) a
+    bar would write hundreds of carriage-return frames, so a stage writes two plain lines instead:
+    ``<label>: started (<total> steps)`` and ``<label>: finished (<done>/<total>) in <t> s``.
+
+    Args:
+        enabled: False draws and writes nothing.
+        stream: where to write; None is ``sys.stderr`` as it is when a stage starts.
+    """
+
+    def __init__(self, enabled: bool = True, stream: IO[str] | None = None) -> None:
         self.enabled = enabled
-        self.bars: dict[str, object] = {}
+        self._stream = stream
+        self._label: str | None = None
+        self._bar: tqdm | None = None
+        self._out: IO[str] | None = None
+        self._start = 0.0
+        self._done = 0
+        self._total = 0
 
     def __call__(self, label: str, done: int, total: int) -> None:
         if not self.enabled:
             return
-        from tqdm import tqdm
-
-        bar = self.bars.get(label)
-        if bar is None:
-            # One bar at a time: finish the others (an optimiser that stopped early has finished).
+        if label != self._label:
             self.close()
-            bar = tqdm(
-                total=total or None, desc=f"{label:>18}", unit="it", file=sys.stderr, leave=True, dynamic_ncols=True
+            self._begin(label, total)
+        self._done, self._total = done, total
+        if self._bar is not None:
+            self._bar.update(done - self._bar.n)
+
+    def _begin(self, label: str, total: int) -> None:
+        out = self._stream if self._stream is not None else sys.stderr
+        self._label, self._out, self._start = label, out, time.perf_counter()
+        if _is_terminal(out):
+            self._bar = tqdm(
+                total=total if total > 0 else None,
+                desc=f"{label:>18}",
+                unit="it",
+                file=out,
+                leave=True,
+                dynamic_ncols=True,
             )
-            self.bars[label] = bar
-        bar.update(done - bar.n)  # type: ignore[attr-defined]
+        else:
+            print(f"{label}: started" + (f" ({total} steps)" if total > 0 else ""), file=out, flush=True)
 
     def close(self) -> None:
-        for bar in self.bars.values():
-            if bar.total:  # type: ignore[attr-defined]
-                bar.update(bar.total - bar.n)  # type: ignore[attr-defined]  # an early stop is a finish
-            bar.close()  # type: ignore[attr-defined]
-        self.bars.clear()
+        """Finish the current stage, if any."""
+        if self._label is None:
+            return
+        if self._bar is not None:
+            if self._bar.total:
+                self._bar.update(self._bar.total - self._bar.n)  # an early stop is a finish
+            self._bar.close()
+        elif self._out is not None:
+            seconds = time.perf_counter() - self._start
+            count = f" ({self._done}/{self._total})" if self._total > 0 else ""
+            print(f"{self._label}: finished{count} in {seconds:.2f} s", file=self._out, flush=True)
+        self._label, self._bar, self._out = None, None, None

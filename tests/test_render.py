@@ -308,3 +308,27 @@ def test_render_cli_one_variant_to_a_file(exp, tmp_path):
     meta, frames = decode(out)
     assert frames.shape == (10, 300, 400, 3)
     assert main(["render", str(yaml_path), "--variant", "nope", "--quiet"]) == 2
+
+
+@needs_gl
+def test_render_progress_counts_up_and_writes_plain_lines_off_a_terminal(tmp_path, capsys):
+    """``prrr render`` off a terminal: each stage started and finished once, its count reaching the total
+    (the GA and exhaustive bars were stuck at 1), the video's stage written by the same progress class."""
+    doc = {
+        **EXPERIMENT,
+        "variants": [
+            {"name": "ga", "redundant_legs": [1], "optimizer": {"ga": {"generations": 40}}},
+            {"name": "ex", "redundant_legs": [2], "optimizer": {"method": "exhaustive"}},
+        ],
+    }
+    exp = parse_experiment(doc)
+    paths = render_videos(exp, None, tmp_path, progress=True)
+    assert [p.name for p in paths] == ["ga.mp4", "ex.mp4"]
+    err = capsys.readouterr().err
+    assert "\r" not in err
+    totals = {"ga": 40, "ex": exp.variants[1].optimizer.exhaustive.refine_rounds + 1, "video": 10}
+    lines = err.splitlines()
+    for name in ("ga", "ex"):
+        for stage, total in ((name, totals[name]), (f"{name} video", 10)):
+            assert lines.count(f"{stage}: started ({total} steps)") == 1, err
+            assert sum(line.startswith(f"{stage}: finished ({total}/{total}) in ") for line in lines) == 1, err

@@ -30,7 +30,6 @@ from __future__ import annotations
 import importlib.util
 import math
 import os
-import sys
 from functools import cache
 from pathlib import Path
 from typing import NamedTuple
@@ -40,6 +39,7 @@ import numpy as np
 from prrr.description.experiment import VideoSpec
 from prrr.errors import ConfigError, RenderError
 from prrr.geometry import Manipulator
+from prrr.progress import TqdmProgress
 from prrr.singularity import TYPE_I, TYPE_II, UNREACHABLE
 
 __all__ = [
@@ -704,7 +704,7 @@ def render_variant(res, path: Path, video: VideoSpec, progress: bool = True) -> 
         path: the MP4 file to write (its folder is created); written to a temporary name, then renamed.
         video: size [px] (rounded down to even numbers, as yuv420p needs), fps, stride (one frame per
             ``stride`` trajectory points) and camera (``top``).
-        progress: a tqdm bar on stderr.
+        progress: show the frames written on stderr (:class:`prrr.progress.TqdmProgress`).
 
     The view is :func:`framing` of the planned poses, so every variant of one geometry and trajectory
     is framed alike; the panel's efforts are the statics at the planned pose (and MuJoCo's replay
@@ -718,7 +718,6 @@ def render_variant(res, path: Path, video: VideoSpec, progress: bool = True) -> 
         RenderError: no GL backend could start (one line naming the packages to install).
     """
     import imageio_ffmpeg
-    from tqdm import tqdm
 
     if video.camera != "top":
         raise ConfigError(f"video camera {video.camera!r} is not supported; expected 'top'")
@@ -748,21 +747,15 @@ def render_variant(res, path: Path, video: VideoSpec, progress: bool = True) -> 
         ffmpeg_log_level="error",
         output_params=["-preset", "veryfast", "-crf", "20", "-threads", "1", "-fflags", "+bitexact"],
     )
-    bar = tqdm(
-        total=len(indices),
-        desc=f"{res.variant.name + ' video':>14}",
-        unit="frame",
-        file=sys.stderr,
-        disable=not progress,
-    )
+    bar, label = TqdmProgress(progress), f"{res.variant.name} video"
     try:
         writer.send(None)
-        for k in indices:
+        for done, k in enumerate(indices, start=1):
             near = bool(overlay.near[k])
             model.geom_rgba[platform_geoms] = [*_ALERT, 1.0] if near else normal_rgba
             image = overlay.draw(scene.render(qpos[k]), int(k))
             writer.send(np.ascontiguousarray(image))
-            bar.update(1)
+            bar(label, done, len(indices))
         writer.close()
         os.replace(tmp, path)
     finally:
