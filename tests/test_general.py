@@ -31,9 +31,9 @@ from prrr.cli import main
 from prrr.geometry import Manipulator
 from prrr.jacobians import jacobians
 from prrr.kinematics import inverse_kinematics
-from prrr.objective import fast_objective_values, fast_rail_objective
+from prrr.objective import fast_objective_values, fast_rail_objective, objective_values
 from prrr.singularity import indicators
-from prrr.statics import efforts, link_forces, objective_values
+from prrr.statics import efforts, link_forces
 
 ROOT = Path(__file__).resolve().parent.parent
 H = 1e-6
