@@ -553,9 +553,7 @@ def _optimizer_settings(spec: OptimizerSpec) -> dict:
         "objective": spec.objective,
         "characteristic_length": spec.characteristic_length,
         "seed": spec.seed,
-        "ga": _fields(spec.ga),
-        "exhaustive": _fields(spec.exhaustive),
-        "path": _fields(spec.path),
+        **{name: _fields(getattr(spec, name)) for name in OPTIMISERS},
     }
 
 
