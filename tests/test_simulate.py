@@ -8,8 +8,10 @@ import pytest
 import prrr.sim.checks as simulate
 from prrr.description.experiment import parse_experiment
 from prrr.errors import SimulationError
+from prrr.outputs.figures import write_figures
 from prrr.outputs.summary import summary_dict, summary_table
 from prrr.outputs.tables import write_csv
+from prrr.outputs.video import frame_qpos
 from prrr.pipeline import run_study
 from prrr.sim.checks import ReplayCheck, SimChecks, StaticCheck
 from prrr.sim.settings import REPLAY_TOL, STATIC_TOL, TRACK_TOL
@@ -172,3 +174,28 @@ def test_replay_problem_lines_from_the_typed_check():
     assert "UNSTABLE*" in table and f"  3-RRR: 1 of {n} (1 not settled, 0 with cond(J_x) > 100)" in table
     good = study._replace(variants=(res,))
     assert f"{rp.max_rel_error:.1e} ({rp.max_rel_error_at_x:.3f})" in summary_table(good)
+
+
+def _fingerprint(obj) -> list:
+    """Every array and number reachable from a result (NamedTuples, tuples, lists), as bytes and values."""
+    if isinstance(obj, np.ndarray):
+        return [(obj.dtype.str, obj.shape, obj.tobytes())]
+    if isinstance(obj, tuple | list):
+        return [item for value in obj for item in _fingerprint(value)]
+    if isinstance(obj, dict):
+        return [item for key, value in obj.items() for item in [key, *_fingerprint(value)]]
+    return [repr(obj)]
+
+
+def test_outputs_leave_the_results_as_built(tmp_path):
+    """Writing the CSV, summary, table, figures and choosing the video's frames changes no result."""
+    study = run_study(_exp(replay=True, dynamics=True), log=lambda note: None)
+    assert all(r.sim.static and r.sim.replay and r.sim.dynamics for r in study.variants)
+    before = [_fingerprint(r[1:]) for r in study.variants]  # every field but the (frozen) variant
+    write_csv(tmp_path / "t.csv", study.variants)
+    summary_dict(study)
+    summary_table(study)
+    write_figures(study, tmp_path)
+    for r in study.variants:
+        frame_qpos(r)
+    assert [_fingerprint(r[1:]) for r in study.variants] == before

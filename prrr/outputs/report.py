@@ -338,8 +338,15 @@ def write_report(res: dict[str, Results], exp: Experiment, out: Path = Path("REP
         w("wrench, actuator efforts and equality-constraint forces solved together) against the analytic efforts.")
         w("*Replay*: a forward simulation with position servos following the inverse-kinematic joint trajectory")
         w("under the load; its servo efforts against the analytic efforts *of the configuration it reached*")
-        w("(settled points with cond J_x ≤ 100). Where the simulated platform leaves the line (tracking error")
-        w("over 1 mm) the mechanism is failing to do what the analysis assumes: that is counted, not hidden.")
+        cond_max, track_mm = exp.thresholds.cond_max, 1e3 * exp.mujoco.replay_settings.track_tol
+        w(
+            f"(settled points with cond J_x ≤ {cond_max:g}). Where the simulated platform leaves the line "
+            "(tracking error"
+        )
+        w(
+            f"over {track_mm:g} mm) the mechanism is failing to do what the analysis assumes: that is counted, "
+            "not hidden."
+        )
         w("")
         w(
             "| variant | static: max \\|e_mj − e\\| / max(1, \\|e\\|) | replay: max relative error | at x [m] "
