@@ -46,7 +46,8 @@ __all__ = [
 
 Progress = Callable[[str, int, int], None]
 """progress(label, done, total): ``done`` of ``total`` units of work finished so far (a running count);
-called as work advances (the CLI feeds a tqdm bar)."""
+called as work advances (the CLI feeds :class:`prrr.progress.TqdmProgress`: a bar on a terminal, plain lines
+elsewhere)."""
 
 
 def optimise_rails(
@@ -185,18 +186,18 @@ def run_experiment(
         force: replace a fuller earlier run (one with videos, MuJoCo checks, figures or variants that
             this run would not write again); never the experiment file, the working directory or
             anything prrr did not write (see :func:`prrr.outputs.folders.check_target`).
-        progress: tqdm bars on stderr.
+        progress: show each stage's progress on stderr (:class:`prrr.progress.TqdmProgress`).
         mujoco: run the MuJoCo checks the file enables (False: none).
         video: write the videos (None: as the file says).
         figures: write the PNG figures.
         log: where one-line notes go (MuJoCo problems, a missing GL backend); default stderr.
         label: put in front of every progress stage's label (``prrr report`` names the experiment).
     """
-    log = log or _stderr
+    bars = TqdmProgress(progress)
+    log = log or bars.write  # notes (e.g. MuJoCo problems) on their own lines, not inside a bar
     want_video = video if video is not None else exp.video.enabled
     source = Path(exp.source)
     keep = (source,) if source.is_file() else ()
-    bars = TqdmProgress(progress)
     tick = (lambda stage, done, total: bars(f"{label}: {stage}", done, total)) if label else bars
     with atomic_folder(Path(out), force=force, keep=keep, expected=_expected(exp, mujoco, figures, want_video)) as tmp:
         try:
@@ -282,7 +283,7 @@ def render_videos(
     for v, target in zip(chosen, targets, strict=True):
         bars = TqdmProgress(progress)
         try:
-            res = run_variant(sim_exp, v, bars, mujoco=True)
+            res = run_variant(sim_exp, v, bars, mujoco=True, log=bars.write)
         finally:
             bars.close()
         paths.append(render_variant(res, target, exp.video, progress))

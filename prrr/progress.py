@@ -69,6 +69,19 @@ class TqdmProgress:
         else:
             print(f"{label}: started" + (f" ({total} steps)" if total > 0 else ""), file=out, flush=True)
 
+    def write(self, message: str) -> None:
+        """Print one line on the stream (stderr by default) without breaking an open bar.
+
+        On a terminal the bar is cleared, the line written and the bar drawn again below it; off a
+        terminal the line is written between the stage's plain lines. Written also when disabled
+        (the messages are notes, not progress).
+        """
+        out = self._out or (self._stream if self._stream is not None else sys.stderr)
+        if self._bar is not None:
+            tqdm.write(message, file=out)
+        else:
+            print(message, file=out, flush=True)
+
     def close(self) -> None:
         """Finish the current stage, if any."""
         if self._label is None:

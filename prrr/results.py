@@ -35,7 +35,7 @@ class VariantResult(NamedTuple):
         optim: the optimiser's own result (None for the 3-RRR).
         seconds: wall time of the optimisation [s].
         sim: the MuJoCo checks (:class:`prrr.sim.checks.SimChecks`; none when MuJoCo did not run).
-        tradeoff: for the ``path`` method, one dict per rail-step bound of :data:`TRADEOFF_STEPS`
+        tradeoff: for the ``path`` method, one dict per rail-step bound of :data:`prrr.optim.path.TRADEOFF_STEPS`
             (``max_rail_step`` [m], ``peak_torque_norm``, ``mean_torque_norm`` [N·m], ``rail_travel``,
             ``largest_rail_step`` [m]); None otherwise.
     """

@@ -223,7 +223,7 @@ def fake_render(monkeypatch):
     """Render without MuJoCo or GL: the study and the encoder replaced, writing b"new video" to each target."""
     written: list[Path] = []
 
-    def run_variant(exp, variant, progress=None, mujoco=False):
+    def run_variant(exp, variant, progress=None, mujoco=False, log=None):
         return variant
 
     def render_variant(res, path, video, progress=True):

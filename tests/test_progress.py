@@ -64,3 +64,23 @@ def test_default_stream_is_stderr_when_the_stage_starts(capsys):
     bars.close()
     err = capsys.readouterr().err
     assert err.startswith("stage: started (1 steps)\n") and "\r" not in err
+
+
+def test_a_note_written_during_a_stage_gets_its_own_line():
+    out = _Terminal()
+    bars = TqdmProgress(stream=out)
+    bars("ga replay", 10, 10)
+    bars.write("prrr: ga: MuJoCo replay did not settle at 3 point(s)")
+    bars.close()
+    lines = [line for line in out.getvalue().replace("\r", "\n").split("\n") if line.strip()]
+    assert "prrr: ga: MuJoCo replay did not settle at 3 point(s)" in lines  # not glued to the bar
+    plain = io.StringIO()
+    bars = TqdmProgress(stream=plain)
+    bars("ga replay", 10, 10)
+    bars.write("a note")
+    bars.close()
+    assert plain.getvalue().splitlines()[:2] == ["ga replay: started (10 steps)", "a note"]
+    quiet = io.StringIO()
+    off = TqdmProgress(False, stream=quiet)
+    off.write("a note")  # notes are not progress: written even with --quiet
+    assert quiet.getvalue() == "a note\n"
