@@ -67,7 +67,8 @@ class TqdmProgress:
                 dynamic_ncols=True,
             )
         else:
-            print(f"{label}: started" + (f" ({total} steps)" if total > 0 else ""), file=out, flush=True)
+            count = f" ({total} step{'' if total == 1 else 's'})" if total > 0 else ""
+            print(f"{label}: started{count}", file=out, flush=True)
 
     def write(self, message: str) -> None:
         """Print one line on the stream (stderr by default) without breaking an open bar.

@@ -63,7 +63,7 @@ def test_default_stream_is_stderr_when_the_stage_starts(capsys):
     bars("stage", 1, 1)
     bars.close()
     err = capsys.readouterr().err
-    assert err.startswith("stage: started (1 steps)\n") and "\r" not in err
+    assert err.startswith("stage: started (1 step)\n") and "\r" not in err
 
 
 def test_a_note_written_during_a_stage_gets_its_own_line():
