@@ -19,7 +19,7 @@ from prrr.optim.path import PathSettings, path_minimize, schedule_stats
 
 
 def main(steps: list[float]) -> None:
-    poses = Trajectory(paper.LINE_START, paper.LINE_END, paper.LINE_STEP, paper.LINE_PHI).poses()
+    poses = Trajectory.line(paper.LINE_START, paper.LINE_END, paper.LINE_STEP, paper.LINE_PHI).poses()
     manip = Manipulator(redundant_legs=paper.VARIANTS["3-DOKR"])
     f = factory(manip, poses, np.array(paper.WRENCH))
     spent = [0.0]

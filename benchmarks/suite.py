@@ -48,7 +48,7 @@ VARIANTS = {name: legs for name, legs in paper.VARIANTS.items() if legs}
 
 def paper_poses(n: int = 231) -> np.ndarray:
     """The first n (at most 231) poses of the paper's line (x = 0.25 + 0.001·k m, y = 0.144 m, φ = 0), shape (n, 3)."""
-    return Trajectory(paper.LINE_START, paper.LINE_END, paper.LINE_STEP, paper.LINE_PHI).poses()[:n]
+    return Trajectory.line(paper.LINE_START, paper.LINE_END, paper.LINE_STEP, paper.LINE_PHI).poses()[:n]
 
 
 @dataclass(frozen=True)
@@ -397,8 +397,9 @@ def _paper_experiment(points: int):
     exp = dataclasses.replace(exp, variants=tuple(v for v in exp.variants if v.optimizer.method == "ga"))
     if points != exp.trajectory.count:
         t = exp.trajectory
-        end = (t.start[0] + t.step * (points - 1), t.start[1])
-        exp = dataclasses.replace(exp, trajectory=Trajectory(t.start, end, t.step, t.phi))
+        x0, y0, phi = t.segments[0].start
+        end = (x0 + t.step * (points - 1), y0)
+        exp = dataclasses.replace(exp, trajectory=Trajectory.line((x0, y0), end, t.step, phi))
     return exp
 
 

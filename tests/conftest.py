@@ -19,7 +19,7 @@ from prrr.kinematics import inverse_kinematics
 
 #: The paper's line (prrr.description.paper): x from 0.25 to 0.48 m in 1 mm steps (231 points),
 #: y = 0.144 m, φ = 0, shape (231, 3) [m, m, rad].
-PAPER_LINE = Trajectory(paper.LINE_START, paper.LINE_END, paper.LINE_STEP, paper.LINE_PHI).poses()
+PAPER_LINE = Trajectory.line(paper.LINE_START, paper.LINE_END, paper.LINE_STEP, paper.LINE_PHI).poses()
 PAPER_X = PAPER_LINE[:, 0]
 PAPER_Y = paper.LINE_START[1]
 #: The paper's load: 46.46 N applied to the platform along −x [N, N, N·m].

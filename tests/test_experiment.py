@@ -263,10 +263,11 @@ def test_missing_file():
         load_experiment("/nonexistent/x.yaml")
 
 
-def test_trajectory_not_whole_number_of_steps_stops_before_end():
+def test_trajectory_not_whole_number_of_steps_keeps_both_ends_evenly_spaced():
     exp = parse_experiment({"name": "x", "trajectory": {"start": [0.25, 0.144], "end": [0.2525, 0.144], "step": 0.001}})
     x = exp.poses()[:, 0]
-    assert len(x) == 3 and math.isclose(x[-1], 0.252)
+    assert len(x) == 4 and x[0] == 0.25 and x[-1] == 0.2525
+    np.testing.assert_allclose(np.diff(x), 0.0025 / 3, rtol=1e-12)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -131,8 +131,10 @@ def tiny(exp):
     """``exp`` cut to its first three points, with optimisers small enough to run in milliseconds."""
     t = exp.trajectory
     n = min(t.count, 3)
-    end = tuple(float(v) for v in np.array(t.start) + (n - 1) * t.step * t.direction)
-    traj = Trajectory(start=t.start, end=end, step=t.step, phi=t.phi)
+    first = t.segments[0]
+    start, u = np.array(first.start[:2]), (np.array(first.end[:2]) - first.start[:2]) / first.length
+    end = tuple(float(v) for v in start + (n - 1) * t.step * u)
+    traj = Trajectory.line(tuple(start), end, t.step, first.start[2])
     variants = []
     for v in exp.variants:
         o = v.optimizer
@@ -276,7 +278,7 @@ def test_loader_reachability_verdict_matches_kinematics(doc):
         working_mode=m["working_mode"],
     )
     t = doc["trajectory"]
-    poses = Trajectory(tuple(t["start"]), tuple(t["end"]), t["step"], math.radians(t["phi_deg"])).poses()
+    poses = Trajectory.line(tuple(t["start"]), tuple(t["end"]), t["step"], math.radians(t["phi_deg"])).poses()
     rrr_ok = bool(np.all(inverse_kinematics(geom, poses).ok))
     red = geom.replace(redundant_legs=doc["variants"][1]["redundant_legs"])
     coarse = lattice_ok(red, poses, 64)

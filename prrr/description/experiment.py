@@ -9,9 +9,12 @@ wrong types and out-of-range values are refused with the file, the key path and 
 from __future__ import annotations
 
 import copy
+import csv
 import dataclasses
 import difflib
+import io
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,8 +35,10 @@ from prrr.description.schema import (
     number_list,
     one_line,
     plain,
+    show,
     string,
 )
+from prrr.description.trajectory import MAX_POINTS, Arc, Line, Trajectory
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.kinematics import platform_points
@@ -67,8 +72,6 @@ __all__ = [
 #: The optimisation methods: the keys of :data:`prrr.optim.OPTIMISERS`.
 METHODS = tuple(OPTIMISERS)
 
-#: Most trajectory points an experiment may ask for (a step far too small for the path is refused).
-MAX_POINTS = 1_000_000
 #: The shipped experiment files (``experiments/`` of the source tree).
 EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent.parent / "experiments"
 #: Longest experiment or variant name [characters]; names become folder and file names.
@@ -78,79 +81,14 @@ _FIELD = Context()
 
 
 @dataclass(frozen=True)
-class Trajectory:
-    """A straight line of platform poses at constant orientation.
-
-    Attributes:
-        start, end: end points (x, y) [m].
-        step: distance between consecutive points [m]; the last point is ``end`` when the length is a
-            whole number of steps (to 1e-9 of a step), otherwise the last whole step before it.
-        phi: platform orientation [rad].
-    """
-
-    start: tuple[float, float] = paper.LINE_START
-    end: tuple[float, float] = paper.LINE_END
-    step: float = paper.LINE_STEP
-    phi: float = paper.LINE_PHI
-
-    def __post_init__(self) -> None:
-        start = tuple(number_list(_FIELD.at("start"), self.start, 2))
-        end = tuple(number_list(_FIELD.at("end"), self.end, 2))
-        step = number(_FIELD.at("step"), self.step, low=0.0, strict_low=True)
-        phi = number(_FIELD.at("phi"), self.phi)
-        length = math.dist(start, end)
-        if not length > 0:
-            raise _FIELD.at("end").error(f"expected an end point other than the start {list(start)}, got {list(end)}")
-        if step > length + 1e-9 * step:  # a step equal to the length, to round-off, is one step
-            raise _FIELD.at("step").error(f"expected a step no longer than the path ({length:.6g} m), got {step} m")
-        if length / step + 1 > MAX_POINTS:
-            raise _FIELD.at("step").error(
-                f"expected at most {MAX_POINTS} trajectory points, got {length / step + 1:.3g} "
-                f"({length:.6g} m in steps of {step} m)"
-            )
-        for name, value in (("start", start), ("end", end), ("step", step), ("phi", phi)):
-            object.__setattr__(self, name, value)
-
-    @property
-    def length(self) -> float:
-        """Path length [m]."""
-        return math.dist(self.start, self.end)
-
-    @property
-    def direction(self) -> np.ndarray:
-        """Unit vector of motion, shape (2,)."""
-        return (np.array(self.end) - np.array(self.start)) / self.length
-
-    @property
-    def count(self) -> int:
-        """Number of points P."""
-        return int(math.floor(self.length / self.step + 1e-9)) + 1
-
-    def poses(self) -> np.ndarray:
-        """Poses (x, y, φ) along the line, shape (P, 3) [m, m, rad].
-
-        Point k is start + k·step·u. A coordinate within round-off (8 ulp of the terms summed) of a
-        multiple of 1e-12 m is snapped to it, so that 0.25 + 0.001·k is written 0.253, not
-        0.25300000000000006; any other coordinate is kept as computed, so that a start given to full
-        float64 precision (e.g. a point exactly on a singularity locus) is the first pose bit for bit.
-        """
-        s = self.step * np.arange(self.count)
-        start, u = np.array(self.start), self.direction
-        xy = start + s[:, None] * u
-        snapped = np.round(xy, 12)
-        tol = 8.0 * np.finfo(float).eps * (np.abs(start) + s[:, None] * np.abs(u))
-        xy = np.where(np.abs(snapped - xy) <= tol, snapped, xy)
-        return np.column_stack([xy, np.full(self.count, self.phi)])
-
-
-@dataclass(frozen=True)
 class Load:
-    """A constant wrench applied to the platform.
+    """The load applied to the platform: a force of fixed magnitude and a moment.
 
     Attributes:
         force: magnitude [N].
-        direction: ``against_motion`` or a vector (ux, uy): any non-zero vector, stored normalised to
-            unit length (a file's loader notes the change, see :func:`parse_experiment`).
+        direction: ``against_motion`` (against the local direction of travel) or a vector (ux, uy): any
+            non-zero vector, stored normalised to unit length (a file's loader notes the change, see
+            :func:`parse_experiment`).
         moment: moment about z [N·m], counter-clockwise positive.
     """
 
@@ -175,9 +113,18 @@ class Load:
             object.__setattr__(self, name, value)
 
     def wrench(self, trajectory: Trajectory) -> np.ndarray:
-        """The applied wrench [F_x, F_y, M_z], shape (3,) [N, N, N·m]."""
-        u = -trajectory.direction if self.direction == paper.LOAD_DIRECTION else np.array(self.direction)
-        return np.array([self.force * u[0], self.force * u[1], self.moment])
+        """The applied wrench [F_x, F_y, M_z] [N, N, N·m] along ``trajectory``.
+
+        ``against_motion`` is against the local direction of travel at each point
+        (:attr:`Trajectory.samples`). Shape (3,) where the wrench is the same at every point (a fixed
+        direction, or against the motion along a straight path), else (P, 3).
+        """
+        if self.direction == paper.LOAD_DIRECTION:
+            u = -trajectory.samples.tangents if self.force else np.zeros((trajectory.count, 2))
+        else:
+            u = np.array(self.direction)[None, :]
+        w = np.column_stack([self.force * u[:, 0], self.force * u[:, 1], np.full(len(u), self.moment)])
+        return w[0] if np.all(w == w[0]) else w
 
 
 @dataclass(frozen=True)
@@ -268,7 +215,7 @@ class Experiment:
         return self.trajectory.poses()
 
     def wrench(self) -> np.ndarray:
-        """Applied wrench, shape (3,)."""
+        """Applied wrench, shape (3,) or, where it changes along the path, (P, 3) (:meth:`Load.wrench`)."""
         return self.load.wrench(self.trajectory)
 
 
@@ -330,12 +277,164 @@ def _manipulator(ctx: Context, data: Any) -> Manipulator:
     return build(ctx, Manipulator, **kw)
 
 
-def _trajectory(ctx: Context, data: Any) -> Trajectory:
-    data = check_keys(ctx, data, ("start", "end", "step", "phi_deg"))
-    kw = {key: data[key] for key in ("start", "end", "step") if key in data}
-    if "phi_deg" in data:
-        kw["phi"] = math.radians(number(ctx.at("phi_deg"), data["phi_deg"]))
-    return build(ctx, Trajectory, **kw)
+#: Trajectory keys of each form, besides the sampling keys every form takes.
+TRAJ_FORM_KEYS = {
+    "line": ("start", "end", "phi_deg"),
+    "waypoints": ("waypoints",),
+    "arc": ("arc", "phi_deg"),
+    "file": ("file",),
+}
+TRAJ_SAMPLING_KEYS = ("step", "step_deg")
+ARC_KEYS = ("center", "radius", "start_deg", "end_deg")
+#: The columns a pose file must have (a header row names them; other columns are ignored).
+POSE_COLUMNS = ("x", "y", "phi_deg")
+
+
+def _trajectory(ctx: Context, data: Any, source: str = "<memory>") -> Trajectory:
+    keys = list(dict.fromkeys(k for form in TRAJ_FORM_KEYS.values() for k in form)) + list(TRAJ_SAMPLING_KEYS)
+    data = check_keys(ctx, data, keys)
+    named = [k for k in data if k in ("start", "end", "waypoints", "arc", "file")]
+    forms = list(dict.fromkeys("line" if k in ("start", "end") else k for k in named))
+    if len(forms) > 1:
+        raise ctx.at(named[-1]).error(
+            f"expected exactly one trajectory form (start/end, waypoints, arc or file), got {', '.join(named)}"
+        )
+    form = forms[0] if forms else "line"
+    allowed = TRAJ_FORM_KEYS[form] + TRAJ_SAMPLING_KEYS
+    for key in data:
+        if key not in allowed:
+            raise ctx.at(key).error(
+                f"does not go with the {form} form of a trajectory (its keys: {', '.join(allowed)})"
+            )
+    sampling: dict[str, Any] = {}
+    if "step" in data:
+        sampling["step"] = data["step"]
+    if "step_deg" in data:
+        sampling["step_phi"] = math.radians(number(ctx.at("step_deg"), data["step_deg"], low=0.0, strict_low=True))
+    if form == "line":
+        kw = {key: data[key] for key in ("start", "end") if key in data}
+        if "phi_deg" in data:
+            kw["phi"] = math.radians(number(ctx.at("phi_deg"), data["phi_deg"]))
+        return build(ctx, Trajectory.line, **kw, **sampling)
+    if form == "arc":
+        c = ctx.at("arc")
+        arc = check_keys(c, data["arc"], ARC_KEYS, required=ARC_KEYS)
+        phi = plain(data.get("phi_deg", math.degrees(paper.LINE_PHI)))
+        p = ctx.at("phi_deg")
+        phi0, phi1 = number_list(p, phi, 2) if isinstance(phi, list | tuple) else (number(p, phi),) * 2
+        segment = build(
+            c,
+            Arc,
+            center=arc["center"],
+            radius=arc["radius"],
+            start_angle=math.radians(number(c.at("start_deg"), arc["start_deg"])),
+            end_angle=math.radians(number(c.at("end_deg"), arc["end_deg"])),
+            phi_start=math.radians(phi0),
+            phi_end=math.radians(phi1),
+        )
+        segments, where = (segment,), lambda i: c.at("end_deg")
+    elif form == "waypoints":
+        c = ctx.at("waypoints")
+        points = _waypoints(c, data["waypoints"])
+        segments, where = _polyline(points), lambda i: c.at(i + 1)
+    else:
+        c = ctx.at("file")
+        points, lines, name = _pose_file(c, data["file"], source)
+        segments = _polyline(points)
+        where = lambda i: Context(c.file, f"{c.path}: {name} line {lines[i + 1]}")  # noqa: E731
+    try:
+        return Trajectory(segments, form=form, **sampling)
+    except ConfigError as exc:
+        match = re.fullmatch(r"segments\[(\d+)\]", exc.key or "")
+        if match:  # a segment that neither moves nor turns: name the waypoint, CSV line or arc key
+            i = int(match[1])
+            reason = exc.reason
+            if form != "arc":
+                reason = (
+                    f"expected a waypoint other than the previous one (a segment must move or turn the platform), "
+                    f"got {_show_pose(points[i + 1])} twice in a row"
+                )
+            raise where(i).error(reason) from None
+        raise ctx.within(exc) from None
+
+
+def _show_pose(p) -> str:
+    """A pose (x, y, φ [rad]) as the user wrote it: (x, y, phi_deg)."""
+    return f"(x, y, phi_deg) = ({p[0]:.6g}, {p[1]:.6g}, {math.degrees(p[2]):.6g})"
+
+
+def _waypoints(ctx: Context, value: Any) -> list[tuple[float, float, float]]:
+    """At least two waypoints [x, y, phi_deg], returned as (x, y, φ [rad])."""
+    value = plain(value)
+    if not isinstance(value, list | tuple) or len(value) < 2:
+        got = f"{len(value)}" if isinstance(value, list | tuple) else show(value)
+        raise ctx.error(f"expected a list of at least 2 waypoints [x, y, phi_deg], got {got}")
+    out = []
+    for i, p in enumerate(value):
+        x, y, phi = number_list(ctx.at(i), p, 3)
+        out.append((x, y, math.radians(phi)))
+    return out
+
+
+def _polyline(points: list[tuple[float, float, float]]) -> tuple[Line, ...]:
+    """The line segments through consecutive points."""
+    return tuple(Line(points[i - 1], points[i]) for i in range(1, len(points)))
+
+
+def _pose_file(ctx: Context, value: Any, source: str) -> tuple[list[tuple[float, float, float]], list[int], str]:
+    """Poses from a CSV file whose header row names x, y, phi_deg, at a path relative to the experiment file.
+
+    Returns:
+        (the poses as (x, y, φ [rad]), the CSV line of each, the file name as given).
+    """
+    name = string(ctx, value)
+    base = Path(source).parent if Path(source).is_file() else Path.cwd()
+    path = base / name
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ctx.error(f"no such pose file {name} (looked for {path})") from None
+    except UnicodeDecodeError as exc:
+        raise ctx.error(f"{name} is not a UTF-8 text file (byte {exc.start})") from None
+    except OSError as exc:
+        raise ctx.error(f"cannot read the pose file {name}: {exc.strerror or exc}") from None
+    reader = csv.reader(io.StringIO(text, newline=""))
+    points: list[tuple[float, float, float]] = []
+    lines: list[int] = []
+    try:
+        header = next(reader, None)
+        if header is None:
+            raise ctx.error(f"{name} is empty; expected a header row {', '.join(POSE_COLUMNS)} and at least 2 poses")
+        header = [h.strip() for h in header]
+        for col in POSE_COLUMNS:
+            if col not in header:
+                raise ctx.error(
+                    f"{name} line 1: no column {col!r}; expected a header row naming {', '.join(POSE_COLUMNS)}, "
+                    f"got {', '.join(map(repr, header))}"
+                )
+        index = [header.index(col) for col in POSE_COLUMNS]
+        for row in reader:
+            if not any(cell.strip() for cell in row):
+                continue  # a blank line
+            values = []
+            for col, j in zip(POSE_COLUMNS, index, strict=True):
+                cell = row[j].strip() if j < len(row) else ""
+                try:
+                    v = float(cell)
+                except ValueError:
+                    v = math.nan
+                if not math.isfinite(v):
+                    raise ctx.error(
+                        f"{name} line {reader.line_num}: column {col}: expected a finite number, got {cell!r}"
+                    )
+                values.append(v)
+            points.append((values[0], values[1], math.radians(values[2])))
+            lines.append(reader.line_num)
+    except csv.Error as exc:
+        raise ctx.error(f"{name} line {reader.line_num}: not CSV: {exc}") from None
+    if len(points) < 2:
+        raise ctx.error(f"{name}: expected at least 2 poses below the header, got {len(points)}")
+    return points, lines, name
 
 
 #: How far from 1 the length of a given load direction may be before its normalisation is noted.
@@ -354,6 +453,22 @@ def _load(ctx: Context, data: Any) -> tuple[Load, tuple[str, ...]]:
         )
         return load, (note,)
     return load, ()
+
+
+def _check_direction_of_travel(ctx: Context, load: Load, trajectory: Trajectory) -> None:
+    """``against_motion`` needs a direction of travel at every point: refuse a point that only turns."""
+    if load.direction != paper.LOAD_DIRECTION or load.force == 0:
+        return
+    sm = trajectory.samples
+    bad = np.flatnonzero(np.isnan(sm.tangents[:, 0]))
+    if bad.size:
+        k = int(bad[0])
+        more = f" (and {bad.size - 1} more points)" if bad.size > 1 else ""
+        raise ctx.at("direction").error(
+            f"against_motion needs a direction of travel, but trajectory point {k + 1} of {len(sm.poses)}, "
+            f"{_show_pose(sm.poses[k])}, has none: the platform only turns there{more}; "
+            "give the direction as a fixed unit vector [ux, uy] instead"
+        )
 
 
 def _optimizer(ctx: Context, data: Any, base: OptimizerSpec | None = None, n_points: int = 2) -> OptimizerSpec:
@@ -494,8 +609,9 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
     if "description" in data:
         string(root.at("description"), data["description"])
     manipulator = _manipulator(root.at("manipulator"), data.get("manipulator"))
-    trajectory = _trajectory(root.at("trajectory"), data.get("trajectory"))
+    trajectory = _trajectory(root.at("trajectory"), data.get("trajectory"), source)
     load, load_notes = _load(root.at("load"), data.get("load"))
+    _check_direction_of_travel(root.at("load"), load, trajectory)
     optimizer = _optimizer(root.at("optimizer"), data.get("optimizer"), n_points=trajectory.count)
     variants = _variants(root.at("variants"), data.get("variants"), manipulator, optimizer, trajectory.count)
     _check_memory(root, data.get("variants"), variants, trajectory.count)
@@ -570,6 +686,30 @@ def _differences(mapping: dict, base: dict) -> dict:
     return out
 
 
+def _trajectory_settings(t: Trajectory) -> dict:
+    """A trajectory as the mapping of its form (a ``file`` as the ``waypoints`` it held, so that the
+    settings do not depend on a file that may change)."""
+    out: dict[str, Any]
+    first = t.segments[0]
+    if t.form == "line":
+        out = {"start": list(first.start[:2]), "end": list(first.end[:2]), "phi_deg": _degrees(first.start[2])}
+    elif t.form == "arc":
+        phi = [_degrees(first.phi_start), _degrees(first.phi_end)]
+        out = {
+            "arc": {
+                "center": list(first.center),
+                "radius": first.radius,
+                "start_deg": _degrees(first.start_angle),
+                "end_deg": _degrees(first.end_angle),
+            },
+            "phi_deg": phi[0] if phi[0] == phi[1] else phi,
+        }
+    else:
+        points = [first.start] + [seg.end for seg in t.segments]
+        out = {"waypoints": [[p[0], p[1], _degrees(p[2])] for p in points]}
+    return {**out, "step": t.step, "step_deg": _degrees(t.step_phi)}
+
+
 def resolved_settings(exp: Experiment) -> dict:
     """Every setting of ``exp``, defaults filled in, as the mapping of an experiment file.
 
@@ -584,15 +724,19 @@ def resolved_settings(exp: Experiment) -> dict:
     if isinstance(exp.raw, dict) and "description" in exp.raw:
         out["description"] = exp.raw["description"]
     out["manipulator"] = {
-        "base_side": m.base_side,
-        "platform_side": m.platform_side,
+        **({"base_side": m.base_side} if m.base_side is not None else {"base_points": m.base_points.tolist()}),
+        **(
+            {"platform_side": m.platform_side}
+            if m.platform_side is not None
+            else {"platform_points": m.platform_points.tolist()}
+        ),
         "proximal": _one_or_three(m.proximal),
         "distal": _one_or_three(m.distal),
         "working_mode": m.working_mode,
         "rail_angles_deg": [_degrees(a) for a in m.rail_angles],
         "rail_limits": _one_or_three(m.rail_limits),
     }
-    out["trajectory"] = {"start": list(t.start), "end": list(t.end), "step": t.step, "phi_deg": _degrees(t.phi)}
+    out["trajectory"] = _trajectory_settings(t)
     out["load"] = {
         "force": load.force,
         "direction": load.direction if isinstance(load.direction, str) else list(load.direction),

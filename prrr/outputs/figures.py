@@ -73,14 +73,13 @@ def _torques(ax, res, title: str, log: bool = False) -> None:
 
 def fig_workspace(study, path: Path) -> Path:
     """Constant-orientation workspace with the Type II locus and the line (paper's Fig. 2), per variant."""
-    exp = study.experiment
     shown = [r for r in study.variants if r.variant.optimizer.method != "path" or not r.variant.manipulator.dokr][:4]
     fig, axes = plt.subplots(1, len(shown), figsize=(3.3 * len(shown), 3.4), squeeze=False)
     for ax, res in zip(axes[0], shown, strict=True):
         manip = res.variant.manipulator
         mid = len(res.poses) // 2
         rho = np.median(res.rho, axis=0)
-        grid = workspace_grid(manip, exp.trajectory.phi, rho, resolution=241)
+        grid = workspace_grid(manip, float(res.poses[0, 2]), rho, resolution=241)
         ax.contourf(grid.x, grid.y, grid.reachable.astype(float), levels=[0.5, 1.5], colors=["#e8f0fa"])
         det = np.nan_to_num(grid.det, nan=0.0)
         ax.contour(

@@ -119,11 +119,12 @@ def _panel_width(width: int, height: int) -> int:
 def framing(manip: Manipulator, poses: np.ndarray, width: int, height: int, arrow: float = 0.0) -> Framing:
     """The fixed top view of a manipulator along a trajectory, the same for every variant of a geometry.
 
-    The framed region is the base triangle (which the rails run along), united with the region the legs
-    can reach: every elbow B_i lies within l1 of its base joint (so within l1 of the base triangle) and
-    within l2 of its platform joint C_i, itself within the platform circumradius R of P; so the region is
-    the base's bounding box grown by max l1, cut by the poses' bounding box grown by R + max l2, plus the
-    load arrow (``arrow`` [m] around P) and a 2 cm margin. It fills the image left of the side panel.
+    The framed region is the base (its points and the ends of the rails' limits), united with the region
+    the legs can reach: every elbow B_i lies within l1 of its base joint (so within l1 of the base's
+    bounding box) and within l2 of its platform joint C_i, itself within the platform size R of P; so the
+    region is the base's bounding box grown by max l1, cut by the poses' bounding box grown by R + max l2,
+    plus the load arrow (``arrow`` [m] around P) and a 2 cm margin. It fills the image left of the side
+    panel.
 
     Args:
         manip: the manipulator (only its geometry is used, not its redundant legs).
@@ -131,7 +132,9 @@ def framing(manip: Manipulator, poses: np.ndarray, width: int, height: int, arro
         width, height: image size [px].
         arrow: length of the load arrow drawn from P [m].
     """
-    base = manip.base_points
+    base = np.concatenate(
+        [manip.base_points, manip.rail_points(manip.rho_lower), manip.rail_points(manip.rho_upper)], axis=0
+    )
     lo_b, hi_b = base.min(axis=0), base.max(axis=0)
     reach_b = float(np.max(manip.l1))
     xy = np.asarray(poses, dtype=float)[:, :2]
@@ -470,13 +473,16 @@ class _Overlay:
         self.off_line = np.zeros(n, dtype=bool) if replay is None else replay.off_line
         self.other_mode = np.zeros(n, dtype=bool) if replay is None else ~replay.replay.same_mode
         self.path_px = frame.to_pixels(pose[:, :2])
-        self.plan_px = frame.to_pixels(res.poses[[0, -1], :2])
-        w = np.asarray(res.wrench, dtype=float)
-        fnorm = float(np.hypot(w[0], w[1]))
-        self.load_px = None
-        if fnorm > 0:  # arrow from P along the applied force, in pixels (image rows grow downwards)
-            self.load_px = arrow * frame.scale * np.array([w[0], -w[1]]) / fnorm
-        self.load_text = f"F = {fnorm:.4g} N" + (f", M = {w[2]:.3g} N·m" if w[2] else "")
+        self.plan_px = frame.to_pixels(res.poses[:, :2])
+        # The load of every point (it turns with the path under against_motion), as an arrow from P
+        # along the applied force, in pixels (image rows grow downwards); None where there is no force.
+        w = np.broadcast_to(np.asarray(res.wrench, dtype=float), (n, 3))
+        fnorm = np.hypot(w[:, 0], w[:, 1])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            self.load_px = arrow * frame.scale * np.column_stack([w[:, 0], -w[:, 1]]) / fnorm[:, None]
+        self.load_text = [
+            f"F = {f:.4g} N" + (f", M = {m:.3g} N·m" if m else "") for f, m in zip(fnorm, w[:, 2], strict=True)
+        ]
 
         fs = _font_size(frame.height)
         self.fs = fs
@@ -592,7 +598,7 @@ class _Overlay:
         f, fs = self.frame, self.fs
         img = self.Image.fromarray(image)
         d = self.ImageDraw.Draw(img)
-        # The planned line (faint), the path so far (red where near-singular), the load arrow.
+        # The planned path (faint), the path so far (red where near-singular), the load arrow.
         d.line([tuple(p) for p in self.plan_px.tolist()], fill=(200, 200, 212), width=1)
         pts = [tuple(p) for p in self.path_px[: k + 1].tolist()]
         if k > 0:
@@ -600,10 +606,11 @@ class _Overlay:
             near = self.near[: k + 1]
             for i in np.nonzero(near[1:] | near[:-1])[0]:
                 d.line([pts[i], pts[i + 1]], fill=_rgb255(_ALERT), width=3)
-        if self.load_px is not None:  # the load pushes on P: the arrow's tip is at P
+        load = self.load_px[k]
+        if np.all(np.isfinite(load)):  # the load pushes on P: the arrow's tip is at P
             tip = self.path_px[k]
-            tail = tip - self.load_px
-            u = self.load_px / float(np.hypot(*self.load_px))
+            tail = tip - load
+            u = load / float(np.hypot(*load))
             nrm = np.array([-u[1], u[0]])
             head = 0.4 * fs + 4
             neck = tip - head * u
@@ -612,7 +619,7 @@ class _Overlay:
             side = nrm if nrm[1] < 0 else -nrm  # above the shaft (or to its side)
             d.text(
                 tuple(0.5 * (tail + tip) + 1.1 * fs * side),
-                self.load_text,
+                self.load_text[k],
                 font=self.small,
                 fill=_LOAD,
                 anchor="mm",

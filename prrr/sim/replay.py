@@ -4,7 +4,8 @@ The servos' targets are the inverse-kinematic actuated angles (and, for redundan
 positions) of each trajectory point. Between points every target moves along a smooth-step
 (3s² − 2s³) in ``move_time``; then the targets are held for ``settle_time`` and the efforts the servos
 exert (``actuator_force``), the pose actually reached and the full qpos are recorded. The wrench acts on
-the platform throughout (``xfrc_applied``, at the platform's centre of mass, which is P).
+the platform throughout (``xfrc_applied`` at the platform's centre of mass, with the moment taken about P:
+:func:`prrr.sim.model.platform_load`).
 
 The servos are proportional–derivative without integral action, so the platform settles slightly off
 the commanded pose under load (the compliance 1/kp times the effort); the efforts are exact at the
@@ -25,7 +26,7 @@ import numpy as np
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.kinematics import LegSolution, inverse_kinematics, platform_points
-from prrr.sim.model import build_model, joint_names
+from prrr.sim.model import build_model, joint_names, platform_load
 from prrr.sim.settings import MODE_TOL, ReplaySettings
 from prrr.sim.static_check import check_inputs, efforts_from_actuators
 
@@ -140,11 +141,15 @@ def replay(
     counter = [0]
     frame_every = max(1, round(s.frame_interval / s.timestep))
 
+    load = [wrench[0]]
+
     def advance(nstep: int) -> bool:
         """Step nstep times, keeping frames; False on a warning or a non-finite state."""
         done = 0
         while done < nstep:
             chunk = min(nstep - done, frame_every - counter[0] % frame_every)
+            # The load about P, moved to the centre of mass of the platform as it turns.
+            data.xfrc_applied[body] = platform_load(model, data, load[0])
             mujoco.mj_step(model, data, nstep=chunk)
             done += chunk
             counter[0] += chunk
@@ -158,7 +163,7 @@ def replay(
 
     stable = True
     for k in range(n):
-        data.xfrc_applied[body] = [wrench[k, 0], wrench[k, 1], 0.0, 0.0, 0.0, wrench[k, 2]]
+        load[0] = wrench[k]
         if k == 0:
             data.ctrl[:] = targets[0]
             ok = advance(steps_first)

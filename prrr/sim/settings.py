@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from prrr.errors import ConfigError
+from prrr.geometry import Manipulator
 
 __all__ = [
     "DEFAULT_TIMESTEP",
@@ -104,6 +105,41 @@ class Inertia:
         m = self.density * (math.sqrt(3.0) / 4.0) * side**2 * t
         inplane = m * side**2 / 24.0 + m * t**2 / 12.0
         return m, np.array([inplane, inplane, m * side**2 / 12.0])
+
+    def platform(self, manip: Manipulator) -> tuple[float, np.ndarray, np.ndarray]:
+        """Mass [kg], full inertia about the centre of mass (ixx, iyy, izz, ixy, ixz, iyz) [kg·m²] and
+        the centre of mass in the platform frame (3,) [m] of the platform plate through C1, C2, C3.
+
+        The shorthand's equilateral plate is :meth:`plate` (centre of mass at P). Any other triangle of
+        area a: second moments about its centroid G are a/12·Σ v_i v_iᵀ over the vertices v_i = C_i − G;
+        a degenerate (collinear) platform is taken as three bars along its edges instead.
+        """
+        if manip.platform_side is not None:
+            m, diag = self.plate(manip.platform_side)
+            return m, np.array([*diag, 0.0, 0.0, 0.0]), np.zeros(3)
+        c = manip.platform_points
+        t, rho = self.platform_thickness, self.density
+        e1, e2 = c[1] - c[0], c[2] - c[0]
+        area = 0.5 * abs(float(e1[0] * e2[1] - e1[1] * e2[0]))
+        if area > 1e-9 * manip.platform_radius**2:
+            g = c.mean(axis=0)
+            v = c - g
+            second = area / 12.0 * (v.T @ v)  # [[∫x², ∫xy], [∫xy, ∫y²]] [m⁴]
+            m = rho * area * t
+            s = rho * t * second
+        else:  # three bars of the links' cross-section along the edges
+            edges = [(c[i], c[(i + 1) % 3]) for i in range(3)]
+            section = self.link_width * self.link_thickness
+            masses = [self.density * float(np.linalg.norm(b - a)) * section for a, b in edges]
+            m = float(sum(masses))
+            g = sum(mi * 0.5 * (a + b) for mi, (a, b) in zip(masses, edges, strict=True)) / m
+            s = np.zeros((2, 2))
+            for mi, (a, b) in zip(masses, edges, strict=True):
+                d, mid = b - a, 0.5 * (a + b) - g
+                s += mi * (np.outer(d, d) / 12.0 + np.outer(mid, mid))
+        thick = m * t**2 / 12.0
+        full = np.array([s[1, 1] + thick, s[0, 0] + thick, s[0, 0] + s[1, 1], -s[0, 1], 0.0, 0.0])
+        return float(m), full, np.array([g[0], g[1], 0.0])
 
     def slider(self) -> tuple[float, np.ndarray]:
         """Mass [kg] and inertia of a rail carriage (uniform cube) [kg·m²]."""
