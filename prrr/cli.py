@@ -3,7 +3,7 @@
     prrr run [EXPERIMENT.yaml] [--out DIR] [--force] [--no-mujoco] [--video/--no-video]
     prrr render [EXPERIMENT.yaml] [--variant NAME] [--out FILE.mp4 | DIR] [--force]
     prrr report [--results DIR] [--out REPRODUCTION.md]
-    prrr models [--out models/]
+    prrr models [EXPERIMENT.yaml] [--out DIR]
 
 Exit status: 0 done; 2 an error the user can fix (a bad experiment file, a results folder that
 would be overwritten, a bad command line, a file that cannot be read or written), printed as one
@@ -53,7 +53,7 @@ _HELP = {
     "run": "run an experiment (default: experiments/paper.yaml) into a results folder",
     "render": "render the MuJoCo replay of one variant, or of every variant, to MP4",
     "report": "regenerate REPRODUCTION.md from the results of the report's experiments, running those missing",
-    "models": "regenerate the MJCF files of the paper's manipulators",
+    "models": "regenerate the MJCF files of the paper's manipulators, or of an experiment's variants",
 }
 
 
@@ -107,7 +107,17 @@ def _parser() -> argparse.ArgumentParser:
 
     models = sub.add_parser("models", help=_HELP["models"], description=_HELP["models"])
     models.add_argument(
-        "--out", type=Path, default=REPO_ROOT / "models", help="folder for the .xml files (default: models/ of prrr)"
+        "experiment",
+        nargs="?",
+        type=Path,
+        help="experiment YAML file: write its variants' models (home keyframe at its first pose) instead of the "
+        "paper's four",
+    )
+    models.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="folder for the .xml files (default: models/ of prrr, or models/<experiment name>/ for an experiment)",
     )
     models.add_argument("--debug", action="store_true", help=DEBUG_HELP)
     return p
@@ -158,9 +168,17 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_models(args) -> int:
-    from prrr.sim.model import write_paper_models
+    from prrr.description.experiment import load_experiment
+    from prrr.outputs.video import slug
+    from prrr.sim.model import write_models, write_paper_models
 
-    for path in write_paper_models(args.out):
+    if args.experiment is None:
+        paths = write_paper_models(args.out or REPO_ROOT / "models")
+    else:
+        exp = load_experiment(args.experiment)
+        out = args.out or REPO_ROOT / "models" / exp.name
+        paths = write_models({slug(v.name): v.manipulator for v in exp.variants}, out, exp.poses()[0])
+    for path in paths:
         print(path)
     return 0
 

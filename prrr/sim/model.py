@@ -46,6 +46,7 @@ __all__ = [
     "build_spec",
     "build_model",
     "write_paper_models",
+    "write_models",
     "joint_names",
     "actuator_names",
     "default_rho",
@@ -135,16 +136,20 @@ def platform_load(model: mujoco.MjModel, data: mujoco.MjData, wrench: np.ndarray
 
 
 def _shape(manip: Manipulator) -> str:
-    """The base and platform as the description gave them: a side, or the points [m]."""
+    """The base and platform as the description gave them: a side, or the points [m] (and the rails)."""
 
     def pts(a: np.ndarray) -> str:
         return "[" + ", ".join(f"({x:.6g}, {y:.6g})" for x, y in a) + "]"
 
-    base = f"base side {manip.base_side} m" if manip.base_side is not None else f"base points O_i {pts(manip.base_points)} m"
+    if manip.base_side is not None and manip.platform_side is not None:
+        return f"base side {manip.base_side} m, platform side {manip.platform_side} m"
+    base = (
+        f"base side {manip.base_side} m" if manip.base_side is not None else f"base points {pts(manip.base_points)} m"
+    )
     plat = (
         f"platform side {manip.platform_side} m"
         if manip.platform_side is not None
-        else f"platform points C_i {pts(manip.platform_points)} m about P"
+        else f"platform points {pts(manip.platform_points)} m about P"
     )
     angles = ", ".join(f"{math.degrees(a):.6g}" for a in manip.rail_angles)
     return f"{base}, {plat}, rail angles [{angles}] deg"
@@ -399,22 +404,20 @@ def build_model(
     return model
 
 
-def write_paper_models(directory) -> list[Path]:
-    """Write the MJCF of the paper's four manipulators into ``directory`` (deterministic text).
+def write_models(manipulators: dict[str, Manipulator], directory, home_pose: np.ndarray | None = None) -> list[Path]:
+    """Write the MJCF of each manipulator as ``<directory>/<stem>.xml`` (deterministic text).
 
-    The 3-RRR has its base joints at the rail origins; the redundant variants have their rails at the
-    middle of their limits (:func:`default_rho`). Every model's ``home`` keyframe is the line's first
-    pose (:data:`PAPER_HOME_POSE`).
+    Base joints of legs without a rail sit at the rail origins; the redundant rails at the middle of
+    their limits (:func:`default_rho`). The ``home`` keyframe is ``home_pose`` (None: the paper's).
 
     Returns:
-        The paths written, in the order 3rrr, 1dokr, 2dokr, 3dokr.
+        The paths written, in the order given.
     """
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     paths = []
-    for stem, legs in PAPER_VARIANTS.items():
-        manip = paper_manipulator(legs)
-        spec = build_spec(manip)
+    for stem, manip in manipulators.items():
+        spec = build_spec(manip, home_pose=home_pose)
         try:
             spec.compile()
         except ValueError as err:
@@ -423,3 +426,13 @@ def write_paper_models(directory) -> list[Path]:
         path.write_text(spec.to_xml())
         paths.append(path)
     return paths
+
+
+def write_paper_models(directory) -> list[Path]:
+    """Write the MJCF of the paper's four manipulators into ``directory`` (:func:`write_models`), each
+    with the line's first pose (:data:`PAPER_HOME_POSE`) as ``home``.
+
+    Returns:
+        The paths written, in the order 3rrr, 1dokr, 2dokr, 3dokr.
+    """
+    return write_models({stem: paper_manipulator(legs) for stem, legs in PAPER_VARIANTS.items()}, directory)
