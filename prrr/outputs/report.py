@@ -124,10 +124,11 @@ def write_report(res: dict[str, Results], exp: Experiment, out: Path = Path("REP
     w(f"Versions: prrr {ver['prrr']}, numpy {ver['numpy']}, MuJoCo {ver['mujoco']}, Python {ver['python']}.")
     w("")
     m, tr = exp.manipulator, exp.trajectory
+    start, end = tr.segments[0].start, tr.segments[-1].end  # the paper's line: one segment
     w(
         f"Set-up (`experiments/paper.yaml`, the paper's Section 5): base side {m.base_side:g} m, platform side "
-        f"{m.platform_side:g} m, l1 = {m.proximal[0]:g} m, l2 = {m.distal[0]:g} m, φ = {math.degrees(tr.phi):g}°, "
-        f"line from ({tr.start[0]:g}, {tr.start[1]:g}) m to ({tr.end[0]:g}, {tr.end[1]:g}) m in "
+        f"{m.platform_side:g} m, l1 = {m.proximal[0]:g} m, l2 = {m.distal[0]:g} m, φ = {math.degrees(start[2]):g}°, "
+        f"line from ({start[0]:g}, {start[1]:g}) m to ({end[0]:g}, {end[1]:g}) m in "
         f"{1e3 * tr.step:g} mm steps ({len(poses)} points), {exp.load.force:g} N against the motion, rails in "
         f"[{m.rail_limits[0][0]:g}, {m.rail_limits[0][1]:g}] m."
     )
