@@ -129,7 +129,10 @@ def run_variant(
                     "largest_rail_step": float(moves.max()) if moves.size else 0.0,
                 }
             )
-    res = VariantResult(variant, poses, wrench, rho, legs, eff, obj, ind, opt, seconds, SimChecks(), tradeoff)
+    traj = exp.trajectory
+    res = VariantResult(
+        variant, poses, wrench, rho, legs, eff, obj, ind, opt, seconds, SimChecks(), tradeoff, traj.samples.s, traj.by_x
+    )
     if not mujoco:
         return res
     sim = simulate_variant(exp, res, progress)

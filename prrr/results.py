@@ -38,6 +38,9 @@ class VariantResult(NamedTuple):
         tradeoff: for the ``path`` method, one dict per rail-step bound of :data:`prrr.optim.path.TRADEOFF_STEPS`
             (``max_rail_step`` [m], ``peak_torque_norm``, ``mean_torque_norm`` [N·m], ``rail_travel``,
             ``largest_rail_step`` [m]); None otherwise.
+        s: path length from the first point, shape (P,) [m] (:attr:`Trajectory.samples`).
+        by_x: the path is a straight line along which x grows or falls (the paper's kind): places along
+            it are also given by x; otherwise by s (and the pose).
     """
 
     variant: Variant
@@ -52,6 +55,19 @@ class VariantResult(NamedTuple):
     seconds: float
     sim: SimChecks = SimChecks()
     tradeoff: list | None = None
+    s: np.ndarray | None = None
+    by_x: bool = True
+
+    @property
+    def path_length(self) -> np.ndarray:
+        """s, shape (P,) [m]; without one given, the distance from the first point (a straight path's s)."""
+        return self.s if self.s is not None else np.hypot(*(self.poses[:, :2] - self.poses[0, :2]).T)
+
+    @property
+    def along(self) -> tuple[np.ndarray, str]:
+        """Where each point is along the path, for plots and tables: (x, ``"x"``) where the path is a
+        line along x, else (s, ``"s"``); shape (P,) [m]."""
+        return (self.poses[:, 0], "x") if self.by_x else (self.path_length, "s")
 
     @property
     def torque_norm(self) -> np.ndarray:
@@ -67,6 +83,7 @@ class VariantResult(NamedTuple):
         """Per-variant figures for the summary table and ``summary.json`` (SI units)."""
         tn = self.torque_norm
         x = self.poses[:, 0]
+        path = self.path_length
         finite = np.isfinite(tn)
         peak_i = int(np.nanargmax(np.where(finite, tn, -np.inf))) if finite.any() else 0
         det = self.indicators.det
@@ -78,6 +95,8 @@ class VariantResult(NamedTuple):
             "points": int(len(tn)),
             "peak_torque_norm": float(tn[peak_i]),
             "peak_at_x": float(x[peak_i]),
+            "peak_at_s": float(path[peak_i]),
+            "peak_pose": [float(v) for v in self.poses[peak_i]],
             "mean_torque_norm": float(np.nanmean(tn)),
             "max_abs_torque": float(np.nanmax(np.abs(self.efforts.tau))),
             "peak_objective": float(np.nanmax(self.objective)),
@@ -86,6 +105,7 @@ class VariantResult(NamedTuple):
             "type2_points": int(np.count_nonzero(self.indicators.kind == TYPE_II)),
             "exactly_singular_points": int(np.count_nonzero(self.efforts.singular)),
             "det_sign_changes_at_x": [float(0.5 * (x[i] + x[i + 1])) for i in flips],
+            "det_sign_changes_at_s": [float(0.5 * (path[i] + path[i + 1])) for i in flips],
             "min_abs_det": float(np.nanmin(np.abs(det))),
             "max_cond": float(np.nanmax(self.indicators.cond)),
             "seconds": round(self.seconds, 6),

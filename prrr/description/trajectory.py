@@ -263,6 +263,12 @@ class Trajectory:
         seg = self.segments[0]
         return len(self.segments) == 1 and isinstance(seg, Line) and seg.length > 0 and seg.turn == 0
 
+    @property
+    def by_x(self) -> bool:
+        """A straight line along which x changes: places on it are also given by x (the paper's line)."""
+        seg = self.segments[0]
+        return self.is_straight_line and seg.start[0] != seg.end[0]
+
     def parts(self) -> list[int]:
         """Equal parts of each segment: the fewest that meet both ``step`` and ``step_phi``."""
         return [_parts(seg.length, seg.turn, self.step, self.step_phi) for seg in self.segments]

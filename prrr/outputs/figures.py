@@ -52,20 +52,25 @@ def _shade(ax, x: np.ndarray, mask: np.ndarray, color: str, label: str | None = 
         ax.axvspan(x[a] - dx / 2, x[b - 1] + dx / 2, color=color, alpha=0.12, lw=0, label=label if j == 0 else None)
 
 
+def _xlabel(res) -> str:
+    """The abscissa of plots along the path: x on a line along x (the paper's), else the path length s."""
+    return "platform x [m]" if res.along[1] == "x" else "path length s from the first point [m]"
+
+
 def _shade_singular(ax, res) -> None:
     """Shade the near-singular points of a variant along the line."""
-    _shade(ax, res.poses[:, 0], res.singular, "#d62728")
+    _shade(ax, res.along[0], res.singular, "#d62728")
 
 
 def _torques(ax, res, title: str, log: bool = False) -> None:
-    x = res.poses[:, 0]
+    x = res.along[0]
     for i in range(3):
         y = np.abs(res.efforts.tau[:, i]) if log else res.efforts.tau[:, i]
         ax.plot(x, y, color=COLORS[f"tau{i + 1}"], lw=1.4, label=f"τ{i + 1}" + (" (abs)" if log else ""))
     _shade_singular(ax, res)
     if log:
         ax.set_yscale("log")
-    ax.set_xlabel("platform x [m]")
+    ax.set_xlabel(_xlabel(res))
     ax.set_ylabel("|actuator torque| [N·m]" if log else "actuator torque [N·m]")
     ax.set_title(title)
     ax.legend(loc="upper left")
@@ -79,7 +84,8 @@ def fig_workspace(study, path: Path) -> Path:
         manip = res.variant.manipulator
         mid = len(res.poses) // 2
         rho = np.median(res.rho, axis=0)
-        grid = workspace_grid(manip, float(res.poses[0, 2]), rho, resolution=241)
+        phi0 = float(res.poses[0, 2])
+        grid = workspace_grid(manip, phi0, rho, resolution=241)
         ax.contourf(grid.x, grid.y, grid.reachable.astype(float), levels=[0.5, 1.5], colors=["#e8f0fa"])
         det = np.nan_to_num(grid.det, nan=0.0)
         ax.contour(
@@ -96,7 +102,9 @@ def fig_workspace(study, path: Path) -> Path:
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         what = "ρ = 0" if not manip.dokr else "median optimal ρ"
-        ax.set_title(f"{res.variant.name} ({what})", fontsize=9)
+        turns = np.ptp(res.poses[:, 2]) > 0
+        at = f", φ = {np.degrees(phi0):.3g}° of the first point" if turns else ""
+        ax.set_title(f"{res.variant.name} ({what}{at})", fontsize=9)
         del mid
     fig.suptitle(
         "Constant-orientation workspace (blue), Type II singularity locus (red), trajectory (black)", fontsize=9
@@ -121,15 +129,13 @@ def fig_rails(study, path: Path) -> Path | None:
     for ax, res in zip(axes[:, 0], red, strict=True):
         manip = res.variant.manipulator
         for i in manip.redundant_index:
-            ax.plot(
-                res.poses[:, 0], res.rho[:, i], ".-", ms=2.5, lw=0.6, label=f"ρ{i + 1}", color=COLORS[f"tau{i + 1}"]
-            )
+            ax.plot(res.along[0], res.rho[:, i], ".-", ms=2.5, lw=0.6, label=f"ρ{i + 1}", color=COLORS[f"tau{i + 1}"])
         lo, hi = manip.rho_lower.min(), manip.rho_upper.max()
         ax.set_ylim(lo - 0.05 * (hi - lo + 1e-9), hi + 0.05 * (hi - lo + 1e-9))
         ax.set_ylabel("rail position [m]")
         ax.set_title(f"{res.variant.name} ({res.variant.optimizer.method})", fontsize=9)
         ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
-    axes[-1, 0].set_xlabel("platform x [m]")
+    axes[-1, 0].set_xlabel(_xlabel(res))
     return _save(fig, path)
 
 
@@ -142,10 +148,10 @@ def fig_optimised(study, names: list[str], path: Path) -> Path | None:
         return None
     fig, axes = plt.subplots(1, len(chosen), figsize=(4.6 * len(chosen), 3.4), squeeze=False)
     for ax, res in zip(axes[0], chosen, strict=True):
-        x = res.poses[:, 0]
+        x = res.along[0]
         if ref is not None:
             ax.plot(
-                ref.poses[:, 0],
+                ref.along[0],
                 np.linalg.norm(ref.efforts.tau, axis=1),
                 color="#999999",
                 lw=1.2,
@@ -155,7 +161,7 @@ def fig_optimised(study, names: list[str], path: Path) -> Path | None:
             ax.plot(x, np.abs(res.efforts.tau[:, i]), color=COLORS[f"tau{i + 1}"], lw=1.3, label=f"|τ{i + 1}|")
         _shade_singular(ax, res)
         ax.set_yscale("log")
-        ax.set_xlabel("platform x [m]")
+        ax.set_xlabel(_xlabel(res))
         ax.set_ylabel("|actuator torque| [N·m]")
         ax.set_title(f"{res.variant.name}: optimised torques vs {ref.variant.name if ref else ''}", fontsize=9)
         ax.legend(loc="upper left", ncol=2)
@@ -166,7 +172,7 @@ def fig_comparison(study, path: Path) -> Path:
     """Torque norm of every variant along the line, log axis, near-singular points marked."""
     fig, ax = plt.subplots(figsize=(7.5, 4))
     for j, res in enumerate(study.variants):
-        x = res.poses[:, 0]
+        x = res.along[0]
         tn = res.torque_norm
         color = VARIANT_COLORS[j % len(VARIANT_COLORS)]
         ax.plot(x, tn, lw=1.5, color=color, label=res.variant.name)
@@ -174,9 +180,9 @@ def fig_comparison(study, path: Path) -> Path:
         if sing.any():
             ax.plot(x[sing], tn[sing], "x", ms=3.5, color=color)
     ax.set_yscale("log")
-    ax.set_xlabel("platform x [m]")
+    ax.set_xlabel(_xlabel(res))
     ax.set_ylabel("‖τ‖ over the revolute actuators [N·m]")
-    ax.set_title("Torque norm along the line (× marks near-singular points)")
+    ax.set_title("Torque norm along the path (× marks near-singular points)")
     ax.legend(loc="upper left", ncol=2)
     return _save(fig, path)
 
@@ -186,7 +192,7 @@ def fig_sim(res, path: Path) -> Path | None:
     st, rp, dyn = res.sim.static, res.sim.replay, res.sim.dynamics
     if st is None and rp is None and dyn is None:
         return None
-    x = res.poses[:, 0]
+    x = res.along[0]
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
     for i in range(3):
         c = COLORS[f"tau{i + 1}"]
@@ -199,7 +205,7 @@ def fig_sim(res, path: Path) -> Path | None:
             axes[0].plot(x, dyn.tau[:, i], "-.", color=c, lw=0.9, label=f"τ{i + 1} with inertia")
     if rp is not None:
         _shade(axes[0], x, rp.off_line, "#ff7f0e", "replay left the line")
-    axes[0].set_xlabel("platform x [m]")
+    axes[0].set_xlabel(_xlabel(res))
     axes[0].set_ylabel("actuator torque [N·m]")
     axes[0].set_title(f"{res.variant.name}: analytic vs MuJoCo", fontsize=9)
     axes[0].legend(loc="best", ncol=2, fontsize=6)
@@ -214,7 +220,7 @@ def fig_sim(res, path: Path) -> Path | None:
         d = np.maximum(dyn.difference, 1e-17)
         axes[1].semilogy(x, d, color="#2ca02c", lw=1.2, label="|τ with inertia − τ static| [N·m]")
     _shade_singular(axes[1], res)
-    axes[1].set_xlabel("platform x [m]")
+    axes[1].set_xlabel(_xlabel(res))
     axes[1].set_ylabel("difference")
     axes[1].set_title("MuJoCo vs analytic (dashed: tolerances)", fontsize=9)
     axes[1].legend(loc="best", fontsize=7)
@@ -235,7 +241,7 @@ def fig_path(study, path: Path) -> Path | None:
     for row, (_legs, d) in enumerate(pairs):
         for method, res in d.items():
             ls = "-" if method == "path" else ":"
-            x = res.poses[:, 0]
+            x = res.along[0]
             for i in res.variant.manipulator.redundant_index:
                 axes[row, 0].plot(
                     x, res.rho[:, i], ls, color=COLORS[f"tau{i + 1}"], lw=1.2, label=f"ρ{i + 1} {res.variant.name}"
@@ -247,7 +253,7 @@ def fig_path(study, path: Path) -> Path | None:
         axes[row, 0].legend(fontsize=6, ncol=2)
         axes[row, 1].legend(fontsize=7)
     for ax in axes[-1]:
-        ax.set_xlabel("platform x [m]")
+        ax.set_xlabel(_xlabel(res))
     fig.suptitle("Per-point optimum (dotted) vs path-continuous schedule (solid)", fontsize=9)
     return _save(fig, path)
 

@@ -87,9 +87,15 @@ def summary_dict(study: StudyResult) -> dict:
 
 
 def summary_table(study: StudyResult) -> str:
-    """One screen of text: per variant the peak and mean torque norm, where the peak is, singular points."""
-    head = f"{'variant':<16}{'method':<11}{'peak ‖τ‖ [N·m]':>16}{'at x [m]':>10}{'mean ‖τ‖':>11}{'near-sing.':>11}"
-    head += f"{'max|f| [N]':>12}{'MJ static':>11}{'replay (at x)':>18}{'off line':>9}"
+    """One screen of text: per variant the peak and mean torque norm, where the peak is, singular points.
+
+    Where the path is a line along x (the paper's), places are given by x; on any other path by the path
+    length s from the first point (and summary.json also gives the pose of the peak).
+    """
+    by_x = study.experiment.trajectory.by_x
+    at = "x" if by_x else "s"
+    head = f"{'variant':<16}{'method':<11}{'peak ‖τ‖ [N·m]':>16}{f'at {at} [m]':>10}{'mean ‖τ‖':>11}{'near-sing.':>11}"
+    head += f"{'max|f| [N]':>12}{'MJ static':>11}{'replay (at x)' if by_x else 'replay':>18}{'off line':>9}"
     lines = [
         f"{study.experiment.name}: {len(study.experiment.poses())} points, "
         f"load {study.experiment.load.force:g} N, objective {study.experiment.optimizer.objective}",
@@ -106,7 +112,7 @@ def summary_table(study: StudyResult) -> str:
         else:
             mj = "FAILED" if res.sim.static_error is not None else "-"
         if rp is not None and rp.max_rel_error is not None:
-            replay = f"{rp.max_rel_error:.1e} ({rp.max_rel_error_at_x:.3f})"
+            replay = f"{rp.max_rel_error:.1e}" + (f" ({rp.max_rel_error_at_x:.3f})" if by_x else "")
             off = str(rp.off_line_points)
         else:
             replay, off = ("FAILED" if res.sim.replay_error is not None else "-"), "-"
@@ -119,7 +125,7 @@ def summary_table(study: StudyResult) -> str:
                 f"{rp.near_singular_points_not_compared} with cond(J_x) > {rp.cond_max:g})"
             )
         lines.append(
-            f"{s['name']:<16}{s['method']:<11}{s['peak_torque_norm']:>16.4g}{s['peak_at_x']:>10.3f}"
+            f"{s['name']:<16}{s['method']:<11}{s['peak_torque_norm']:>16.4g}{s[f'peak_at_{at}']:>10.3f}"
             f"{s['mean_torque_norm']:>11.4g}{s['near_singular_points']:>11d}{f:>12}{mj:>11}{replay:>18}{off:>9}"
         )
     track_mm = 1e3 * study.experiment.mujoco.replay_settings.track_tol

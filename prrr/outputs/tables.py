@@ -33,7 +33,7 @@ __all__ = [
 ]
 
 BASE_COLUMNS = (
-    "variant", "x", "y", "phi",
+    "variant", "x", "y", "phi", "s",
     "rho1", "rho2", "rho3", "theta1", "theta2", "theta3",
     "tau1", "tau2", "tau3", "f1", "f2", "f3",
     "objective", "det_jx", "cond_jx", "singular", "singularity",
@@ -78,10 +78,12 @@ def trajectory_rows(result) -> tuple[list[str], list[list[Any]]]:
         header += SIM_COLUMNS[name]
     rows = []
     e, ind = result.efforts, result.indicators
+    path = result.path_length
     for p in range(len(result.poses)):
         kind = int(ind.kind[p])
         label = "exact type II" if e.singular[p] else CLASS_NAMES[kind]
-        row: list[Any] = [result.variant.name, *result.poses[p], *result.rho[p], *result.legs.theta[p], *e.tau[p]]
+        row: list[Any] = [result.variant.name, *result.poses[p], path[p], *result.rho[p], *result.legs.theta[p]]
+        row += [*e.tau[p]]
         row += [e.force[p, i] if mask[i] else None for i in range(3)]
         row += [result.objective[p], ind.det[p], ind.cond[p], bool(kind != 0 or e.singular[p]), label]
         if not row[FLAG] and not all(v is None or math.isfinite(v) for v in row[1:FLAG]):

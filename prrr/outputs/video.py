@@ -587,8 +587,8 @@ class _Overlay:
                 anchor="ra" if k == hi else "rd",
             )
         d.line(list(zip(px.tolist(), py.tolist(), strict=True)), fill=(195, 195, 195), width=1)
-        xs = self.res.poses[:, 0]
-        d.text((x0, y1 + 1), f"x = {xs[0]:.3f}", font=self.small, fill=(120, 120, 120))
+        xs, name = self.res.along
+        d.text((x0, y1 + 1), f"{name} = {xs[0]:.3f}", font=self.small, fill=(120, 120, 120))
         d.text((x1, y1 + 1), f"{xs[-1]:.3f} m", font=self.small, fill=(120, 120, 120), anchor="ra")
         off = self.frame.width - self.frame.panel
         self.plot_pts = np.stack([px + off, py], axis=-1)
@@ -642,9 +642,8 @@ class _Overlay:
         def value(y, v, right, fill=dark):
             d.text((right, y), _num(v).strip(), font=self.font, fill=fill, anchor="ra")
 
-        d.text(
-            (self.x0, self.y_x), f"x = {res.poses[k, 0]:.3f} m   {k + 1}/{len(res.poses)}", font=self.font, fill=dark
-        )
+        where, name = res.along
+        d.text((self.x0, self.y_x), f"{name} = {where[k]:.3f} m   {k + 1}/{len(res.poses)}", font=self.font, fill=dark)
         src = "pose: MuJoCo replay" if self.from_replay[k] else "pose: inverse kinematics"
         fill = (110, 110, 110)
         if self.from_replay[k] and self.off_line[k]:

@@ -1,0 +1,89 @@
+"""Results of a curved path: the CSV's s column, where the summary places the peak, the figures' abscissa.
+
+The CSV is read with the csv module; s is recomputed from its own x, y columns (the arc's polar angle
+times its radius) and the peak from its own τ columns.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from prrr.description.experiment import parse_experiment
+from prrr.outputs.summary import summary_table
+from prrr.pipeline import run_experiment
+
+CENTER, RADIUS = (0.27, 0.2), 0.05
+ARC = {
+    "name": "arc",
+    "manipulator": {"proximal": 0.25, "distal": 0.25},
+    "trajectory": {
+        "arc": {"center": list(CENTER), "radius": RADIUS, "start_deg": 200, "end_deg": 20},
+        "phi_deg": [0, -20],
+        "step": 0.005,
+    },
+    "variants": [{"name": "3-RRR", "redundant_legs": []}, {"name": "2", "redundant_legs": [2]}],
+    "optimizer": {"ga": {"population": 10, "generations": 5}},
+    "mujoco": {"static_check": False, "replay": False},
+}
+
+
+@pytest.fixture(scope="module")
+def arc_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("arc") / "arc"
+    study = run_experiment(parse_experiment(ARC, source="arc.yaml"), out, progress=False, mujoco=False, figures=True)
+    with open(out / "trajectory.csv", newline="") as fh:
+        reader = csv.DictReader(fh)
+        rows = list(reader)
+        header = list(reader.fieldnames or [])
+    return study, out, header, rows, json.loads((out / "summary.json").read_text())
+
+
+def test_s_is_the_path_length_from_the_first_point(arc_run):
+    _, _, header, rows, _ = arc_run
+    assert header[:5] == ["variant", "x", "y", "phi", "s"]
+    for name in ("3-RRR", "2"):
+        r = [row for row in rows if row["variant"] == name]
+        x, y, s = (np.array([float(v[k]) for v in r]) for k in ("x", "y", "s"))
+        angle = np.unwrap(np.arctan2(y - CENTER[1], x - CENTER[0]))
+        np.testing.assert_allclose(s, RADIUS * np.abs(angle - angle[0]), rtol=0, atol=1e-12)
+        assert s[0] == 0.0 and s[-1] == pytest.approx(RADIUS * math.radians(180), rel=1e-12)
+
+
+def test_the_peak_is_placed_by_s_and_pose(arc_run):
+    study, _, _, rows, summary = arc_run
+    for v in summary["variants"]:
+        r = [row for row in rows if row["variant"] == v["name"]]
+        tn = [math.hypot(*(float(row[f"tau{i}"]) for i in (1, 2, 3))) for row in r]
+        k = int(np.argmax(tn))
+        assert v["peak_at_s"] == float(r[k]["s"])
+        assert v["peak_pose"] == [float(r[k][c]) for c in ("x", "y", "phi")]
+        assert v["peak_torque_norm"] == pytest.approx(tn[k], rel=1e-12)
+    table = summary_table(study)
+    assert "at s [m]" in table and "at x [m]" not in table
+    peak = summary["variants"][0]["peak_at_s"]
+    assert f"{peak:.3f}" in table.splitlines()[3]
+
+
+def test_figures_are_drawn_along_s(arc_run):
+    _, out, _, _, _ = arc_run
+    for name in ("fig2_workspace.png", "fig3_nonredundant_torques.png", "fig7_torque_norm_comparison.png"):
+        assert (out / name).stat().st_size > 1000, name
+    study = arc_run[0]
+    res = study.variants[0]
+    where, name = res.along
+    assert name == "s" and np.all(np.diff(where) > 0)
+
+
+def test_a_line_along_x_keeps_x():
+    line = dict(ARC, trajectory={"start": [0.25, 0.144], "end": [0.27, 0.144], "step": 0.005})
+    exp = parse_experiment(line)
+    assert exp.trajectory.by_x
+    arc = parse_experiment(ARC)
+    assert not arc.trajectory.by_x
+    vertical = parse_experiment(dict(ARC, trajectory={"start": [0.25, 0.14], "end": [0.25, 0.16], "step": 0.005}))
+    assert not vertical.trajectory.by_x
