@@ -29,6 +29,7 @@ ARC = {
     "variants": [{"name": "3-RRR", "redundant_legs": []}, {"name": "2", "redundant_legs": [2]}],
     "optimizer": {"ga": {"population": 10, "generations": 5}},
     "mujoco": {"static_check": False, "replay": False},
+    "video": {"enabled": False},
 }
 
 

@@ -292,3 +292,35 @@ def test_against_motion_on_a_pure_rotation_is_refused_naming_the_point_and_the_a
     msg = str(info.value)
     assert msg.startswith("exp.yaml: load.direction:"), msg
     assert "point 11" in msg and "(0.26, 0.15" in msg and "unit vector" in msg
+
+
+@pytest.mark.parametrize(
+    "doc",
+    [
+        {},
+        {"start": [0.2, 0.1], "end": [0.23, 0.14], "step": 0.005, "phi_deg": 7},
+        {"waypoints": [[0.25, 0.15, 0], [0.27, 0.16, 10], [0.27, 0.16, 20]], "step": 0.004, "step_deg": 2.5},
+        {"arc": {"center": [0.25, 0.15], "radius": 0.05, "start_deg": 10, "end_deg": -80}, "phi_deg": [5, -7]},
+        {"arc": {"center": [0.25, 0.15], "radius": 0.05, "start_deg": 10, "end_deg": 80}, "phi_deg": 3},
+    ],
+)
+def test_resolved_settings_give_the_same_trajectory_back(doc):
+    from prrr.description.experiment import resolved_settings
+
+    exp = traj(doc)
+    again = parse_experiment(resolved_settings(exp))
+    assert again.trajectory == exp.trajectory
+    np.testing.assert_array_equal(again.poses(), exp.poses())
+
+
+def test_resolved_settings_of_a_pose_file_are_its_waypoints(tmp_path):
+    from prrr.description.experiment import resolved_settings
+
+    (tmp_path / "poses.csv").write_text("x,y,phi_deg\n0.25,0.15,0\n0.27,0.16,10\n")
+    (tmp_path / "exp.yaml").write_text(
+        "name: f\nmanipulator: {proximal: 1.0, distal: 1.0}\nload: {direction: [1, 0]}\ntrajectory: {file: poses.csv}\n"
+    )
+    exp = load_experiment(tmp_path / "exp.yaml")
+    settings = resolved_settings(exp)
+    assert settings["trajectory"]["waypoints"] == [[0.25, 0.15, 0.0], [0.27, 0.16, 10.0]]
+    np.testing.assert_array_equal(parse_experiment(settings).poses(), exp.poses())

@@ -102,12 +102,12 @@ def fig_workspace(study, path: Path) -> Path:
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         what = "ρ = 0" if not manip.dokr else "median optimal ρ"
-        turns = np.ptp(res.poses[:, 2]) > 0
-        at = f", φ = {np.degrees(phi0):.3g}° of the first point" if turns else ""
-        ax.set_title(f"{res.variant.name} ({what}{at})", fontsize=9)
+        ax.set_title(f"{res.variant.name} ({what})", fontsize=9)
         del mid
+    poses = study.variants[0].poses
+    at = f" at φ = {np.degrees(poses[0, 2]):.3g}° (the first point's)" if np.ptp(poses[:, 2]) > 0 else ""
     fig.suptitle(
-        "Constant-orientation workspace (blue), Type II singularity locus (red), trajectory (black)", fontsize=9
+        f"Constant-orientation workspace{at} (blue), Type II singularity locus (red), trajectory (black)", fontsize=9
     )
     return _save(fig, path)
 
