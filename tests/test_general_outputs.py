@@ -88,3 +88,51 @@ def test_a_line_along_x_keeps_x():
     assert not arc.trajectory.by_x
     vertical = parse_experiment(dict(ARC, trajectory={"start": [0.25, 0.14], "end": [0.25, 0.16], "step": 0.005}))
     assert not vertical.trajectory.by_x
+
+
+@pytest.mark.parametrize("method", ["ga", "exhaustive", "path"])
+def test_every_optimiser_on_a_general_machine(method):
+    """Rails within their (negative) limits, and no worse than the box's corners and centre at any point
+    (lattice points of the exhaustive and path searches; the GA, a heuristic with a small population
+    here, to 1e-3)."""
+    from prrr.pipeline import run_variant
+    from prrr.statics import objective_values
+
+    doc = {
+        "name": "g",
+        "manipulator": {
+            "base_points": [[0.0, 0.0], [0.56, 0.04], [0.22, 0.52]],
+            "platform_points": [[-0.07, -0.045], [0.085, -0.035], [-0.015, 0.075]],
+            "proximal": [0.22, 0.2, 0.21],
+            "distal": [0.2, 0.22, 0.2],
+            "rail_angles_deg": [75, 165, -60],
+            "rail_limits": [[-0.05, 0.05], [-0.04, 0.06], [-0.06, 0.03]],
+        },
+        "trajectory": {
+            "arc": {"center": [0.27, 0.2], "radius": 0.06, "start_deg": -90, "end_deg": -60},
+            "phi_deg": [-10, -5],
+            "step": 0.01,
+        },
+        "variants": [{"name": "12", "redundant_legs": [1, 2]}],
+        "optimizer": {
+            "method": method,
+            "ga": {"population": 20, "generations": 30},
+            "exhaustive": {"resolution": 21, "refine_rounds": 20},
+            "path": {"resolution": 11, "max_rail_step": 1.0},
+        },
+        "mujoco": {"static_check": False, "replay": False},
+        "video": {"enabled": False},
+    }
+    exp = parse_experiment(doc)
+    res = run_variant(exp, exp.variants[0])
+    manip = res.variant.manipulator
+    lo, hi = manip.rho_lower[:2], manip.rho_upper[:2]
+    assert np.all(res.rho[:, :2] >= lo - 1e-15) and np.all(res.rho[:, :2] <= hi + 1e-15)
+    np.testing.assert_array_equal(res.rho[:, 2], 0.0)
+    poses, wrench = exp.poses(), np.broadcast_to(exp.wrench(), exp.poses().shape)
+    found = objective_values(manip, poses, res.rho, wrench)
+    np.testing.assert_allclose(found, res.objective, rtol=1e-9)
+    for r1 in (lo[0], 0.5 * (lo[0] + hi[0]), hi[0]):
+        for r2 in (lo[1], 0.5 * (lo[1] + hi[1]), hi[1]):
+            other = objective_values(manip, poses, np.array([r1, r2, 0.0]), wrench)
+            assert np.all(found <= other * (1 + (1e-3 if method == "ga" else 1e-9)) + 1e-12)

@@ -191,3 +191,21 @@ def test_models_command_writes_the_experiments_variants(tmp_path):
     for v in EXP.variants:
         shipped = ROOT / "models" / "general_machine" / f"{v.name}.xml"
         assert shipped.read_text() == (out / f"{v.name}.xml").read_text()
+
+
+def test_video_framing_holds_the_general_machine():
+    """Base points, both ends of every rail's limits, the path and every joint of every configuration."""
+    from prrr.outputs.video import framing
+
+    width, height = 640, 480
+    for v in EXP.variants:
+        manip = v.manipulator
+        poses = EXP.poses()
+        frame = framing(manip, poses, width, height, arrow=0.12)
+        rho = rails(manip, len(poses), seed=5)
+        legs = inverse_kinematics(manip, poses, rho)
+        pts = [manip.base_points, manip.rail_points(manip.rho_lower), manip.rail_points(manip.rho_upper)]
+        pts += [poses[:, :2], legs.A.reshape(-1, 2), legs.B.reshape(-1, 2), legs.C.reshape(-1, 2)]
+        px = frame.to_pixels(np.concatenate(pts))
+        assert np.all(px[:, 0] >= 0) and np.all(px[:, 0] <= width - frame.panel), v.name
+        assert np.all(px[:, 1] >= 0) and np.all(px[:, 1] <= height), v.name
