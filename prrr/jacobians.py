@@ -25,7 +25,7 @@ from prrr.kinematics import LegSolution
 
 __all__ = ["Jacobians", "jacobians", "joint_columns", "cross2", "SINGULAR_DET"]
 
-#: |det| of the dimensionless J_x (rows divided by l2_i, rotation column by the platform circumradius)
+#: |det| of the dimensionless J_x (rows divided by l2_i, rotation column by the platform size R = max |C_i − P|)
 #: at or below which a pose counts as exactly Type II singular: J and the efforts are NaN there.
 SINGULAR_DET = 1e-12
 

@@ -158,7 +158,7 @@ def _leg(dx, dy, l1: float, l2: float, sigma: float, rxs, rys):
     Args:
         dx, dy: components of d = C − A [m], any broadcasting shapes.
         l1, l2: link lengths [m]; sigma: working-mode sign ±1.
-        rxs, rys: r = C − P divided by the platform circumradius R (unit-free).
+        rxs, rys: r = C − P divided by the platform size R = max |C_i − P| (unit-free).
 
     Returns:
         (nx, ny, m, g, ok): n = (C − B)/l2, m = (r × n)/R, g = τ_i / t_i = σ·h·d/l2 [m], and the

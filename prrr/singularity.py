@@ -2,7 +2,8 @@
 
 - Type II (direct, "force-unconstrained"): J_x loses rank. Indicator: det of the dimensionless J_x
   whose rows are [n_iᵀ, z·(r_i × n_i)/R] (each row divided by l2_i, the rotation column by the
-  platform circumradius R = s/√3, so every entry lies in [−1, 1]), and its 2-norm condition number.
+  platform size R = max_i |C_i − P|, the circumradius s/√3 of an equilateral platform, so every entry
+  lies in [−1, 1]), and its 2-norm condition number.
 - Type I (inverse): leg i's row of J_q vanishes. For a non-redundant leg the indicator is
   |λ_i|/(l1_i l2_i) = |sin| of the angle between the proximal and distal links; for a redundant leg it
   is max(|λ_i|/(l1_i l2_i), |ξ_i|/l2_i), zero only when neither the hinge nor the rail can move the
@@ -80,7 +81,7 @@ class Indicators(NamedTuple):
 
 
 def dimensionless_jx(manip: Manipulator, legs: LegSolution) -> np.ndarray:
-    """J_x with rows divided by l2_i and the rotation column by the platform circumradius, (..., 3, 3)."""
+    """J_x with rows divided by l2_i and the rotation column by the platform size R = max |C_i − P|, (..., 3, 3)."""
     M = np.empty(legs.n.shape[:-2] + (3, 3))
     M[..., :2] = legs.n
     M[..., 2] = cross2(legs.r, legs.n) / manip.platform_radius

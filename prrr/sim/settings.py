@@ -163,7 +163,7 @@ class ReplaySettings:
         settle_tol: largest |q̇| [rad/s or m/s] at recording time for a point to count as settled.
         frame_interval: simulated time between two qpos frames kept in ``frames_qpos`` [s].
         track_tol: largest tracking error |Δx, Δy| + R·|Δφ| between reached and commanded pose (R the
-            platform circumradius) for a point to count as on the line [m] (:data:`TRACK_TOL`).
+            platform size R = max |C_i − P|) for a point to count as on the line [m] (:data:`TRACK_TOL`).
         inertia: masses and inertias of the model.
     """
 
