@@ -24,9 +24,10 @@ import pytest
 from prrr.cli import main
 from prrr.description.experiment import load_experiment
 from prrr.kinematics import inverse_kinematics
-from prrr.sim.dynamics import DynamicsSettings, inverse_dynamics, timed_states
-from prrr.sim.model import Inertia, build_model, joint_names
-from prrr.sim.replay import ReplaySettings, replay
+from prrr.sim.dynamics import inverse_dynamics, timed_states
+from prrr.sim.model import build_model, joint_names
+from prrr.sim.replay import replay
+from prrr.sim.settings import DynamicsSettings, Inertia, ReplaySettings
 from prrr.sim.static_check import static_efforts
 from prrr.statics import efforts
 
