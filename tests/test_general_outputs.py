@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 from prrr.description.experiment import parse_experiment
+from prrr.objective import objective_values
 from prrr.outputs.summary import summary_table
-from prrr.pipeline import run_experiment
+from prrr.pipeline import run_experiment, run_variant
 
 CENTER, RADIUS = (0.27, 0.2), 0.05
 ARC = {
@@ -95,8 +96,6 @@ def test_every_optimiser_on_a_general_machine(method):
     """Rails within their (negative) limits, and no worse than the box's corners and centre at any point
     (lattice points of the exhaustive and path searches; the GA, a heuristic with a small population
     here, to 1e-3)."""
-    from prrr.pipeline import run_variant
-    from prrr.statics import objective_values
 
     doc = {
         "name": "g",

@@ -23,7 +23,9 @@ import pytest
 
 from prrr.cli import main
 from prrr.description.experiment import load_experiment
+from prrr.geometry import Manipulator
 from prrr.kinematics import inverse_kinematics
+from prrr.outputs.video import framing
 from prrr.sim.dynamics import inverse_dynamics, timed_states
 from prrr.sim.model import build_model, joint_names
 from prrr.sim.replay import replay
@@ -117,8 +119,6 @@ def test_platform_inertia_and_geometry_of_the_compiled_model():
 
 
 def test_the_equilateral_plate_is_the_general_formula():
-    from prrr.geometry import Manipulator
-
     inertia = Inertia()
     short = Manipulator()
     explicit = Manipulator(base_points=short.base_points, platform_points=short.platform_points + [1e-3, 0.0])
@@ -196,8 +196,6 @@ def test_models_command_writes_the_experiments_variants(tmp_path):
 
 def test_video_framing_holds_the_general_machine():
     """Base points, both ends of every rail's limits, the path and every joint of every configuration."""
-    from prrr.outputs.video import framing
-
     width, height = 640, 480
     for v in EXP.variants:
         manip = v.manipulator

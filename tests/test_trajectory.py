@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from prrr.cli import main
-from prrr.description.experiment import load_experiment, parse_experiment
+from prrr.description.experiment import load_experiment, parse_experiment, resolved_settings
 from prrr.errors import ConfigError
 
 SETTINGS = settings(max_examples=60, deadline=None, derandomize=True)
@@ -305,8 +305,6 @@ def test_against_motion_on_a_pure_rotation_is_refused_naming_the_point_and_the_a
     ],
 )
 def test_resolved_settings_give_the_same_trajectory_back(doc):
-    from prrr.description.experiment import resolved_settings
-
     exp = traj(doc)
     again = parse_experiment(resolved_settings(exp))
     assert again.trajectory == exp.trajectory
@@ -314,8 +312,6 @@ def test_resolved_settings_give_the_same_trajectory_back(doc):
 
 
 def test_resolved_settings_of_a_pose_file_are_its_waypoints(tmp_path):
-    from prrr.description.experiment import resolved_settings
-
     (tmp_path / "poses.csv").write_text("x,y,phi_deg\n0.25,0.15,0\n0.27,0.16,10\n")
     (tmp_path / "exp.yaml").write_text(
         "name: f\nmanipulator: {proximal: 1.0, distal: 1.0}\nload: {direction: [1, 0]}\ntrajectory: {file: poses.csv}\n"
