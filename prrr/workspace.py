@@ -32,18 +32,29 @@ class WorkspaceGrid(NamedTuple):
 def workspace_grid(
     manip: Manipulator, phi: float = 0.0, rho: np.ndarray | None = None, resolution: int = 301, margin: float = 0.05
 ) -> WorkspaceGrid:
-    """Evaluate reachability and det J_x over a grid covering the base points and the rails' limits.
+    """Evaluate reachability and det J_x over a grid covering the base points, the rails' limits and every
+    reachable position.
+
+    A platform position P is reachable only where each platform joint C_i = P + R(φ)c_i lies within
+    l1 + l2 of its base joint A_i, that is where P lies in the disc of radius l1 + l2 about A_i − R(φ)c_i;
+    the grid covers the intersection of those discs' bounding boxes, so every reachable position.
 
     Args:
         phi: platform orientation [rad].
         rho: full rail vector, shape (3,) [m], or None for the 3-RRR base.
         resolution: grid points per axis.
-        margin: extra border around the base [m].
+        margin: extra border around the base and the reachable region [m].
     """
     ends = np.concatenate(
         [manip.base_points, manip.rail_points(manip.rho_lower), manip.rail_points(manip.rho_upper)], axis=0
     )
-    lo, hi = ends.min(axis=0) - margin, ends.max(axis=0) + margin
+    c, s = np.cos(phi), np.sin(phi)
+    corners = manip.platform_points @ np.array([[c, s], [-s, c]])  # R(φ) c_i, shape (3, 2)
+    centres = manip.rail_points(np.zeros(3) if rho is None else np.asarray(rho, dtype=float)) - corners
+    reach = (manip.l1 + manip.l2)[:, None]
+    reach_lo, reach_hi = (centres - reach).max(axis=0), (centres + reach).min(axis=0)
+    lo = np.minimum(ends.min(axis=0), reach_lo) - margin
+    hi = np.maximum(ends.max(axis=0), reach_hi) + margin
     x = np.linspace(lo[0], hi[0], resolution)
     y = np.linspace(lo[1], hi[1], resolution)
     X, Y = np.meshgrid(x, y)
