@@ -332,3 +332,136 @@ def test_render_progress_counts_up_and_writes_plain_lines_off_a_terminal(tmp_pat
         for stage, total in ((name, totals[name]), (f"{name} video", 10)):
             assert lines.count(f"{stage}: started ({total} steps)") == 1, err
             assert sum(line.startswith(f"{stage}: finished ({total}/{total}) in ") for line in lines) == 1, err
+
+
+# --------------------------------------------------------------------------------------------------
+# The overlay: the load label clear of the mechanism, the MuJoCo column explained, the variant's colour
+# --------------------------------------------------------------------------------------------------
+
+
+def _segment_box_distance(p, q, box):
+    """Distance [px] between the segment p-q and the rectangle box = (x0, y0, x1, y1) (0 when they meet),
+    written out here: sampled finely along the segment, the distance of each sample to the rectangle."""
+    x0, y0, x1, y1 = box
+    t = np.linspace(0.0, 1.0, 2001)[:, None]
+    pts = p + t * (q - p)
+    dx = np.maximum(np.maximum(x0 - pts[:, 0], 0.0), pts[:, 0] - x1)
+    dy = np.maximum(np.maximum(y0 - pts[:, 1], 0.0), pts[:, 1] - y1)
+    return float(np.min(np.hypot(dx, dy)))
+
+
+def _joints(manip, poses, rho):
+    legs = inverse_kinematics(manip, poses, rho)
+    return np.stack([legs.A, legs.B, legs.C], axis=1)  # (P, 3, 3, 2)
+
+
+@pytest.fixture(scope="module")
+def paper_line_variants():
+    """The 3-RRR and a 2-DOKR along the paper's whole line (231 points), without MuJoCo."""
+    doc = {
+        "name": "line",
+        "variants": [{"name": "3-RRR", "redundant_legs": []}, {"name": "2-DOKR", "redundant_legs": [1, 2]}],
+        "optimizer": {"ga": {"generations": 30}},
+    }
+    exp = parse_experiment(doc)
+    return [run_variant(exp, v) for v in exp.variants]
+
+
+def test_load_label_is_clear_of_the_mechanism_at_every_frame(paper_line_variants):
+    """At every point of the paper's line the load label's box keeps clear of every link, platform edge
+    and rail (joints from inverse kinematics here) and lies inside the scene, left of the panel."""
+    for res in paper_line_variants:
+        manip = res.variant.manipulator
+        fr = render.framing(manip, res.poses, 640, 480, arrow=0.12)
+        q, pose, used = render.frame_qpos(res)
+        ov = render._Overlay(res, fr, pose, used, 0.12)
+        joints = _joints(manip, res.poses, res.rho)
+        link = 0.008 * fr.scale  # half the width of the drawn links and joint discs [px]
+        for k in range(len(res.poses)):
+            box = ov.load_box(k, joints[k])
+            assert box[0] >= 0 and box[1] >= 0 and box[2] <= 640 - fr.panel and box[3] <= 480, (res.variant.name, k)
+            A, B, C = (own_pixels(fr.centre, fr.scale, 640, 480, j) for j in joints[k])
+            segments = [(A[i], B[i]) for i in range(3)] + [(B[i], C[i]) for i in range(3)]
+            segments += [(C[i], C[(i + 1) % 3]) for i in range(3)]
+            for leg in manip.redundant_legs:
+                lo, hi = manip.rail_limits[leg - 1]
+                ends = manip.base_points[leg - 1] + np.outer([lo, hi], manip.rail_directions[leg - 1])
+                segments.append(tuple(own_pixels(fr.centre, fr.scale, 640, 480, ends)))
+            for p, s in segments:
+                assert _segment_box_distance(p, s, box) > link, (res.variant.name, k, box)
+            # ... and off the platform: no platform corner's triangle contains the box's centre.
+            centre = np.array([0.5 * (box[0] + box[2]), 0.5 * (box[1] + box[3])])
+            e, r = [C[(i + 1) % 3] - C[i] for i in range(3)], [centre - C[i] for i in range(3)]
+            cross = [e[i][0] * r[i][1] - e[i][1] * r[i][0] for i in range(3)]
+            assert not (all(c > 0 for c in cross) or all(c < 0 for c in cross)), (res.variant.name, k)
+
+
+def _off_line_replay(rrr, start=5, off=0.012):
+    """A replay of the clip that follows the line to point ``start``, then runs ``off`` [m] below it."""
+    from prrr.sim.model import qpos_from_ik
+
+    manip = rrr.variant.manipulator
+    reached = rrr.poses.copy()
+    reached[start:, 1] -= off
+    legs = inverse_kinematics(manip, reached, rrr.rho)
+    q = qpos_from_ik(manip, legs, reached, rrr.rho)
+    n = len(q)
+    tau = np.full((n, 3), 7.0)
+    track = np.hypot(*(reached[:, :2] - rrr.poses[:, :2]).T)
+    rr = ReplayResult(
+        reached, tau, np.zeros((n, 3)), q, q[:1], [], True, rrr.rho,
+        np.ones(n, dtype=bool), np.ones(n, dtype=bool), np.zeros(n), track,
+    )  # fmt: skip
+    check = replay_check(manip, rr, rrr.poses, rrr.wrench, Thresholds(), 0.2)
+    return rrr._replace(sim=SimChecks(replay=check)), reached
+
+
+def test_panel_explains_the_mujoco_column_off_the_line(rrr):
+    """Where the replay left the line, the panel stars the MuJoCo column and gives the statics of the pose
+    MuJoCo reached (computed here by inverse kinematics and the statics at that pose)."""
+    from prrr.statics import efforts
+
+    res, reached = _off_line_replay(rrr)
+    manip = res.variant.manipulator
+    fr = render.framing(manip, res.poses, 640, 480, arrow=0.12)
+    q, pose, used = render.frame_qpos(res)
+    assert used.all()
+    ov = render._Overlay(res, fr, pose, used, 0.12)
+    there = efforts(manip, inverse_kinematics(manip, reached, res.rho), res.wrench).tau
+    joints = _joints(manip, reached, res.rho)
+    blank = np.full((480, 640, 3), 250, dtype=np.uint8)
+    for k in range(len(res.poses)):
+        note = ov.note(k)
+        frame = ov.draw(blank, k, joints[k])
+        y0 = int(ov.y_note)
+        band = frame[y0 : y0 + 4 * ov.note_line, 640 - fr.panel :].astype(int)
+        red = (band[..., 0] > 150) & (band[..., 1] < 90) & (band[..., 2] < 100)
+        if k < 5:
+            assert note == "" and not red.any(), (k, note)
+            continue
+        assert note.startswith("* MuJoCo at the pose reached, 12 mm off the line"), note
+        for v in there[k]:
+            assert f"{v:.2f}" in note, (k, v, note)
+        assert red.sum() > 100, k  # the note is drawn, in red
+
+
+def test_panel_and_path_have_the_variants_colour(rrr):
+    """The swatch by the variant's name and the path so far are drawn in prrr.outputs.style's colour of
+    the variant, the one the figures use."""
+    from prrr.outputs.style import rgb, variant_colour
+
+    for name in ("3-RRR", "my own variant"):
+        res = rrr._replace(variant=rrr.variant.__class__(name, rrr.variant.manipulator, rrr.variant.optimizer))
+        fr = render.framing(res.variant.manipulator, res.poses, 640, 480, arrow=0.12)
+        q, pose, used = render.frame_qpos(res)
+        ov = render._Overlay(res, fr, pose, used, 0.12)
+        want = np.rint(255 * np.array(rgb(variant_colour(name))))
+        frame = ov.draw(
+            np.full((480, 640, 3), 250, dtype=np.uint8), 3, _joints(res.variant.manipulator, res.poses, res.rho)[3]
+        )
+        fs = render._font_size(480)
+        sx, sy = int(ov.x0 + 0.45 * fs), int(max(4, fs // 2) + 0.7 * fs)
+        np.testing.assert_array_equal(frame[sy, sx], want)
+        mid = np.rint(0.5 * (ov.path_px[0] + ov.path_px[1])).astype(int)  # the path's first step (regular)
+        assert not ov.near[:2].any()
+        np.testing.assert_array_equal(frame[mid[1], mid[0]], want)

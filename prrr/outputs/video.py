@@ -3,12 +3,16 @@
 Each frame shows the mechanism from above through an orthographic camera that frames the whole base
 and everywhere the legs can go along the trajectory, with, drawn on top (Pillow):
 
-- the platform's path so far (red where the pose is near-singular) and the planned line, faint;
-- an arrow for the load applied to the platform (``res.wrench``);
-- a side panel: variant name, x, the three revolute efforts [N·m] (statics, and MuJoCo's where the
-  replay ran), rail forces [N] and positions for redundant legs, ‖τ‖, cond(J_x) and det(J_x), a
-  ``NEAR-SINGULAR`` flag, and ‖τ‖ along the whole path on a log scale with the current point marked,
-  so that the 3-RRR's blow-up near x ≈ 0.405 m shows.
+- the platform's path so far in the variant's colour (:func:`prrr.outputs.style.variant_colour`, the
+  figures' colour; red where the pose is near-singular) and the planned line, faint;
+- an arrow for the load applied to the platform (``res.wrench``), its label placed clear of the
+  mechanism (links, platform, rails, the line) in every frame (:func:`label_box`);
+- a side panel: variant name (with its colour), x, the three revolute efforts [N·m] (statics, and
+  MuJoCo's where the replay ran), rail forces [N] and positions for redundant legs, ‖τ‖, cond(J_x) and
+  det(J_x), a ``NEAR-SINGULAR`` flag, and ‖τ‖ along the whole path on a log scale with the current point
+  marked, so that the 3-RRR's blow-up near x ≈ 0.405 m shows. Where the replay's mechanism is not the
+  analysed one (it left the line, or changed working mode) the MuJoCo column is starred and a note says
+  so, with the statics of the configuration MuJoCo reached (what its efforts compare with).
 
 The mechanism's configuration at each point is the replay's settled ``qpos`` where
 :func:`prrr.sim.checks.simulate_variant` ran the replay and reached the point, else the inverse-kinematic
@@ -39,6 +43,7 @@ import numpy as np
 from prrr.description.experiment import VideoSpec
 from prrr.errors import ConfigError, RenderError
 from prrr.geometry import Manipulator
+from prrr.outputs import style
 from prrr.progress import TqdmProgress
 from prrr.singularity import TYPE_I, TYPE_II, UNREACHABLE
 
@@ -52,18 +57,19 @@ __all__ = [
     "LEG_COLOURS",
     "GL_PACKAGES",
     "slug",
+    "label_box",
+    "mechanism_segments",
 ]
 
 #: Debian packages that provide EGL with Mesa's software and hardware drivers.
 GL_PACKAGES = ("libegl1", "libegl-mesa0", "libgl1-mesa-dri")
 
-#: Colour of each leg (RGB in [0, 1]): blue, orange, green.
-LEG_COLOURS = np.array([[0.12, 0.42, 0.80], [0.93, 0.45, 0.05], [0.15, 0.62, 0.20]])
+#: Colour of each leg (RGB in [0, 1]): blue, orange, green (:data:`prrr.outputs.style.LEG_COLOURS`).
+LEG_COLOURS = np.array([style.rgb(c) for c in style.LEG_COLOURS])
 
 _FLOOR = np.array([0.975, 0.975, 0.965])
 _PLATFORM = np.array([0.22, 0.22, 0.25])
-_ALERT = np.array([0.85, 0.05, 0.10])
-_PATH = (90, 40, 140)
+_ALERT = np.array(style.rgb(style.SINGULAR))
 _LOAD = (200, 20, 30)
 _PANEL_FRACTION = 0.31  # share of the frame width taken by the side panel
 _MARGIN = 0.02  # [m] around the framed region
@@ -414,6 +420,15 @@ class _Scene:
         mj.mjr_readPixels(self.rgb, None, self.rect, self.ctx)
         return self.rgb[::-1]
 
+    def joints(self) -> np.ndarray:
+        """(A, B, C) of the configuration last rendered, shape (3, 3, 2) [m]: the proximal and distal
+        bodies' origins and the platform's joint sites, from MuJoCo's kinematics."""
+        m, d = self.model, self.data
+        A = [d.xpos[m.body(f"proximal{i}").id, :2] for i in (1, 2, 3)]
+        B = [d.xpos[m.body(f"distal{i}").id, :2] for i in (1, 2, 3)]
+        C = [d.site_xpos[m.site(f"platform_C{i}").id, :2] for i in (1, 2, 3)]
+        return np.array([A, B, C], dtype=float)
+
     def close(self) -> None:
         if self.ctx is not None:
             self.gl.make_current()
@@ -440,16 +455,112 @@ def _font(size: int, bold: bool = False, mono: bool = True):
     return ImageFont.load_default(size)
 
 
+def _wrap(text: str, font, width: float) -> list[str]:
+    """``text`` broken at spaces into lines no wider than ``width`` [px] in ``font`` (a longer word stays whole)."""
+    lines: list[str] = []
+    for word in text.split():
+        if lines and font.getlength(f"{lines[-1]} {word}") <= width:
+            lines[-1] = f"{lines[-1]} {word}"
+        else:
+            lines.append(word)
+    return lines
+
+
 def _rgb255(c) -> tuple[int, int, int]:
     return tuple(int(round(255 * float(v))) for v in c)  # type: ignore[return-value]
 
 
 def _num(v: float, width: int = 8) -> str:
+    if np.isnan(v):  # not there (the replay did not get to this point)
+        return "–".rjust(width)
     if not np.isfinite(v):
         return "∞".rjust(width)
     if abs(v) >= 1e4:
         return f"{v:{width}.2e}"
     return f"{v:{width}.2f}"
+
+
+def mechanism_segments(manip: Manipulator, joints: np.ndarray) -> np.ndarray:
+    """What the video draws of the mechanism at one configuration, as world segments: every leg's two
+    links A_i B_i and B_i C_i, the platform's edges, the redundant rails' travel and (as points) the rail
+    origins O_i.
+
+    Args:
+        joints: (A, B, C) of the configuration shown, shape (3, 3, 2) [m] (joint kind, leg, xy).
+
+    Returns:
+        shape (S, 2, 2) [m]: S segments, each from a point to a point.
+    """
+    A, B, C = np.asarray(joints, dtype=float)
+    segs = [(A[i], B[i]) for i in range(3)] + [(B[i], C[i]) for i in range(3)]
+    segs += [(C[i], C[(i + 1) % 3]) for i in range(3)]
+    base, u = manip.base_points, manip.rail_directions
+    for leg in manip.redundant_legs:
+        lo, hi = manip.rail_limits[leg - 1]
+        segs.append((base[leg - 1] + lo * u[leg - 1], base[leg - 1] + hi * u[leg - 1]))
+    segs += [(base[i], base[i]) for i in range(3)]
+    return np.array(segs, dtype=float)
+
+
+def _sample(segments: np.ndarray, step: float = 2.0) -> np.ndarray:
+    """Points every ``step`` pixels along pixel segments of shape (S, 2, 2), shape (N, 2)."""
+    out = []
+    for p, q in segments:
+        n = max(2, int(math.ceil(float(np.hypot(*(q - p))) / step)) + 1)
+        out.append(p + np.linspace(0.0, 1.0, n)[:, None] * (q - p))
+    return np.concatenate(out) if out else np.zeros((0, 2))
+
+
+def label_box(
+    size: tuple[float, float],
+    obstacles: np.ndarray,
+    anchor: np.ndarray,
+    away: np.ndarray,
+    area: tuple[float, float, float, float],
+    clearance: float,
+) -> tuple[float, float, float, float]:
+    """Where a label goes: the box nearest to just beyond ``anchor`` along ``away`` that keeps
+    ``clearance`` from every obstacle and lies inside ``area``.
+
+    Args:
+        size: the label's (width, height) [px].
+        obstacles: pixel segments to keep clear of, shape (S, 2, 2) (a point is a segment of length 0).
+        anchor: the point the label belongs to [px]; away: the preferred direction from it (unit vector).
+        area: (x0, y0, x1, y1) [px] the box must lie in.
+        clearance: distance kept from the obstacles [px].
+
+    Returns:
+        (x0, y0, x1, y1) [px]. Candidates are the centres of a grid over ``area`` (a quarter of the
+        label's height apart), taken in order of distance from the preferred spot; when none keeps clear,
+        the one nearest to it among those that touch the fewest obstacle points.
+    """
+    w, h = size
+    ax0, ay0, ax1, ay1 = area
+    pts = _sample(np.asarray(obstacles, dtype=float))
+    step = max(2.0, 0.25 * h)
+    xs = np.arange(ax0 + 0.5 * w, ax1 - 0.5 * w + 1e-9, step)
+    ys = np.arange(ay0 + 0.5 * h, ay1 - 0.5 * h + 1e-9, step)
+    if xs.size == 0 or ys.size == 0:
+        cx, cy = np.asarray(anchor, dtype=float)
+        return (cx - 0.5 * w, cy - 0.5 * h, cx + 0.5 * w, cy + 0.5 * h)
+    X, Y = np.meshgrid(xs, ys)
+    centres = np.stack([X.ravel(), Y.ravel()], axis=-1)
+    want = np.asarray(anchor, dtype=float) + np.asarray(away, dtype=float) * (0.5 * math.hypot(w, h) + clearance)
+    order = np.argsort(np.hypot(*(centres - want).T), kind="stable")
+    centres = centres[order]
+    best, best_hits = centres[0], np.inf
+    hw, hh = 0.5 * w + clearance, 0.5 * h + clearance
+    for start in range(0, len(centres), 512):
+        c = centres[start : start + 512]
+        inside = (np.abs(pts[None, :, 0] - c[:, None, 0]) < hw) & (np.abs(pts[None, :, 1] - c[:, None, 1]) < hh)
+        hits = inside.sum(axis=1)
+        i = int(np.argmin(hits))
+        if hits[i] < best_hits:
+            best, best_hits = c[i], hits[i]
+        if best_hits == 0:
+            break
+    cx, cy = best
+    return (float(cx - 0.5 * w), float(cy - 0.5 * h), float(cx + 0.5 * w), float(cy + 0.5 * h))
 
 
 class _Overlay:
@@ -461,8 +572,10 @@ class _Overlay:
         self.Image, self.ImageDraw = Image, ImageDraw
         self.res = res
         self.frame = frame
+        self.manip = res.variant.manipulator
         self.redundant = list(res.variant.manipulator.redundant_legs)
         self.from_replay = from_replay
+        self.colour = _rgb255(style.rgb(style.variant_colour(res.variant.name)))
         replay = res.sim.replay
         self.mj_tau = None if replay is None else replay.replay.tau
         self.mj_force = None if replay is None else replay.replay.force
@@ -472,6 +585,7 @@ class _Overlay:
         self.tracking = np.full(n, np.nan) if replay is None else replay.replay.tracking_error
         self.off_line = np.zeros(n, dtype=bool) if replay is None else replay.off_line
         self.other_mode = np.zeros(n, dtype=bool) if replay is None else ~replay.replay.same_mode
+        self.tau_ref = None if replay is None else replay.tau_ref
         self.path_px = frame.to_pixels(pose[:, :2])
         self.plan_px = frame.to_pixels(res.poses[:, :2])
         # The load of every point (it turns with the path under against_motion), as an arrow from P
@@ -506,14 +620,23 @@ class _Overlay:
         def label(y, text, fill=dark, font=None):
             d.text((self.x0 - off, y), text, font=font or self.font, fill=fill)
 
+        self.y_headers = []
+
         def header(y, unit):
+            self.y_headers.append(y)
             label(y, unit, grey, self.small)
             d.text((self.col_statics - off, y), "statics", font=self.small, fill=grey, anchor="ra")
             if self.mj_tau is not None:
                 d.text((self.col_mujoco - off, y), "MuJoCo", font=self.small, fill=grey, anchor="ra")
 
         y = pad
-        label(y, res.variant.name, (20, 20, 20), self.title_font)
+        sw = round(0.9 * fs)  # the variant's colour, as in the figures
+        d.rectangle([self.x0 - off, y + 0.25 * fs, self.x0 - off + sw, y + 0.25 * fs + sw], fill=self.colour)
+        title = res.variant.name
+        room = pw - 2 * pad - sw - 0.4 * fs
+        while len(title) > 1 and self.title_font.getlength(title) > room:
+            title = title[:-2] + "…"
+        d.text((self.x0 - off + sw + 0.4 * fs, y), title, font=self.title_font, fill=(20, 20, 20))
         y += round(1.6 * fs)
         for i in range(3):
             xl = self.x0 - off + i * round(4.2 * fs)
@@ -540,6 +663,13 @@ class _Overlay:
                 label(y, f"f{leg}", _rgb255(0.8 * LEG_COLOURS[leg - 1]))
                 self.y_force.append(y)
                 y += line
+        # Why the MuJoCo column differs from the statics where the replay's mechanism is not the analysed one.
+        small_line = round(1.15 * (fs - 2))
+        self.notes = [_wrap(self.note(k), self.small, pw - 2 * pad) for k in range(n)]
+        self.y_note = y
+        y += small_line * max((len(lines) for lines in self.notes), default=0)
+        self.note_line = small_line
+        if self.redundant:
             label(y, "ρ [mm]")
             self.y_rho = y
             y += line
@@ -593,8 +723,57 @@ class _Overlay:
         off = self.frame.width - self.frame.panel
         self.plot_pts = np.stack([px + off, py], axis=-1)
 
-    def draw(self, image: np.ndarray, k: int) -> np.ndarray:
-        """The frame of trajectory point ``k``: ``image`` (H, W, 3) uint8 with the overlay, a new array."""
+    def note(self, k: int) -> str:
+        """What the panel says about the MuJoCo column at point ``k`` ("" when it needs no word): where the
+        replay's mechanism is not the analysed one, MuJoCo's efforts belong to the configuration it reached,
+        so the note gives the statics of that configuration, which they compare with."""
+        if self.mj_tau is None:
+            return ""
+        if not self.from_replay[k]:
+            return "MuJoCo: the replay did not get here"
+        there = ", ".join(_num(v).strip() for v in self.tau_ref[k])
+        if self.off_line[k]:
+            where = f"at the pose reached, {1000 * self.tracking[k]:.0f} mm off the line"
+        elif self.other_mode[k]:
+            where = "in another working mode"
+        else:
+            return ""
+        return f"* MuJoCo {where}: compare with the statics there, τ = {there}"
+
+    def load_box(self, k: int, joints: np.ndarray) -> tuple[float, float, float, float] | None:
+        """The load label's box at point ``k`` [px] (None without a load): clear of the mechanism at
+        ``joints`` (shape (3, 3, 2) [m], see :func:`mechanism_segments`), the line, the load arrow, the
+        scale bar, and inside the scene."""
+        load = self.load_px[k]
+        if not np.all(np.isfinite(load)):
+            return None
+        f = self.frame
+        tip = self.path_px[k]
+        tail = tip - load
+        x0, y0, x1, y1 = self.small.getbbox(self.load_text[k], stroke_width=2)
+        obstacles = np.concatenate(
+            [
+                f.to_pixels(mechanism_segments(self.manip, joints)),
+                np.stack([self.plan_px[:-1], self.plan_px[1:]], axis=1),  # the planned path
+                np.array([[tail, tip]]),
+                self._scale_bar()[None],
+            ]
+        )
+        away = -load / float(np.hypot(*load))
+        area = (2.0, 2.0, f.width - f.panel - 2.0, f.height - 2.0)
+        return label_box((x1 - x0, y1 - y0), obstacles, tail, away, area, clearance=0.012 * f.scale + 2)
+
+    def _scale_bar(self) -> np.ndarray:
+        """The 10 cm scale bar and its label, bottom left, as a pixel segment (2, 2)."""
+        f, fs = self.frame, self.fs
+        yb = f.height - fs
+        return np.array([[fs, yb - 0.5 * fs], [fs + 0.1 * f.scale, yb - 0.5 * fs]])
+
+    def draw(self, image: np.ndarray, k: int, joints: np.ndarray) -> np.ndarray:
+        """The frame of trajectory point ``k``: ``image`` (H, W, 3) uint8 with the overlay, a new array.
+
+        ``joints``: (A, B, C) of the configuration shown, shape (3, 3, 2) [m], kept clear by the load label.
+        """
         f, fs = self.frame, self.fs
         img = self.Image.fromarray(image)
         d = self.ImageDraw.Draw(img)
@@ -602,7 +781,7 @@ class _Overlay:
         d.line([tuple(p) for p in self.plan_px.tolist()], fill=(200, 200, 212), width=1)
         pts = [tuple(p) for p in self.path_px[: k + 1].tolist()]
         if k > 0:
-            d.line(pts, fill=_PATH, width=2)
+            d.line(pts, fill=self.colour, width=2)
             near = self.near[: k + 1]
             for i in np.nonzero(near[1:] | near[:-1])[0]:
                 d.line([pts[i], pts[i + 1]], fill=_rgb255(_ALERT), width=3)
@@ -616,9 +795,9 @@ class _Overlay:
             neck = tip - head * u
             d.line([tuple(tail), tuple(neck)], fill=_LOAD, width=max(2, fs // 4))
             d.polygon([tuple(tip), tuple(neck + 0.45 * head * nrm), tuple(neck - 0.45 * head * nrm)], fill=_LOAD)
-            side = nrm if nrm[1] < 0 else -nrm  # above the shaft (or to its side)
+            bx0, by0, bx1, by1 = self.load_box(k, joints)
             d.text(
-                tuple(0.5 * (tail + tip) + 1.1 * fs * side),
+                (0.5 * (bx0 + bx1), 0.5 * (by0 + by1)),
                 self.load_text[k],
                 font=self.small,
                 fill=_LOAD,
@@ -661,6 +840,13 @@ class _Overlay:
             value(y, res.efforts.force[k, leg - 1], self.col_statics, colour)
             if self.mj_force is not None:
                 value(y, self.mj_force[k, leg - 1], self.col_mujoco, colour)
+        lines = self.notes[k]
+        if lines and lines[0].startswith("*"):  # the MuJoCo column is not the analysed mechanism's
+            for y in self.y_headers:
+                d.text((self.col_mujoco + 1, y), "*", font=self.small, fill=_rgb255(_ALERT))
+        for j, text in enumerate(lines):
+            fill = _rgb255(_ALERT) if lines[0].startswith("*") else (110, 110, 110)
+            d.text((self.x0, self.y_note + j * self.note_line), text, font=self.small, fill=fill)
         if self.y_rho is not None:
             rho = " ".join(f"{1000 * res.rho[k, leg - 1]:.1f}" for leg in self.redundant)
             d.text((self.col_mujoco, self.y_rho), rho, font=self.font, fill=dark, anchor="ra")
@@ -759,7 +945,7 @@ def render_variant(res, path: Path, video: VideoSpec, progress: bool = True) -> 
         for done, k in enumerate(indices, start=1):
             near = bool(overlay.near[k])
             model.geom_rgba[platform_geoms] = [*_ALERT, 1.0] if near else normal_rgba
-            image = overlay.draw(scene.render(qpos[k]), int(k))
+            image = overlay.draw(scene.render(qpos[k]), int(k), scene.joints())
             writer.send(np.ascontiguousarray(image))
             bar(label, done, len(indices))
         writer.close()
