@@ -2,6 +2,7 @@
 
     prrr run [EXPERIMENT.yaml] [--out DIR] [--force] [--no-mujoco] [--video/--no-video]
     prrr render [EXPERIMENT.yaml] [--variant NAME] [--out FILE.mp4 | DIR] [--force]
+    prrr workspace [EXPERIMENT.yaml] [--out DIR] [--force] [--workers N]
     prrr report [--results DIR] [--out REPRODUCTION.md]
     prrr models [EXPERIMENT.yaml] [--out DIR]
 
@@ -28,10 +29,10 @@ EXIT_OK, EXIT_INTERNAL, EXIT_USER, EXIT_INTERRUPTED = 0, 1, 2, 130
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
 
-def default_experiment() -> Path:
-    """``experiments/paper.yaml`` of the working directory, else of the source checkout."""
-    local = Path("experiments/paper.yaml")
-    return local if local.is_file() else REPO_ROOT / "experiments" / "paper.yaml"
+def default_experiment(name: str = "paper.yaml") -> Path:
+    """``experiments/<name>`` of the working directory, else of the source checkout."""
+    local = Path("experiments") / name
+    return local if local.is_file() else REPO_ROOT / "experiments" / name
 
 
 class _UsageError(Exception):
@@ -52,6 +53,8 @@ DEBUG_HELP = "on an error, show the Python traceback instead of one line"
 _HELP = {
     "run": "run an experiment (default: experiments/paper.yaml) into a results folder",
     "render": "render the MuJoCo replay of one variant, or of every variant, to MP4",
+    "workspace": "map reachability, singularities and optimal rails of every variant over the file's "
+    "workspace: grid (default: experiments/workspace.yaml)",
     "report": "regenerate REPRODUCTION.md from the results of the report's experiments, running those missing",
     "models": "regenerate the MJCF files of the paper's manipulators, or of an experiment's variants",
 }
@@ -91,6 +94,22 @@ def _parser() -> argparse.ArgumentParser:
     render.add_argument("--force", action="store_true", help="overwrite MP4 files that exist")
     render.add_argument("--quiet", action="store_true", help="no progress bars")
     render.add_argument("--debug", action="store_true", help=DEBUG_HELP)
+
+    ws = sub.add_parser("workspace", help=_HELP["workspace"], description=_HELP["workspace"])
+    ws.add_argument(
+        "experiment",
+        nargs="?",
+        type=Path,
+        help="experiment YAML file with a workspace: section (default: experiments/workspace.yaml)",
+    )
+    ws.add_argument("--out", type=Path, help="results folder (default: results/<name>-workspace/), replaced as a whole")
+    ws.add_argument(
+        "--force", action="store_true", help="replace a results folder holding more than this run writes (figures)"
+    )
+    ws.add_argument("--workers", type=int, help="processes for the optimisation (default: every usable CPU)")
+    ws.add_argument("--no-figures", action="store_true", help="do not write figures")
+    ws.add_argument("--quiet", action="store_true", help="no progress bars")
+    ws.add_argument("--debug", action="store_true", help=DEBUG_HELP)
 
     report = sub.add_parser("report", help=_HELP["report"], description=_HELP["report"])
     report.add_argument(
@@ -159,6 +178,26 @@ def _cmd_render(args) -> int:
     return 0
 
 
+def _cmd_workspace(args) -> int:
+    from prrr.description.experiment import load_experiment
+    from prrr.pipeline import map_workspace
+
+    if args.workers is not None and args.workers < 1:
+        raise PrrrError(f"argument --workers: expected an integer >= 1, got {args.workers}")
+    path = args.experiment or default_experiment("workspace.yaml")
+    exp = load_experiment(path)
+    for note in exp.notes:
+        _note(note)
+    out = args.out or Path("results") / f"{exp.name}-workspace"
+    maps = map_workspace(
+        exp, out, force=args.force, progress=not args.quiet, figures=not args.no_figures, workers=args.workers
+    )
+    for m in maps.maps:
+        print(f"{m.name}: {int(m.reachable.sum())} of {len(m.poses)} poses reachable, {int(m.feasible.sum())} feasible")
+    print(f"results: {out}/ ({maps.seconds:.1f} s)")
+    return 0
+
+
 def _cmd_report(args) -> int:
     from prrr.pipeline import report
 
@@ -192,7 +231,13 @@ def main(argv: list[str] | None = None) -> int:
     except _UsageError as exc:
         print(one_line(f"prrr: error: {exc}"), file=sys.stderr)
         return EXIT_USER
-    commands = {"run": _cmd_run, "render": _cmd_render, "report": _cmd_report, "models": _cmd_models}
+    commands = {
+        "run": _cmd_run,
+        "render": _cmd_render,
+        "workspace": _cmd_workspace,
+        "report": _cmd_report,
+        "models": _cmd_models,
+    }
     try:
         return commands[args.command](args)
     except PrrrError as exc:

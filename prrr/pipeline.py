@@ -9,6 +9,7 @@ only write. Nothing below this module imports it.
 from __future__ import annotations
 
 import dataclasses
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -24,6 +25,7 @@ from prrr.optim import OPTIMISERS
 from prrr.optim.base import OptimProgress, OptimResult
 from prrr.outputs.figures import write_figures
 from prrr.outputs.folders import Contents, atomic_folder
+from prrr.outputs.maps import write_maps
 from prrr.outputs.report import REPORT_EXPERIMENTS, write_report
 from prrr.outputs.summary import summary_dict
 from prrr.outputs.tables import Results, load_results, write_csv, write_summary
@@ -33,6 +35,7 @@ from prrr.results import StudyResult, VariantResult
 from prrr.sim.checks import SimChecks, simulate_variant
 from prrr.singularity import indicators
 from prrr.statics import efforts
+from prrr.workspace import WorkspaceMaps, workspace_maps
 
 __all__ = [
     "optimise_rails",
@@ -41,6 +44,7 @@ __all__ = [
     "run_experiment",
     "render_videos",
     "report",
+    "map_workspace",
     "Progress",
 ]
 
@@ -226,6 +230,38 @@ def _expected(exp: Experiment, mujoco: bool, figures: bool, video: bool) -> Cont
     enabled = {"static": exp.mujoco.static_check, "replay": exp.mujoco.replay, "dynamics": exp.mujoco.dynamics}
     checks = frozenset((c, n) for c, on in enabled.items() if on and mujoco for n in names)
     return Contents(names, checks, figures, frozenset(f"{slug(n)}.mp4" for n in names) if video else frozenset())
+
+
+def map_workspace(
+    exp: Experiment,
+    out: Path,
+    force: bool = False,
+    progress: bool = True,
+    figures: bool = True,
+    workers: int | None = None,
+) -> WorkspaceMaps:
+    """``prrr workspace``: map every variant over ``exp``'s ``workspace:`` grid into ``out``, atomically.
+
+    Writes ``workspace.csv``, ``summary.json``, ``workspace.md`` and (``figures``) the map figures
+    (:mod:`prrr.outputs.maps`); the folder rules are ``prrr run``'s (:func:`prrr.outputs.folders.atomic_folder`).
+
+    Args:
+        workers: processes for the optimisation (None: every CPU this process may use).
+    """
+    if exp.workspace is None:
+        raise ConfigError(f"{exp.source}: workspace: missing; prrr workspace needs a workspace: section (see README)")
+    source = Path(exp.source)
+    keep = (source,) if source.is_file() else ()
+    workers = workers if workers is not None else len(os.sched_getaffinity(0))
+    expected = Contents(frozenset(), frozenset(), figures, frozenset())
+    bars = TqdmProgress(progress)
+    with atomic_folder(Path(out), force=force, keep=keep, expected=expected) as tmp:
+        try:
+            maps = workspace_maps(exp, workers, bars)
+        finally:
+            bars.close()
+        write_maps(maps, tmp, figures=figures)
+    return maps
 
 
 def render_videos(

@@ -39,6 +39,7 @@ from prrr.description.schema import (
     string,
 )
 from prrr.description.trajectory import MAX_POINTS, Arc, Line, Trajectory
+from prrr.description.workspace import PER_POSE_METHODS, WorkspaceSpec, parse_workspace
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.kinematics import platform_points
@@ -209,6 +210,7 @@ class Experiment:
     source: str = "<memory>"
     raw: Any = None
     notes: tuple[str, ...] = ()
+    workspace: WorkspaceSpec | None = None
 
     def poses(self) -> np.ndarray:
         """Trajectory poses, shape (P, 3)."""
@@ -230,6 +232,7 @@ TOP_KEYS = (
     "singularity",
     "mujoco",
     "video",
+    "workspace",
 )
 MANIP_KEYS = (
     "base_side",
@@ -618,6 +621,10 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
     thresholds = from_mapping(root.at("singularity"), Thresholds, data.get("singularity"))
     mujoco = _mujoco(root.at("mujoco"), data.get("mujoco"))
     video = _video(root.at("video"), data.get("video"))
+    workspace = None
+    if "workspace" in data:
+        workspace = parse_workspace(root.at("workspace"), data["workspace"])
+        _check_workspace_use(root, load, variants, data.get("variants"))
     exp = Experiment(
         name=name,
         manipulator=manipulator,
@@ -630,8 +637,30 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
         video=video,
         source=source,
         raw=copy.deepcopy(data),
+        workspace=workspace,
     )
     return dataclasses.replace(exp, notes=(*load_notes, *check_feasible(exp)))
+
+
+def _check_workspace_use(root: Context, load: Load, variants: tuple[Variant, ...], raw_variants: Any) -> None:
+    """Refuse what a workspace map cannot mean: a load against a motion, a path-continuous optimiser."""
+    if load.direction == paper.LOAD_DIRECTION:
+        raise (
+            root.at("load")
+            .at("direction")
+            .error(
+                f"{paper.LOAD_DIRECTION!r} has no meaning over a workspace (a map has no motion to oppose); "
+                "expected a fixed direction [ux, uy] (e.g. [-1, 0] for the paper's line)"
+            )
+        )
+    for j, v in enumerate(variants):
+        if v.manipulator.dokr and v.optimizer.method not in PER_POSE_METHODS:
+            own = isinstance(raw_variants, list) and "method" in ((raw_variants[j] or {}).get("optimizer") or {})
+            where = root.at("variants").at(j).at("optimizer") if own else root.at("optimizer")
+            raise where.at("method").error(
+                f"variant {v.name!r}: {v.optimizer.method!r} optimises along an ordered trajectory, which a "
+                f"workspace map does not have; expected one of {PER_POSE_METHODS} (each pose on its own)"
+            )
 
 
 def _degrees(radians: float) -> float:

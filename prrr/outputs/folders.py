@@ -31,9 +31,9 @@ from prrr.outputs.tables import SIM_COLUMNS
 
 __all__ = ["atomic_folder", "is_prrr_results", "RESULT_FILES", "Contents", "read_contents", "lost"]
 
-#: The names of what ``prrr run`` and ``prrr render`` write into a results folder (fnmatch patterns);
-#: anything else in a folder makes it "not a prrr result", which no run deletes.
-RESULT_FILES = ("trajectory.csv", "summary.json", "*.png", "*.mp4")
+#: The names of what ``prrr run``, ``prrr render`` and ``prrr workspace`` write into a results folder
+#: (fnmatch patterns); anything else in a folder makes it "not a prrr result", which no run deletes.
+RESULT_FILES = ("trajectory.csv", "summary.json", "*.png", "*.mp4", "workspace.csv", "workspace.md")
 
 #: What each MuJoCo check adds to a results folder, for the message naming what a run would lose.
 _CHECK_WORDS = {"static": "static check", "replay": "replay", "dynamics": "inverse dynamics"}
