@@ -1,0 +1,269 @@
+"""``prrr workspace``: maps of reachability, optimal rails and singularities over a grid of poses.
+
+Independent checks: the study's own optimisation along its path (bit for bit), an exact reach test
+written here from the quadratic |w − ρu|² = r² (not the project's reach test), an annulus of known
+area, and the CSV read back as text.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from prrr.cli import main
+from prrr.description.experiment import parse_experiment
+from prrr.description.workspace import WorkspaceSpec
+from prrr.errors import ConfigError
+from prrr.geometry import Manipulator
+from prrr.kinematics import inverse_kinematics, platform_points
+from prrr.outputs.maps import MAP_COLUMNS, write_map_csv
+from prrr.pipeline import run_variant
+from prrr.workspace import areas, map_poses, workspace_maps
+
+BASE = {"name": "ws", "load": {"direction": [-1, 0]}}
+
+
+def experiment(**kw):
+    return parse_experiment({**BASE, **kw}, "ws.yaml")
+
+
+# --------------------------------------------------------------------------------------------------
+# The study's values on the study's path
+
+
+def test_ga_map_of_the_path_is_the_study_bit_for_bit():
+    exp = experiment(
+        optimizer={"method": "ga"}, trajectory={"start": [0.25, 0.144], "end": [0.48, 0.144], "step": 0.01}
+    )
+    for v in exp.variants:
+        study = run_variant(exp, v)
+        m = map_poses(v, exp.poses(), exp.wrench(), exp.thresholds, chunk=len(exp.poses()))
+        assert m.reachable.all() and m.feasible.all()
+        np.testing.assert_array_equal(m.rho, study.rho)
+        np.testing.assert_array_equal(m.objective, study.objective)
+        np.testing.assert_array_equal(m.tau, study.efforts.tau)
+        np.testing.assert_array_equal(m.cond, study.indicators.cond)
+
+
+def test_exhaustive_grid_through_the_path_gives_the_study_values_there():
+    """A grid whose middle row is the path, chunked: per-pose optimisation is the same at the shared poses."""
+    traj = {"start": [0.25, 0.144], "end": [0.48, 0.144], "step": 0.023}
+    exp = experiment(
+        optimizer={"method": "exhaustive"},
+        variants=[{"name": "3-RRR", "redundant_legs": []}, {"name": "2-DOKR", "redundant_legs": [1, 2]}],
+        trajectory=traj,
+        workspace={"x": [0.25, 0.48], "y": [0.121, 0.167], "step": 0.023},
+    )
+    row = np.isclose(exp.workspace.poses().reshape(-1, 3)[:, 1], 0.144)
+    assert row.sum() == len(exp.poses())
+    for v in exp.variants:
+        m = map_poses(v, exp.workspace.poses(), exp.wrench(), exp.thresholds, chunk=7)
+        study = run_variant(exp, v)
+        np.testing.assert_allclose(m.poses[row], study.poses, atol=1e-12)
+        np.testing.assert_array_equal(m.rho[row], study.rho)
+        np.testing.assert_array_equal(m.objective[row], study.objective)
+
+
+def test_results_do_not_depend_on_the_workers():
+    exp = experiment(
+        variants=[{"name": "1-DOKR", "redundant_legs": [1]}],
+        workspace={"x": [0.1, 0.4], "y": [0.05, 0.3], "step": 0.05},
+    )
+    v = exp.variants[0]
+    poses = exp.workspace.poses()
+    one = map_poses(v, poses, exp.wrench(), exp.thresholds, workers=1, chunk=8)
+    two = map_poses(v, poses, exp.wrench(), exp.thresholds, workers=2, chunk=8)
+    for a, b in zip(one[1:-1], two[1:-1], strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+# --------------------------------------------------------------------------------------------------
+# Reachability: an exact test written here
+
+
+def exact_reach(manip: Manipulator, poses: np.ndarray) -> np.ndarray:
+    """Some ρ_i in the box with |l1 − l2| ≤ |C_i − A_i(ρ_i)| ≤ l1 + l2 (and > 0), for every leg, shape (P,).
+
+    The squared distance is the quadratic ρ² − 2ρ(w·u) + |w|² (w = C_i − O_i), so the feasible set of
+    ρ is a union of intervals whose ends are the box ends or roots of |w − ρu|² = r² for r the two
+    radii; it is non-empty exactly when one of those candidates (or a midpoint between two) is feasible.
+    """
+    C, _ = platform_points(manip, poses)
+    out = np.ones(len(poses), dtype=bool)
+    for p in range(len(poses)):
+        for i in range(3):
+            w = C[p, i] - manip.base_points[i]
+            u = manip.rail_directions[i]
+            lo, hi = (manip.rho_lower[i], manip.rho_upper[i]) if manip.redundant_mask[i] else (0.0, 0.0)
+            r_lo, r_hi = abs(manip.l1[i] - manip.l2[i]), manip.l1[i] + manip.l2[i]
+            b, c0 = float(w @ u), float(w @ w)
+            cands = [lo, hi]
+            for r in (r_lo, r_hi):
+                disc = b * b - (c0 - r * r)
+                if disc >= 0:
+                    cands += [b - math.sqrt(disc), b + math.sqrt(disc)]
+            cands = sorted(min(max(c, lo), hi) for c in cands)
+            cands += [(a + z) / 2 for a, z in zip(cands, cands[1:], strict=False)]
+
+            def ok(rho, w=w, u=u, r_lo=r_lo, r_hi=r_hi):
+                d = math.dist(w, rho * u)
+                return r_lo - 1e-12 <= d <= r_hi + 1e-12 and d > 0
+
+            out[p] &= any(ok(c) for c in cands)
+    return out
+
+
+@pytest.mark.parametrize("legs", [[], [1], [2, 3], [1, 2, 3]])
+def test_reachable_flags_agree_with_an_exact_reach_test(legs):
+    exp = experiment(
+        variants=[{"name": "v", "redundant_legs": legs}],
+        workspace={"x": [-0.1, 0.6], "y": [-0.1, 0.55], "step": 0.0125},
+    )
+    v = exp.variants[0]
+    poses = exp.workspace.poses().reshape(-1, 3)
+    m = map_poses(v, poses, exp.wrench(), exp.thresholds)
+    expected = exact_reach(v.manipulator, poses)
+    # The exact test and the map may differ only on the boundary, to 1e-12 m; there are no such poses here.
+    np.testing.assert_array_equal(m.reachable, expected)
+    assert 0 < expected.sum() < len(poses)
+    if not legs:  # the 3-RRR: the inverse kinematics at ρ = 0
+        np.testing.assert_array_equal(m.reachable, inverse_kinematics(v.manipulator, poses, np.zeros(3)).ok)
+    # Wherever the map says reachable, the rails it chose reach; wherever feasible, they are in the box.
+    chosen = m.feasible
+    assert chosen.sum() >= 0.99 * m.reachable.sum()
+    legs_at = inverse_kinematics(v.manipulator, poses[chosen], m.rho[chosen])
+    assert legs_at.ok.all()
+    mask = v.manipulator.redundant_mask
+    assert np.all(m.rho[chosen][:, mask] >= v.manipulator.rho_lower[mask])
+    assert np.all(m.rho[chosen][:, mask] <= v.manipulator.rho_upper[mask])
+    assert np.all(m.rho[chosen][:, ~mask] == 0.0)
+
+
+# --------------------------------------------------------------------------------------------------
+# Areas
+
+
+def test_area_of_a_3rrr_where_one_reach_annulus_binds():
+    """Leg 1 (l1 = 0.2, l2 = 0.1) reaches an annulus 0.1 ≤ |P − c| ≤ 0.3; legs 2 and 3 (1.2 m reach) contain it."""
+    exp = experiment(
+        manipulator={"proximal": [0.2, 0.6, 0.6], "distal": [0.1, 0.6, 0.6]},
+        variants=[{"name": "3-RRR", "redundant_legs": []}],
+        trajectory={"start": [0.05, 0.2], "end": [0.1, 0.2], "step": 0.01},
+        workspace={"x": [-0.5, 0.5], "y": [-0.5, 0.5], "step": 0.002},
+    )
+    v = exp.variants[0]
+    manip = v.manipulator
+    poses = exp.workspace.poses().reshape(-1, 3)
+    # centre of leg 1's annulus of P at φ = 0: C1 = P + p1, so P ∈ O1 − p1 + annulus
+    c = manip.base_points[0] - manip.platform_points[0]
+    r = np.hypot(*(poses[:, :2] - c).T)
+    annulus = (r >= 0.1) & (r <= 0.3)
+    C, _ = platform_points(manip, poses[annulus])
+    assert np.all(np.hypot(*(C[:, 1:] - manip.base_points[1:]).transpose(2, 0, 1)) < 1.2)  # legs 2, 3 never bind
+    m = map_poses(v, poses, exp.wrench(), exp.thresholds)
+    (a,) = areas(m, exp.workspace, exp.thresholds.cond_max)
+    assert a.reachable == pytest.approx(math.pi * (0.3**2 - 0.1**2), rel=5e-3)
+    assert a.singularity_free <= a.reachable and a.within_torque is None
+    (b,) = areas(m, exp.workspace, exp.thresholds.cond_max, torque_max=1e9)
+    assert b.within_torque == b.singularity_free
+
+
+def test_area_per_orientation_and_spec_grid():
+    spec = WorkspaceSpec((0.0, 0.5), (0.0, 0.5), 0.005, (0.0, 0.1))
+    assert spec.shape == (2, 101, 101)
+    assert spec.axis("x")[-1] == 0.5 and spec.axis("x")[30] == 0.15
+    assert spec.cell_area == pytest.approx(2.5e-5)
+
+
+# --------------------------------------------------------------------------------------------------
+# The CSV
+
+
+def test_unreachable_rows_have_empty_cells_never_zeros(tmp_path):
+    exp = experiment(workspace={"x": [-0.2, 0.7], "y": [-0.2, 0.6], "step": 0.1})
+    maps = workspace_maps(exp)
+    write_map_csv(tmp_path / "workspace.csv", maps)
+    with open(tmp_path / "workspace.csv", encoding="utf-8", newline="") as fh:
+        reader = csv.reader(fh)
+        assert tuple(next(reader)) == MAP_COLUMNS
+        rows = list(reader)
+    assert len(rows) == 4 * math.prod(exp.workspace.shape)
+    seen = {"0": 0, "1": 0}
+    col = {c: i for i, c in enumerate(MAP_COLUMNS)}
+    for row in rows:
+        seen[row[col["reachable"]]] += 1
+        if row[col["reachable"]] == "0":
+            assert all(cell == "" for cell in row[col["rho1"] :]), row
+        elif row[col["feasible"]] == "1":
+            v = next(v for v in exp.variants if v.name == row[0])
+            for name in ("rho1", "rho2", "rho3", "tau1", "tau2", "tau3", "objective", "cond_jx"):
+                assert row[col[name]] != ""
+            for i in range(3):
+                assert (row[col[f"f{i + 1}"]] != "") == bool(v.manipulator.redundant_mask[i])
+    assert seen["0"] > 0 and seen["1"] > 0
+
+
+# --------------------------------------------------------------------------------------------------
+# The file and the command
+
+
+@pytest.mark.parametrize(
+    "change, where",
+    [
+        ({"load": {}}, "ws.yaml: load.direction: 'against_motion' has no meaning"),
+        ({"workspace": {"x": [0.5, 0.0], "y": [0, 1], "step": 0.1}}, "ws.yaml: workspace.x: expected [min, max]"),
+        ({"workspace": {"x": [0, 1], "y": [0, 1], "step": 2}}, "ws.yaml: workspace.step: expected a step no longer"),
+        ({"workspace": {"x": [0, 1], "y": [0, 1], "step": 0}}, "ws.yaml: workspace.step: expected a number > 0"),
+        ({"workspace": {"x": [0, 1], "y": [0, 1]}}, "ws.yaml: workspace.step: missing required key"),
+        ({"workspace": {"x": [0, 1], "y": [0, 1], "step": 0.1, "phi_deg": []}}, "ws.yaml: workspace.phi_deg: expected"),
+        ({"workspace": {"x": [0, 1], "y": [0, 1], "step": 0.1, "z": 1}}, "ws.yaml: workspace.z: unknown key"),
+        ({"workspace": {"x": [0, 1], "y": [0, 1], "step": 0.0001}}, "ws.yaml: workspace.step: the grid has"),
+        (
+            {"workspace": {"x": [0, 1], "y": [0, 1], "step": 0.1}, "optimizer": {"method": "path"}},
+            "ws.yaml: optimizer.method: variant '1-DOKR': 'path' optimises along an ordered trajectory",
+        ),
+        (
+            {
+                "workspace": {"x": [0, 1], "y": [0, 1], "step": 0.1},
+                "variants": [{"name": "a", "redundant_legs": [1], "optimizer": {"method": "path"}}],
+            },
+            "ws.yaml: variants[0].optimizer.method: variant 'a'",
+        ),
+    ],
+)
+def test_bad_workspace_files_are_refused_at_their_key_path(change, where):
+    data = {**BASE, "workspace": {"x": [0, 0.5], "y": [0, 0.5], "step": 0.1}, **change}
+    with pytest.raises(ConfigError) as err:
+        parse_experiment(data, "ws.yaml")
+    assert str(err.value).startswith(where), str(err.value)
+
+
+def test_prrr_workspace_writes_its_folder_and_refuses_a_file_without_the_section(tmp_path, capsys):
+    path = tmp_path / "w.yaml"
+    path.write_text(yaml.safe_dump({**BASE, "workspace": {"x": [0.0, 0.5], "y": [0.0, 0.45], "step": 0.15}}))
+    out = tmp_path / "out"
+    assert main(["workspace", str(path), "--out", str(out), "--quiet", "--workers", "1"]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == [
+        "summary.json", "workspace.csv", "workspace.md",
+        "workspace_rails.png", "workspace_regions.png", "workspace_torque.png",
+    ]  # fmt: skip
+    md = (out / "workspace.md").read_text()
+    assert "| 3-RRR |" in md and "| 3-DOKR |" in md
+    # the same folder again is replaced; a folder with foreign files is not
+    assert main(["workspace", str(path), "--out", str(out), "--quiet", "--workers", "1", "--no-figures"]) == 2
+    assert "figures" in capsys.readouterr().err
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    assert main(["workspace", str(path), "--out", str(tmp_path / "other"), "--quiet"]) == 2
+    plain = tmp_path / "plain.yaml"
+    plain.write_text(yaml.safe_dump({"name": "plain"}))
+    capsys.readouterr()
+    assert main(["workspace", str(plain), "--out", str(tmp_path / "o2"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "plain.yaml: workspace: missing" in err
+    assert not (tmp_path / "o2").exists()
