@@ -25,8 +25,8 @@ from prrr.optim import OPTIMISERS
 from prrr.optim.base import OptimProgress, OptimResult
 from prrr.outputs.figures import write_figures
 from prrr.outputs.folders import Contents, atomic_folder
-from prrr.outputs.maps import write_maps
-from prrr.outputs.report import REPORT_EXPERIMENTS, write_report
+from prrr.outputs.maps import load_map_summary, write_maps
+from prrr.outputs.report import REPORT_EXPERIMENTS, WORKSPACE_EXPERIMENT, write_report
 from prrr.outputs.summary import summary_dict
 from prrr.outputs.tables import Results, load_results, write_csv, write_summary
 from prrr.outputs.video import gl_backend, render_variant, slug
@@ -337,6 +337,9 @@ def report(
 ) -> Path:
     """``prrr report``: run the report's experiments whose results are missing, then write the report.
 
+    When the experiments folder has ``workspace.yaml``, the report also has its workspace section, from
+    ``<results_root>/<its name>-workspace/`` (mapped first when missing).
+
     The missing experiments run as ``prrr run --no-video`` would (the report uses no video).
 
     Args:
@@ -356,4 +359,13 @@ def report(
                 print(f"prrr report: running {exp.name} ({folder}/ has no results)", file=sys.stderr)
             run_experiment(exp, folder, progress=progress, video=False, label=exp.name)
         results[name] = load_results(folder)
-    return write_report(results, load_experiment(experiments / "paper.yaml"), out)
+    workspace = None
+    if (experiments / f"{WORKSPACE_EXPERIMENT}.yaml").is_file():
+        ws_exp = load_experiment(experiments / f"{WORKSPACE_EXPERIMENT}.yaml")
+        folder = results_root / f"{ws_exp.name}-workspace"
+        if not (folder / "summary.json").is_file():
+            if progress:
+                print(f"prrr report: mapping {ws_exp.name} ({folder}/ has no results)", file=sys.stderr)
+            map_workspace(ws_exp, folder, progress=progress)
+        workspace = load_map_summary(folder)
+    return write_report(results, load_experiment(experiments / "paper.yaml"), out, workspace)

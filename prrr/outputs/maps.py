@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 from pathlib import Path
 
@@ -18,6 +19,7 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
 from prrr.description.experiment import resolved_settings  # noqa: E402
+from prrr.errors import PrrrError  # noqa: E402
 from prrr.outputs.tables import fmt, versions, write_summary  # noqa: E402
 from prrr.workspace import Areas, PoseMap, WorkspaceMaps, areas  # noqa: E402
 
@@ -27,9 +29,11 @@ __all__ = [
     "write_map_csv",
     "map_areas",
     "map_summary",
+    "path_margins",
     "map_markdown",
     "write_map_figures",
     "write_maps",
+    "load_map_summary",
 ]
 
 MAP_COLUMNS = (
@@ -83,6 +87,42 @@ def _reference(maps: WorkspaceMaps) -> str | None:
     return next((v.name for v in maps.experiment.variants if not v.manipulator.dokr), None)
 
 
+def path_margins(maps: WorkspaceMaps) -> dict[str, dict] | None:
+    """Where the study's path sits in each variant's map (None when the file has no ``trajectory:``).
+
+    Per variant name: ``points`` on the path, how many have a reachable / singularity-free nearest grid
+    pose (at the map orientation nearest the path's φ), and ``margin`` [m], the least distance from a
+    path point to a grid pose of that orientation that is not singularity-free (inf when there is none).
+    """
+    exp, spec = maps.experiment, maps.experiment.workspace
+    if not (isinstance(exp.raw, dict) and "trajectory" in exp.raw):
+        return None
+    path = exp.poses()
+    i = int(np.argmin(np.abs(np.asarray(spec.phi) - exp.trajectory.phi)))
+    x, y = spec.axis("x"), spec.axis("y")
+    ix = np.clip(np.rint((path[:, 0] - x[0]) / spec.step).astype(int), 0, len(x) - 1)
+    iy = np.clip(np.rint((path[:, 1] - y[0]) / spec.step).astype(int), 0, len(y) - 1)
+    out = {}
+    for m in maps.maps:
+        poses = m.poses.reshape(spec.shape + (3,))[i]
+        reach = m.reachable.reshape(spec.shape)[i]
+        free = m.singularity_free(exp.thresholds.cond_max).reshape(spec.shape)[i]
+        other = poses[~free][:, :2]
+        if other.size:
+            d = np.hypot(path[:, None, 0] - other[None, :, 0], path[:, None, 1] - other[None, :, 1])
+            margin = float(d.min())
+        else:
+            margin = math.inf
+        out[m.name] = {
+            "points": len(path),
+            "phi_deg": math.degrees(spec.phi[i]),
+            "reachable_nearest": int(reach[iy, ix].sum()),
+            "singularity_free_nearest": int(free[iy, ix].sum()),
+            "margin": margin,
+        }
+    return out
+
+
 def map_summary(maps: WorkspaceMaps, torque_max: float | None = None) -> dict:
     """``summary.json`` of a map: settings, versions, grid, per variant counts and areas [m²]."""
     exp, spec = maps.experiment, maps.experiment.workspace
@@ -117,6 +157,7 @@ def map_summary(maps: WorkspaceMaps, torque_max: float | None = None) -> dict:
         },
         "reference_variant": _reference(maps),
         "torque_max": torque_max,
+        "path": path_margins(maps),
         "versions": versions(),
         "variants": variants,
     }
@@ -239,6 +280,18 @@ def _save(fig, path: Path, tight: bool = True) -> Path:
     fig.savefig(path, dpi=DPI, metadata={"Software": None})
     plt.close(fig)
     return path
+
+
+def load_map_summary(folder: Path) -> dict:
+    """The ``summary.json`` of a ``prrr workspace`` folder (PrrrError when it is missing or not one)."""
+    path = Path(folder) / "summary.json"
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise PrrrError(f"{folder}: not a complete workspace results folder ({exc})") from None
+    if not isinstance(summary, dict) or summary.get("kind") != "workspace":
+        raise PrrrError(f"{path}: not the summary of a prrr workspace run")
+    return summary
 
 
 def write_maps(maps: WorkspaceMaps, folder: Path, figures: bool = True, torque_max: float | None = None) -> None:

@@ -24,7 +24,17 @@ from prrr.outputs.tables import Results
 from prrr.singularity import indicators
 from prrr.statics import efforts
 
-__all__ = ["write_report", "REPORT_EXPERIMENTS", "working_mode_scan", "singular_approach"]
+__all__ = [
+    "write_report",
+    "REPORT_EXPERIMENTS",
+    "working_mode_scan",
+    "singular_approach",
+    "workspace_section",
+    "WORKSPACE_EXPERIMENT",
+]
+
+#: The experiment whose workspace maps the report has a section on (when its file is there).
+WORKSPACE_EXPERIMENT = "workspace"
 
 REPORT_EXPERIMENTS = ("paper", "paper_exhaustive", "paper_rails_from_zero", "paper_objective_all", "paper_dynamics")
 
@@ -102,13 +112,85 @@ def _verdict(share: float, strict: bool) -> str:
     return "**holds in part**" if share > 0.5 else "**does not hold**"
 
 
-def write_report(res: dict[str, Results], exp: Experiment, out: Path = Path("REPRODUCTION.md")) -> Path:
+def workspace_section(summary: dict, folder: str = "results/workspace-workspace") -> list[str]:
+    """The report's section on the workspace maps, from the ``summary.json`` of ``prrr workspace``.
+
+    Does redundancy enlarge the singularity-free workspace, by how much per variant (ratio of areas to
+    the 3-RRR), and where the paper's line sits in the maps (``summary["path"]``).
+    """
+    L: list[str] = []
+    w = L.append
+    ws, ref = summary["workspace"], summary["reference_variant"]
+    variants = summary["variants"]
+    cond_max = summary["settings"]["singularity"]["cond_max"]
+    load = summary["settings"]["load"]
+    w("## Beyond the paper: workspace maps")
+    w("")
+    w(
+        f"`prrr workspace experiments/workspace.yaml`: the paper's machine, {load['force']:g} N along "
+        f"{[float(c) for c in load['direction']]} over x in [{ws['x'][0]:g}, {ws['x'][1]:g}] m, "
+        f"y in [{ws['y'][0]:g}, {ws['y'][1]:g}] m in {1e3 * ws['step']:g} mm steps ({ws['nx']} × {ws['ny']} poses), "
+        "the redundant rails chosen at every pose by the experiment's optimiser. A pose is singularity-free when "
+        f"cond J_x ≤ {cond_max:g} at those rails (which minimise the torques, not the condition number)."
+    )
+    w("")
+    for j, phi in enumerate(ws["phi_deg"]):
+        base = variants[ref]["areas"][j] if ref else None
+        w(f"φ = {phi:g}°:")
+        w("")
+        w("| variant | reachable [m²] | singularity-free [m²] | reachable / 3-RRR | singularity-free / 3-RRR |")
+        w("|---|---|---|---|---|")
+        for name, v in variants.items():
+            a = v["areas"][j]
+            r1 = a["reachable"] / base["reachable"] if base and base["reachable"] else math.nan
+            r2 = a["singularity_free"] / base["singularity_free"] if base and base["singularity_free"] else math.nan
+            w(f"| {name} | {a['reachable']:.4f} | {a['singularity_free']:.4f} | {r1:.3f} | {r2:.3f} |")
+        w("")
+        if base and base["singularity_free"]:
+            gains = {
+                n: v["areas"][j]["singularity_free"] / base["singularity_free"] - 1.0
+                for n, v in variants.items()
+                if n != ref
+            }
+            larger = all(g > 0 for g in gains.values())
+            verdict = "**confirm**" if larger else "**do not confirm**"
+            w(
+                f"The areas {verdict} that redundancy enlarges the singularity-free workspace at φ = {phi:g}°: "
+                + ", ".join(f"{n} {100 * g:+.1f} %" for n, g in gains.items())
+                + f" against {ref}."
+            )
+            w("")
+    path = summary.get("path")
+    if path:
+        w("Where the paper's line sits (each point's nearest grid pose; margin: least distance from the line to a")
+        w("grid pose that is not singularity-free):")
+        w("")
+        w("| variant | points reachable | points singularity-free | margin [mm] |")
+        w("|---|---|---|---|")
+        for name, p in path.items():
+            margin = "∞" if p["margin"] in ("inf", math.inf) else f"{1e3 * p['margin']:.1f}"
+            w(
+                f"| {name} | {p['reachable_nearest']}/{p['points']} | {p['singularity_free_nearest']}/{p['points']} | "
+                f"{margin} |"
+            )
+        w("")
+    w(f"Figures: `{folder}/workspace_regions.png`, `workspace_torque.png`, `workspace_rails.png`; areas per variant")
+    w(f"and orientation in `{folder}/workspace.md`.")
+    w("")
+    return L
+
+
+def write_report(
+    res: dict[str, Results], exp: Experiment, out: Path = Path("REPRODUCTION.md"), workspace: dict | None = None
+) -> Path:
     """Write the reproduction report to ``out``.
 
     Args:
         res: the results folders of :data:`REPORT_EXPERIMENTS`, by name.
         exp: the paper's experiment (``experiments/paper.yaml``).
         out: the Markdown file to write.
+        workspace: the ``summary.json`` of ``prrr workspace experiments/workspace.yaml``, or None (no
+            workspace section).
     """
     paper, exh, zero, obj_all, dyn = (res[n] for n in REPORT_EXPERIMENTS)
     poses, wrench = exp.poses(), exp.wrench()
@@ -426,6 +508,8 @@ def write_report(res: dict[str, Results], exp: Experiment, out: Path = Path("REP
         w("")
         w("Figures: `results/paper/fig8_path_vs_per_point.png`, `results/paper/fig9_path_tradeoff.png`.")
         w("")
+    if workspace is not None:
+        L += workspace_section(workspace)
     out = Path(out)
     out.write_text("\n".join(L) + "\n", encoding="utf-8")
     return out
