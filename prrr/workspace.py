@@ -256,8 +256,7 @@ def _run_chunks(jobs: list[tuple], workers: int, tick: Callable[[int], None], do
             done += len(job[1])
             tick(done)
         return out
-    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
-    ctx = multiprocessing.get_context(method)
+    ctx = multiprocessing.get_context("spawn")  # no fork of a process that may hold threads; workers are children
     with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
         futures = [pool.submit(_optimise_chunk, *job) for job in jobs]
         for fut, job in zip(futures, jobs, strict=True):

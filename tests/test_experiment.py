@@ -109,8 +109,10 @@ def test_every_default_is_what_paper_yaml_says():
         for path, value in _leaves(written[key], key):
             got = dict(_leaves(bare))[path]
             assert got == value and type(got) in (type(value), float), f"{path}: default {got!r}, paper.yaml {value!r}"
-    # And every resolved setting, the ones paper.yaml leaves out included, is the same.
-    for key in set(TOP_KEYS) - {"name", "description", "variants"}:
+    # And every resolved setting, the ones paper.yaml leaves out included, is the same (``workspace``, the
+    # grid of ``prrr workspace``, has no default: a study file has none).
+    assert "workspace" not in bare and "workspace" not in full
+    for key in set(TOP_KEYS) - {"name", "description", "variants", "workspace"}:
         assert dict(_leaves(full[key], key)) == dict(_leaves(bare[key], key)), key
     assert bare["video"]["enabled"] is True
     assert bare["variants"] == full["variants"][:4] == written["variants"][:4]
@@ -160,7 +162,8 @@ def test_resolved_settings_parse_back_to_the_same_experiment(doc):
     """resolved_settings is an experiment file: parsed (also after a YAML round trip) it is the same experiment."""
     exp = parse_experiment(doc, source="exp.yaml")
     settings = resolved_settings(exp)
-    assert list(settings) == [k for k in TOP_KEYS if k in settings] and len(settings) >= len(TOP_KEYS) - 1
+    assert list(settings) == [k for k in TOP_KEYS if k in settings]
+    assert set(TOP_KEYS) - set(settings) <= {"description", "workspace"}
     for text in (None, yaml.safe_dump(settings)):
         again = parse_experiment(settings if text is None else yaml.safe_load(text), source="exp.yaml")
         assert dataclasses.replace(again, raw=None, notes=()) == dataclasses.replace(exp, raw=None, notes=())

@@ -20,7 +20,8 @@ from prrr.description.workspace import WorkspaceSpec
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.kinematics import inverse_kinematics, platform_points
-from prrr.outputs.maps import MAP_COLUMNS, write_map_csv
+from prrr.outputs.maps import MAP_COLUMNS, load_map_summary, write_map_csv, write_maps
+from prrr.outputs.report import workspace_section
 from prrr.pipeline import run_variant
 from prrr.workspace import areas, map_poses, workspace_maps
 
@@ -267,3 +268,38 @@ def test_prrr_workspace_writes_its_folder_and_refuses_a_file_without_the_section
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "plain.yaml: workspace: missing" in err
     assert not (tmp_path / "o2").exists()
+
+
+def test_areas_report_section_and_path_margins_from_the_csv(tmp_path):
+    """The summary's areas and path figures, and the report section, recomputed from workspace.csv by brute force."""
+    traj = {"start": [0.25, 0.144], "end": [0.48, 0.144], "step": 0.023}
+    exp = experiment(trajectory=traj, workspace={"x": [0.0, 0.5], "y": [0.0, 0.45], "step": 0.025})
+    maps = workspace_maps(exp)
+    write_maps(maps, tmp_path, figures=False)
+    summary = load_map_summary(tmp_path)
+    with open(tmp_path / "workspace.csv", encoding="utf-8", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    cond_max, cell = exp.thresholds.cond_max, 0.025**2
+    section = "\n".join(workspace_section(summary))
+    base_free = None
+    for v in exp.variants:
+        mine = [r for r in rows if r["variant"] == v.name]
+        reach = sum(r["reachable"] == "1" for r in mine)
+        free = [r for r in mine if r["feasible"] == "1" and float(r["cond_jx"]) <= cond_max]
+        (a,) = summary["variants"][v.name]["areas"]
+        assert a["reachable"] == pytest.approx(reach * cell, rel=1e-12)
+        assert a["singularity_free"] == pytest.approx(len(free) * cell, rel=1e-12)
+        base_free = base_free or len(free)
+        assert f"| {v.name} | {reach * cell:.4f} | {len(free) * cell:.4f} |" in section
+        assert f"{len(free) / base_free:.3f} |" in section
+        # the path: nearest grid pose by brute force, margin to the nearest pose that is not singularity-free
+        free_xy = {(float(r["x"]), float(r["y"])) for r in free}
+        reach_xy = {(float(r["x"]), float(r["y"])) for r in mine if r["reachable"] == "1"}
+        grid = [(float(r["x"]), float(r["y"])) for r in mine]
+        near = [min(grid, key=lambda g, p=p: math.dist(g, p[:2])) for p in exp.poses()]
+        path = summary["path"][v.name]
+        assert path["reachable_nearest"] == sum(g in reach_xy for g in near)
+        assert path["singularity_free_nearest"] == sum(g in free_xy for g in near)
+        others = [g for g in grid if g not in free_xy]
+        assert path["margin"] == pytest.approx(min(math.dist(g, p[:2]) for g in others for p in exp.poses()))
+    assert "**confirm**" in section or "**do not confirm**" in section

@@ -782,6 +782,15 @@ def resolved_settings(exp: Experiment) -> dict:
     out["singularity"] = _fields(exp.thresholds)
     out["mujoco"] = _fields(exp.mujoco)
     out["video"] = _fields(exp.video)
+    if exp.workspace is not None:
+        ws = exp.workspace
+        phi = [_degrees(p) for p in ws.phi]
+        out["workspace"] = {
+            "x": list(ws.x),
+            "y": list(ws.y),
+            "step": ws.step,
+            "phi_deg": phi if len(phi) > 1 else phi[0],
+        }
     return out
 
 
