@@ -1,5 +1,5 @@
 # Workspace maps of the paper's machine (`prrr workspace`): the 3-RRR and its 1-, 2- and 3-DOKR 3-PRRR
-# versions at phi = 0 over a 101 x 101 grid covering the base triangle, the redundant rails chosen at every
+# versions at phi = 0 over a 101 x 94 grid covering the base triangle and every reachable pose, the redundant rails chosen at every
 # pose by the paper's GA (the experiment's optimizer), under the paper's 46.46 N load. The paper's line
 # (the trajectory below) is drawn over the maps. Every other key is the paper's (see paper.yaml).
 name: workspace
@@ -23,8 +23,8 @@ variants:
 optimizer:
   method: ga
   seed: 0
-workspace:
-  x: [0.0, 0.5]             # m: the base triangle O1 O2 O3 spans x in [0, 0.5] ...
-  y: [0.0, 0.5]             # m: ... and y in [0, 0.433]
-  step: 0.005               # m: 101 x 101 poses
+workspace:                  # covers the base triangle (x in [0, 0.5], y in [0, 0.433] m) and every pose any
+  x: [-0.15, 0.65]          # variant reaches (no reachable pose lies on the grid's border: summary.json's
+  y: [-0.15, 0.6]           # reachable_on_border), so the areas are the whole workspaces
+  step: 0.008               # m: 101 x 94 poses
   phi_deg: 0

@@ -289,6 +289,8 @@ def test_areas_report_section_and_path_margins_from_the_csv(tmp_path):
         (a,) = summary["variants"][v.name]["areas"]
         assert a["reachable"] == pytest.approx(reach * cell, rel=1e-12)
         assert a["singularity_free"] == pytest.approx(len(free) * cell, rel=1e-12)
+        on_border = [r for r in mine if r["reachable"] == "1" and ({r["x"], r["y"]} & {"0.0", "0.5", "0.45"})]
+        assert summary["variants"][v.name]["reachable_on_border"] == len(on_border) > 0
         base_free = base_free or len(free)
         assert f"| {v.name} | {reach * cell:.4f} | {len(free) * cell:.4f} |" in section
         assert f"{len(free) / base_free:.3f} |" in section
@@ -303,3 +305,4 @@ def test_areas_report_section_and_path_margins_from_the_csv(tmp_path):
         others = [g for g in grid if g not in free_xy]
         assert path["margin"] == pytest.approx(min(math.dist(g, p[:2]) for g in others for p in exp.poses()))
     assert "**confirm**" in section or "**do not confirm**" in section
+    assert "so the areas are those within the grid" in section

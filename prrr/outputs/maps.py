@@ -123,6 +123,14 @@ def path_margins(maps: WorkspaceMaps) -> dict[str, dict] | None:
     return out
 
 
+def _on_border(flags: np.ndarray) -> np.ndarray:
+    """``flags`` (n_phi, ny, nx) on the grid's outer rows and columns only."""
+    border = np.zeros(flags.shape[1:], dtype=bool)
+    border[[0, -1], :] = True
+    border[:, [0, -1]] = True
+    return flags & border
+
+
 def map_summary(maps: WorkspaceMaps, torque_max: float | None = None) -> dict:
     """``summary.json`` of a map: settings, versions, grid, per variant counts and areas [m²]."""
     exp, spec = maps.experiment, maps.experiment.workspace
@@ -136,6 +144,7 @@ def map_summary(maps: WorkspaceMaps, torque_max: float | None = None) -> dict:
             "feasible_poses": int(m.feasible.sum()),
             "singularity_free_poses": int(m.singularity_free(exp.thresholds.cond_max).sum()),
             "near_singular_poses": int(m.near_singular.sum()),
+            "reachable_on_border": int(_on_border(m.reachable.reshape(spec.shape)).sum()),
             "evaluations": m.evaluations,
             "areas": [
                 {"phi_deg": math.degrees(phi), **a._asdict()}

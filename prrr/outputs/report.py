@@ -133,6 +133,15 @@ def workspace_section(summary: dict, folder: str = "results/workspace-workspace"
         "the redundant rails chosen at every pose by the experiment's optimiser. A pose is singularity-free when "
         f"cond J_x ≤ {cond_max:g} at those rails (which minimise the torques, not the condition number)."
     )
+    border = {n: v["reachable_on_border"] for n, v in variants.items() if v["reachable_on_border"]}
+    if border:
+        w(
+            "The grid cuts the workspace (reachable poses on its border: "
+            + ", ".join(f"{n} {c}" for n, c in border.items())
+            + "), so the areas are those within the grid."
+        )
+    else:
+        w("No reachable pose lies on the grid's border, so the areas are the whole workspaces (to the grid step).")
     w("")
     for j, phi in enumerate(ws["phi_deg"]):
         base = variants[ref]["areas"][j] if ref else None
