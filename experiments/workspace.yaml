@@ -1,7 +1,8 @@
 # Workspace maps of the paper's machine (`prrr workspace`): the 3-RRR and its 1-, 2- and 3-DOKR 3-PRRR
-# versions at phi = 0 over a 101 x 94 grid covering the base triangle and every reachable pose, the redundant rails chosen at every
-# pose by the paper's GA (the experiment's optimizer), under the paper's 46.46 N load. The paper's line
-# (the trajectory below) is drawn over the maps. Every other key is the paper's (see paper.yaml).
+# versions at phi = 0 over a 101 x 97 grid covering the base triangle and every reachable pose, the
+# redundant rails chosen at every pose by the paper's GA (the experiment's optimizer), under the paper's
+# 46.46 N load. The paper's line (the trajectory below) is drawn over the maps. Every other key is the
+# paper's (see paper.yaml).
 name: workspace
 description: >
   Reachable and singularity-free workspaces of the paper's 3-RRR and 3-PRRR variants at phi = 0, with the
@@ -24,7 +25,7 @@ optimizer:
   method: ga
   seed: 0
 workspace:                  # covers the base triangle (x in [0, 0.5], y in [0, 0.433] m) and every pose any
-  x: [-0.15, 0.65]          # variant reaches (no reachable pose lies on the grid's border: summary.json's
-  y: [-0.15, 0.6]           # reachable_on_border), so the areas are the whole workspaces
-  step: 0.008               # m: 101 x 94 poses
+  x: [-0.1, 0.65]           # variant reaches (no reachable pose lies on the grid's border: summary.json's
+  y: [-0.22, 0.5]           # reachable_on_border), so the areas are the whole workspaces
+  step: 0.0075              # m: 101 x 97 poses
   phi_deg: 0

@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from prrr.description.experiment import Experiment, Variant, reachable_somewhere
-from prrr.description.workspace import PER_POSE_METHODS, WorkspaceSpec
+from prrr.description.workspace import CHUNK_POSES, PER_POSE_METHODS, WorkspaceSpec
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.kinematics import inverse_kinematics
@@ -96,11 +96,6 @@ def workspace_grid(
 
 # --------------------------------------------------------------------------------------------------
 # Maps over a grid of poses, with the rails optimised at every pose (``prrr workspace``)
-
-#: Poses per optimisation chunk. The chunks are fixed by the poses' order alone (never by the number
-#: of workers), and chunk c draws from its own generator (:func:`chunk_rng`), so a map is the same
-#: bit for bit whatever the workers.
-CHUNK_POSES = 512
 
 
 class PoseMap(NamedTuple):

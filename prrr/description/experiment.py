@@ -39,7 +39,7 @@ from prrr.description.schema import (
     string,
 )
 from prrr.description.trajectory import MAX_POINTS, Arc, Line, Trajectory
-from prrr.description.workspace import PER_POSE_METHODS, WorkspaceSpec, parse_workspace
+from prrr.description.workspace import CHUNK_POSES, PER_POSE_METHODS, WorkspaceSpec, parse_workspace
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.kinematics import platform_points
@@ -625,6 +625,7 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
     if "workspace" in data:
         workspace = parse_workspace(root.at("workspace"), data["workspace"])
         _check_workspace_use(root, load, variants, data.get("variants"))
+        _check_memory(root, data.get("variants"), variants, min(CHUNK_POSES, math.prod(workspace.shape)))
     exp = Experiment(
         name=name,
         manipulator=manipulator,

@@ -23,10 +23,16 @@ import numpy as np
 
 from prrr.description.schema import Context, check_keys, number, number_list, plain, show
 
-__all__ = ["WorkspaceSpec", "parse_workspace", "MAX_GRID_POSES", "PER_POSE_METHODS"]
+__all__ = ["WorkspaceSpec", "parse_workspace", "MAX_GRID_POSES", "PER_POSE_METHODS", "CHUNK_POSES"]
 
 #: The most grid poses (all orientations together) one map may have: 4 million (a 2001 × 2001 grid).
 MAX_GRID_POSES = 4_000_000
+
+#: Poses per optimisation chunk of a map (:func:`prrr.workspace.map_poses`). The chunks are fixed by
+#: the poses' order alone (never by the number of workers), and chunk c draws from its own generator
+#: (:func:`prrr.workspace.chunk_rng`), so a map is the same bit for bit whatever the workers. The
+#: memory check of an experiment file with a ``workspace:`` counts a chunk as this many trajectory points.
+CHUNK_POSES = 512
 
 #: Optimisers that treat every pose on its own, hence can map a grid.
 PER_POSE_METHODS = ("ga", "exhaustive")
