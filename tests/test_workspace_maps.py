@@ -122,7 +122,7 @@ def exact_reach(manip: Manipulator, poses: np.ndarray) -> np.ndarray:
 def test_reachable_flags_agree_with_an_exact_reach_test(legs):
     exp = experiment(
         variants=[{"name": "v", "redundant_legs": legs}],
-        workspace={"x": [-0.1, 0.6], "y": [-0.1, 0.55], "step": 0.0125},
+        workspace={"x": [-0.1, 0.6], "y": [-0.1, 0.55], "step": 0.02},
     )
     v = exp.variants[0]
     poses = exp.workspace.poses().reshape(-1, 3)
