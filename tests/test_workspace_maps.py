@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,6 +26,7 @@ from prrr.outputs.report import workspace_section
 from prrr.pipeline import run_variant
 from prrr.workspace import areas, map_poses, workspace_maps
 
+ROOT = Path(__file__).resolve().parent.parent
 BASE = {"name": "ws", "load": {"direction": [-1, 0]}}
 
 
@@ -289,7 +291,9 @@ def test_areas_report_section_and_path_margins_from_the_csv(tmp_path):
         (a,) = summary["variants"][v.name]["areas"]
         assert a["reachable"] == pytest.approx(reach * cell, rel=1e-12)
         assert a["singularity_free"] == pytest.approx(len(free) * cell, rel=1e-12)
-        on_border = [r for r in mine if r["reachable"] == "1" and ({r["x"], r["y"]} & {"0.0", "0.5", "0.45"})]
+        on_border = [
+            r for r in mine if r["reachable"] == "1" and (r["x"] in ("0.0", "0.5") or r["y"] in ("0.0", "0.45"))
+        ]
         assert summary["variants"][v.name]["reachable_on_border"] == len(on_border) > 0
         base_free = base_free or len(free)
         assert f"| {v.name} | {reach * cell:.4f} | {len(free) * cell:.4f} |" in section
@@ -306,3 +310,23 @@ def test_areas_report_section_and_path_margins_from_the_csv(tmp_path):
         assert path["margin"] == pytest.approx(min(math.dist(g, p[:2]) for g in others for p in exp.poses()))
     assert "**confirm**" in section or "**do not confirm**" in section
     assert "so the areas are those within the grid" in section
+
+
+def test_a_general_machine_maps_with_exact_reach_and_rails_in_its_box():
+    """The shipped general machine (base not equilateral, rails off its sides, negative limits)."""
+    data = yaml.safe_load((ROOT / "experiments" / "general_machine.yaml").read_text())
+    data.update(load={"force": 46.46, "direction": [0.6, -0.8]}, optimizer={"method": "ga"})
+    data.update(workspace={"x": [-0.3, 0.8], "y": [-0.3, 0.8], "step": 0.05, "phi_deg": [0, 20]})
+    data.pop("mujoco", None), data.pop("video", None)
+    exp = parse_experiment(data, "general.yaml")
+    maps = workspace_maps(exp)
+    poses = exp.workspace.poses().reshape(-1, 3)
+    for v, m in zip(exp.variants, maps.maps, strict=True):
+        np.testing.assert_array_equal(m.reachable, exact_reach(v.manipulator, poses))
+        ok, mask = m.feasible, v.manipulator.redundant_mask
+        assert ok.sum() >= 0.98 * m.reachable.sum() > 0
+        assert inverse_kinematics(v.manipulator, poses[ok], m.rho[ok]).ok.all()
+        assert np.all(
+            (m.rho[ok][:, mask] >= v.manipulator.rho_lower[mask])
+            & (m.rho[ok][:, mask] <= v.manipulator.rho_upper[mask])
+        )

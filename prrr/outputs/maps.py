@@ -90,34 +90,36 @@ def _reference(maps: WorkspaceMaps) -> str | None:
 def path_margins(maps: WorkspaceMaps) -> dict[str, dict] | None:
     """Where the study's path sits in each variant's map (None when the file has no ``trajectory:``).
 
-    Per variant name: ``points`` on the path, how many have a reachable / singularity-free nearest grid
-    pose (at the map orientation nearest the path's φ), and ``margin`` [m], the least distance from a
-    path point to a grid pose of that orientation that is not singularity-free (inf when there is none).
+    Each path point is compared with the map at the grid orientation nearest its own φ. Per variant
+    name: ``points`` on the path, how many have a reachable / singularity-free nearest grid pose, and
+    ``margin`` [m], the least distance from a path point to a grid pose of its orientation that is not
+    singularity-free (inf when there is none); ``phi_deg``: the grid orientations used.
     """
     exp, spec = maps.experiment, maps.experiment.workspace
     if not (isinstance(exp.raw, dict) and "trajectory" in exp.raw):
         return None
     path = exp.poses()
-    i = int(np.argmin(np.abs(np.asarray(spec.phi) - exp.trajectory.phi)))
+    which = np.argmin(np.abs(np.asarray(spec.phi)[None, :] - path[:, 2:3]), axis=1)
     x, y = spec.axis("x"), spec.axis("y")
     ix = np.clip(np.rint((path[:, 0] - x[0]) / spec.step).astype(int), 0, len(x) - 1)
     iy = np.clip(np.rint((path[:, 1] - y[0]) / spec.step).astype(int), 0, len(y) - 1)
     out = {}
     for m in maps.maps:
-        poses = m.poses.reshape(spec.shape + (3,))[i]
-        reach = m.reachable.reshape(spec.shape)[i]
-        free = m.singularity_free(exp.thresholds.cond_max).reshape(spec.shape)[i]
-        other = poses[~free][:, :2]
-        if other.size:
-            d = np.hypot(path[:, None, 0] - other[None, :, 0], path[:, None, 1] - other[None, :, 1])
-            margin = float(d.min())
-        else:
-            margin = math.inf
+        poses = m.poses.reshape(spec.shape + (3,))
+        reach = m.reachable.reshape(spec.shape)
+        free = m.singularity_free(exp.thresholds.cond_max).reshape(spec.shape)
+        margin = math.inf
+        for i in np.unique(which):
+            other = poses[i][~free[i]][:, :2]
+            mine = path[which == i]
+            if other.size:
+                d = np.hypot(mine[:, None, 0] - other[None, :, 0], mine[:, None, 1] - other[None, :, 1])
+                margin = min(margin, float(d.min()))
         out[m.name] = {
             "points": len(path),
-            "phi_deg": math.degrees(spec.phi[i]),
-            "reachable_nearest": int(reach[iy, ix].sum()),
-            "singularity_free_nearest": int(free[iy, ix].sum()),
+            "phi_deg": [math.degrees(spec.phi[i]) for i in np.unique(which)],
+            "reachable_nearest": int(reach[which, iy, ix].sum()),
+            "singularity_free_nearest": int(free[which, iy, ix].sum()),
             "margin": margin,
         }
     return out
