@@ -14,10 +14,40 @@ from prrr.description.experiment import Experiment, Variant
 from prrr.kinematics import LegSolution
 from prrr.optim.base import OptimResult
 from prrr.sim.checks import SimChecks
-from prrr.singularity import TYPE_II, Indicators
+from prrr.singularity import TYPE_II, Indicators, sign_changes
 from prrr.statics import Efforts
 
-__all__ = ["VariantResult", "StudyResult"]
+__all__ = ["VariantResult", "StudyResult", "Crossings"]
+
+
+#: Rail steps up to this much beyond ``max_rail_step`` are round-off of a followable step, not a jump [m].
+STEP_TOLERANCE = 1e-9
+
+
+class Crossings(NamedTuple):
+    """Where det J_x changes sign between consecutive points of a schedule, and why.
+
+    A sign change between points p and p + 1 is a Type II crossing: the platform passes through a
+    Type II singularity between the two samples, whatever cond J_x says at them; both rows are flagged.
+    Unless the rails jump there: a redundant rail moves by more than the schedule a rail can follow
+    allows (``optimizer.path.max_rail_step``, the path optimiser's bound) between the two points, as a
+    per-point optimum may, switching between assembly regions; then the sign change is the jump's.
+
+    Attributes:
+        index: shape (c,) int: det J_x changes sign between points ``index[j]`` and ``index[j] + 1``.
+        jump: shape (c,) bool: the rails jump between those points (not a crossing by the motion).
+    """
+
+    index: np.ndarray
+    jump: np.ndarray
+
+    def rows(self, n: int, jumps: bool = False) -> np.ndarray:
+        """Points on either side of a crossing (``jumps`` False) or of a rail jump (True), shape (n,) bool."""
+        out = np.zeros(n, dtype=bool)
+        i = self.index[self.jump == jumps]
+        out[i] = True
+        out[i + 1] = True
+        return out
 
 
 class VariantResult(NamedTuple):
@@ -75,9 +105,18 @@ class VariantResult(NamedTuple):
         return np.linalg.norm(self.efforts.tau, axis=-1)
 
     @property
+    def crossings(self) -> Crossings:
+        """Sign changes of det J_x between consecutive points (:class:`Crossings`)."""
+        flips = sign_changes(self.indicators.det, self.poses[:, 0]).index
+        k = self.variant.manipulator.redundant_index
+        step = np.max(np.abs(self.rho[flips + 1][:, k] - self.rho[flips][:, k]), axis=-1, initial=0.0)
+        return Crossings(flips, step > self.variant.optimizer.path.max_rail_step + STEP_TOLERANCE)
+
+    @property
     def singular(self) -> np.ndarray:
-        """Near-singular (Type I or II) points, shape (P,) bool."""
-        return self.indicators.kind != 0
+        """Flagged points, shape (P,) bool: near-singular (Type I or II) at the sample, or on either side
+        of a Type II crossing (:attr:`crossings`)."""
+        return (self.indicators.kind != 0) | self.crossings.rows(len(self.poses))
 
     def summary(self) -> dict[str, Any]:
         """Per-variant figures for the summary table and ``summary.json`` (SI units)."""
@@ -87,7 +126,8 @@ class VariantResult(NamedTuple):
         finite = np.isfinite(tn)
         peak_i = int(np.nanargmax(np.where(finite, tn, -np.inf))) if finite.any() else 0
         det = self.indicators.det
-        flips = np.nonzero(np.sign(det[1:]) * np.sign(det[:-1]) < 0)[0]
+        crossings = self.crossings
+        flips = crossings.index
         out: dict[str, Any] = {
             "name": self.variant.name,
             "redundant_legs": list(self.variant.manipulator.redundant_legs),
@@ -106,6 +146,10 @@ class VariantResult(NamedTuple):
             "exactly_singular_points": int(np.count_nonzero(self.efforts.singular)),
             "det_sign_changes_at_x": [float(0.5 * (x[i] + x[i + 1])) for i in flips],
             "det_sign_changes_at_s": [float(0.5 * (path[i] + path[i + 1])) for i in flips],
+            "type2_crossings_at_x": [float(0.5 * (x[i] + x[i + 1])) for i in flips[~crossings.jump]],
+            "rail_jumps_at_x": [float(0.5 * (x[i] + x[i + 1])) for i in flips[crossings.jump]],
+            "type2_crossings_at_s": [float(0.5 * (path[i] + path[i + 1])) for i in flips[~crossings.jump]],
+            "rail_jumps_at_s": [float(0.5 * (path[i] + path[i + 1])) for i in flips[crossings.jump]],
             "min_abs_det": float(np.nanmin(np.abs(det))),
             "max_cond": float(np.nanmax(self.indicators.cond)),
             "seconds": round(self.seconds, 6),

@@ -37,6 +37,8 @@ __all__ = [
     "TYPE_II",
     "UNREACHABLE",
     "CLASS_NAMES",
+    "SignChanges",
+    "sign_changes",
 ]
 
 REGULAR, TYPE_I, TYPE_II, UNREACHABLE = 0, 1, 2, 3
@@ -112,3 +114,23 @@ def indicators(manip: Manipulator, legs: LegSolution, thresholds: Thresholds = T
     kind = np.where(~(cond <= thresholds.cond_max) & finite, TYPE_II, kind)
     kind = np.where(legs.ok, kind, UNREACHABLE)
     return Indicators(det, cond, type1, kind)
+
+
+class SignChanges(NamedTuple):
+    """Where det J_x changes sign along a sequence of poses.
+
+    Attributes:
+        index: shape (k,) int: det changes sign between pose ``index[j]`` and ``index[j] + 1``
+            (a zero or NaN det on either side is not counted as a change).
+        at: shape (k,): the midpoints of the positions ``s`` of those two poses (e.g. x [m]).
+    """
+
+    index: np.ndarray
+    at: np.ndarray
+
+
+def sign_changes(det: np.ndarray, s: np.ndarray) -> SignChanges:
+    """Sign changes of ``det`` (shape (P,)) between consecutive poses at positions ``s`` (shape (P,))."""
+    det, s = np.asarray(det), np.asarray(s)
+    index = np.nonzero(np.sign(det[1:]) * np.sign(det[:-1]) < 0)[0]
+    return SignChanges(index, 0.5 * (s[index] + s[index + 1]))

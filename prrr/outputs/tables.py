@@ -18,7 +18,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from prrr.errors import PrrrError
-from prrr.singularity import CLASS_NAMES
+from prrr.singularity import CLASS_NAMES, REGULAR, UNREACHABLE
 
 __all__ = [
     "BASE_COLUMNS",
@@ -42,6 +42,11 @@ BASE_COLUMNS = (
 #: unless the row is flagged in ``singular``.
 ANALYTIC_COLUMNS = BASE_COLUMNS[1:-2]
 FLAG = BASE_COLUMNS.index("singular")
+#: ``singularity`` labels beyond :data:`prrr.singularity.CLASS_NAMES` (see :class:`prrr.results.Crossings`):
+#: a row on either side of a det J_x sign change between consecutive points (flagged), and a regular row
+#: on either side of a sign change made by the rails jumping between assembly regions (not flagged).
+TYPE_II_CROSSING = "type II crossing"
+RAIL_JUMP = "rails jump between assembly regions"
 SIM_COLUMNS = {
     "static": ("tau1_mj", "tau2_mj", "tau3_mj", "f1_mj", "f2_mj", "f3_mj"),
     "replay": (
@@ -79,13 +84,20 @@ def trajectory_rows(result) -> tuple[list[str], list[list[Any]]]:
     rows = []
     e, ind = result.efforts, result.indicators
     path = result.path_length
-    for p in range(len(result.poses)):
+    n = len(result.poses)
+    crossing, jump = result.crossings.rows(n), result.crossings.rows(n, jumps=True)
+    for p in range(n):
         kind = int(ind.kind[p])
-        label = "exact type II" if e.singular[p] else CLASS_NAMES[kind]
+        label = CLASS_NAMES[kind]
+        if kind != UNREACHABLE and crossing[p]:
+            label = TYPE_II_CROSSING
+        elif kind == REGULAR and jump[p]:
+            label = RAIL_JUMP
+        label = "exact type II" if e.singular[p] else label
         row: list[Any] = [result.variant.name, *result.poses[p], path[p], *result.rho[p], *result.legs.theta[p]]
         row += [*e.tau[p]]
         row += [e.force[p, i] if mask[i] else None for i in range(3)]
-        row += [result.objective[p], ind.det[p], ind.cond[p], bool(kind != 0 or e.singular[p]), label]
+        row += [result.objective[p], ind.det[p], ind.cond[p], bool(kind != 0 or crossing[p] or e.singular[p]), label]
         if not row[FLAG] and not all(v is None or math.isfinite(v) for v in row[1:FLAG]):
             # Never an unflagged inf/NaN: a non-finite analytic value marks its row (a safety net;
             # the statics makes efforts NaN only at flagged poses).
