@@ -6,7 +6,12 @@ e = −JᵀF of :mod:`prrr.statics`:
 - ``revolute``: τᵀτ = Σ_i τ_i², the three revolute torques [N²·m²];
 - ``all``: τᵀτ + L²·fᵀf, adding the prismatic forces f_i of the redundant legs times the
   characteristic length L [m] (the paper calls its Jacobians "dimensionally homogenized" without
-  saying how; this is the project's choice).
+  saying how; this is the project's choice);
+- ``peak`` (beyond the paper): max_i |τ_i| [N·m], the figure a motor is sized by.
+
+Constraints (:mod:`prrr.constraints`): given limits, the fitness functions return the ranking
+:func:`prrr.constraints.ranked` of (objective, total normalised violation), the violation computed in
+the same pass from the same rows, so that every optimiser ranks feasibility first.
 
 Unreachable legs (|A_i C_i| outside [|l1 − l2|, l1 + l2], or zero) and exactly singular poses
 (|det| ≤ :data:`prrr.statics.SINGULAR_DET` of the unit-free J_x) score ``inf`` in the fitness
@@ -41,6 +46,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from prrr.constraints import Constraints, ranked
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.kinematics import inverse_kinematics
@@ -58,8 +64,9 @@ __all__ = [
     "fast_rail_objective",
 ]
 
-#: The objectives of Eq. 15 (see the module docstring).
-OBJECTIVES = ("revolute", "all")
+#: The objectives: Eq. 15's two (see the module docstring), and ``peak``, max_i |τ_i| [N·m] (the figure
+#: a motor is sized by).
+OBJECTIVES = ("revolute", "all", "peak")
 
 #: Bytes of temporaries that :func:`fast_rail_objective` allocates at its peak per candidate and
 #: trajectory point evaluated in one call (36 float64 arrays of the candidates' shape; tracemalloc
@@ -84,10 +91,13 @@ def objective_of(manip: Manipulator, eff: Efforts, kind: str = "revolute", lengt
     Args:
         manip: the manipulator (unused by the formula; kept so that every objective takes it first).
         eff: from :func:`prrr.statics.efforts`, batch shape (...).
-        kind: ``revolute`` (Σ τ_i²) or ``all`` (Σ τ_i² + L²·Σ f_i² over the redundant legs).
+        kind: ``revolute`` (Σ τ_i²), ``all`` (Σ τ_i² + L²·Σ f_i² over the redundant legs) or ``peak``
+            (max_i |τ_i|).
         length: characteristic length L [m] for ``all``.
     """
     check_objective(kind)
+    if kind == "peak":
+        return np.max(np.abs(eff.tau), axis=-1)
     value = np.sum(eff.tau**2, axis=-1)
     if kind == "all":
         value = value + length**2 * np.sum(eff.force**2, axis=-1)
@@ -187,8 +197,9 @@ def _value(rows, gs, fx, fy, fm):
             is zero everywhere (its terms are skipped).
 
     Returns:
-        (value, t, regular): Σ τ_i² [N²·m²], the leg forces (t1, t2, t3) [N], and where
-        |det| > SINGULAR_DET (elsewhere the numbers are meaningless).
+        (value, t, regular, det, tau): Σ τ_i² [N²·m²], the leg forces (t1, t2, t3) [N], where
+        |det| > SINGULAR_DET (elsewhere the numbers are meaningless), det J_x (dimensionless) and the
+        torques (τ1, τ2, τ3) [N·m].
     """
     (x1, y1, m1), (x2, y2, m2), (x3, y3, m3) = rows
     # c_jk = a_j × a_k; t_i = F·c_jk / det with (i, j, k) cyclic.
@@ -211,11 +222,72 @@ def _value(rows, gs, fx, fy, fm):
             num[i] = term if num[i] is None else num[i] + term
     if num[0] is None:  # no load at all
         zero = np.zeros_like(det)
-        return zero, (zero, zero, zero), regular
+        return zero, (zero, zero, zero), regular, det, (zero, zero, zero)
     t = tuple(n * inv for n in num)
     tau = [t[i] * gs[i] for i in range(3)]
     value = tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]
-    return value, t, regular
+    return value, t, regular, det, tau
+
+
+def _cond(rows):
+    """2-norm condition number of the 3×3 matrix with rows ``rows`` (arrays broadcasting), in closed form:
+    the eigenvalues of the symmetric Gram matrix G = M Mᵀ by the trigonometric solution of its cubic."""
+    a = rows
+    g = [[a[i][0] * a[j][0] + a[i][1] * a[j][1] + a[i][2] * a[j][2] for j in range(3)] for i in range(3)]
+    q = (g[0][0] + g[1][1] + g[2][2]) / 3.0
+    p1 = g[0][1] ** 2 + g[0][2] ** 2 + g[1][2] ** 2
+    p2 = (g[0][0] - q) ** 2 + (g[1][1] - q) ** 2 + (g[2][2] - q) ** 2 + 2.0 * p1
+    p = np.sqrt(p2 / 6.0)
+    b = [[(g[i][j] - (q if i == j else 0.0)) / p for j in range(3)] for i in range(3)]
+    detb = (
+        b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1])
+        - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0])
+        + b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0])
+    )
+    angle = np.arccos(np.clip(0.5 * detb, -1.0, 1.0)) / 3.0
+    top = q + 2.0 * p * np.cos(angle)
+    low = q + 2.0 * p * np.cos(angle + 2.0 * np.pi / 3.0)
+    cond = np.sqrt(top / low)
+    return np.where(p > 0.0, np.where(low > 0.0, cond, np.inf), 1.0)
+
+
+def _violation(limits, rows, gs, t, tau, u, l1, red):
+    """Total normalised violation of ``limits`` (:func:`prrr.constraints.violation`, the same number)
+    from the fused pass's rows, torque factors, leg forces and torques; None without limits."""
+    if limits is None or not limits.any:
+        return None
+    total = 0.0
+    if limits.cond_max is not None:
+        total = total + np.maximum(0.0, _cond(rows) / limits.cond_max - 1.0)
+    sin_psi = [np.abs(gs[i]) / l1[i] for i in range(3)]
+    if limits.type1_min is not None:
+        for i in range(3):
+            ind = sin_psi[i]
+            if i in red:
+                ind = np.maximum(ind, np.abs(rows[i][0] * u[i, 0] + rows[i][1] * u[i, 1]))
+            total = total + np.maximum(0.0, 1.0 - ind / limits.type1_min)
+    if limits.elbow_min_deg is not None:
+        for i in range(3):
+            total = total + np.maximum(0.0, 1.0 - sin_psi[i] / limits.sin_elbow_min)
+    if limits.torque_max is not None:
+        for i in range(3):
+            total = total + np.maximum(0.0, np.abs(tau[i]) / limits.torque_max[i] - 1.0)
+    if limits.rail_force_max is not None:
+        for i in red:
+            fi = t[i] * (rows[i][0] * u[i, 0] + rows[i][1] * u[i, 1])
+            total = total + np.maximum(0.0, np.abs(fi) / limits.rail_force_max[i] - 1.0)
+    return total
+
+
+def _finish(kind, value, t, tau, rows, u, red, length2):
+    """The objective of ``kind`` from the fused pass (``value`` = Σ τ_i²)."""
+    if kind == "peak":
+        value = np.maximum(np.maximum(np.abs(tau[0]), np.abs(tau[1])), np.abs(tau[2]))
+    elif kind == "all":
+        for i in red:
+            fi = t[i] * (rows[i][0] * u[i, 0] + rows[i][1] * u[i, 1])
+            value = value + length2 * fi * fi
+    return value
 
 
 def fast_objective_values(
@@ -225,6 +297,7 @@ def fast_objective_values(
     wrench: np.ndarray,
     kind: str = "revolute",
     length: float = 0.2,
+    limits: Constraints | None = None,
 ) -> np.ndarray:
     """Drop-in for :func:`objective_values`, without trigonometry of the legs.
 
@@ -233,6 +306,8 @@ def fast_objective_values(
             wrench: applied wrench [F_x, F_y, M_z], shape (..., 3) [N, N, N·m]; all broadcasting.
         kind: ``revolute`` (Σ τ_i² [N²·m²]) or ``all`` (+ L²·Σ f_i² over the redundant legs).
         length: characteristic length L [m] for ``all``.
+        limits: constraints; with some set, the result is :func:`prrr.constraints.ranked` of the
+            objective and the violation (the objective itself where every limit holds).
 
     Returns:
         shape (...) (the broadcast batch shape); ``inf`` where a leg cannot reach or J_x is singular.
@@ -257,19 +332,25 @@ def fast_objective_values(
             rows.append((nx, ny, m))
             gs.append(g)
             ok = ok & ok_i
-        value, t, regular = _value(rows, gs, wrench[..., 0], wrench[..., 1], wrench[..., 2] * inv_r)
-        if kind == "all":
-            for i in manip.redundant_index:
-                fi = t[i] * (rows[i][0] * u[i, 0] + rows[i][1] * u[i, 1])
-                value = value + length**2 * fi * fi
+        value, t, regular, _, tau = _value(rows, gs, wrench[..., 0], wrench[..., 1], wrench[..., 2] * inv_r)
+        red = [int(i) for i in manip.redundant_index]
+        value = _finish(kind, value, t, tau, rows, u, red, length**2)
+        excess = _violation(limits, rows, gs, t, tau, u, l1, red)
         good = ok & regular & np.isfinite(value)
-    return np.where(good, value, np.inf)
+    out = np.where(good, value, np.inf)
+    return out if excess is None else ranked(out, np.where(good, excess, np.inf))
 
 
 def fast_rail_objective(
-    manip: Manipulator, poses: np.ndarray, wrench: np.ndarray, kind: str = "revolute", length: float = 0.2
+    manip: Manipulator,
+    poses: np.ndarray,
+    wrench: np.ndarray,
+    kind: str = "revolute",
+    length: float = 0.2,
+    limits: Constraints | None = None,
 ) -> ObjectiveFn:
-    """Same signature and semantics as :func:`rail_objective`, evaluated fast.
+    """Same signature and semantics as :func:`rail_objective`, evaluated fast; with ``limits``, ranked
+    feasibility first (:func:`prrr.constraints.ranked`, violation from the same pass).
 
     Everything that does not depend on the candidate rail positions (platform joints, the legs
     without a rail, the scaled wrench) is computed once here, per trajectory point.
@@ -338,13 +419,13 @@ def fast_rail_objective(
                     nx, ny, m, g, ok_i = _leg(dx, dy, l1[i], l2[i], sig[i], rs[i][0][idx], rs[i][1][idx])
                     ok = ok & ok_i
                 rows[i], gs[i] = (nx, ny, m), g
-            value, t, regular = _value(rows, gs, *(None if fc is None else fc[idx] for fc in F))
-            if kind == "all":
-                for i in red:
-                    fi = t[i] * (rows[i][0] * u[i, 0] + rows[i][1] * u[i, 1])
-                    value = value + length2 * fi * fi
+            value, t, regular, _, tau = _value(rows, gs, *(None if fc is None else fc[idx] for fc in F))
+            value = _finish(kind, value, t, tau, rows, u, red, length2)
+            excess = _violation(limits, rows, gs, t, tau, u, l1, red)
             good = ok & regular & np.isfinite(value)
         out = np.where(good, value, np.inf)
+        if excess is not None:
+            out = ranked(out, np.where(good, excess, np.inf))
         return out if out.shape == rho.shape[:2] else np.broadcast_to(out, rho.shape[:2]).copy()
 
     return f

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from prrr.constraints import violation
 from prrr.description.experiment import EXPERIMENTS_DIR, Experiment, Variant, load_experiment
 from prrr.errors import ConfigError, RenderError
 from prrr.kinematics import inverse_kinematics
@@ -72,7 +73,7 @@ def optimise_rails(
     manip, spec = variant.manipulator, variant.optimizer
     entry = OPTIMISERS[spec.method]
     settings = getattr(spec, spec.method)
-    f = fast_rail_objective(manip, poses, wrench, spec.objective, spec.characteristic_length)
+    f = fast_rail_objective(manip, poses, wrench, spec.objective, spec.characteristic_length, variant.constraints)
     k = manip.redundant_index
     lower, upper = manip.rho_lower[k], manip.rho_upper[k]
     n, rng = len(poses), np.random.default_rng(spec.seed)
@@ -117,6 +118,7 @@ def run_variant(
     eff = efforts(manip, legs, wrench)
     obj = objective_of(manip, eff, variant.optimizer.objective, variant.optimizer.characteristic_length)
     ind = indicators(manip, legs, exp.thresholds)
+    limits = violation(manip, legs, eff, ind, variant.constraints) if variant.constraints.any else None
     tradeoff = None
     if sweep is not None:
         tradeoff = []
@@ -135,8 +137,25 @@ def run_variant(
             )
     traj = exp.trajectory
     res = VariantResult(
-        variant, poses, wrench, rho, legs, eff, obj, ind, opt, seconds, SimChecks(), tradeoff, traj.samples.s, traj.by_x
+        variant,
+        poses,
+        wrench,
+        rho,
+        legs,
+        eff,
+        obj,
+        ind,
+        opt,
+        seconds,
+        SimChecks(),
+        tradeoff,
+        traj.samples.s,
+        traj.by_x,
+        limits,
     )
+    note = res.infeasible_note()
+    if note:
+        log(f"prrr: note: {note}")
     if not mujoco:
         return res
     sim = simulate_variant(exp, res, progress)

@@ -10,6 +10,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from prrr.constraints import Violations
 from prrr.description.experiment import Experiment, Variant
 from prrr.kinematics import LegSolution
 from prrr.optim.base import OptimResult
@@ -71,6 +72,9 @@ class VariantResult(NamedTuple):
         s: path length from the first point, shape (P,) [m] (:attr:`Trajectory.samples`).
         by_x: the path is a straight line along which x grows or falls (the paper's kind): places along
             it are also given by x; otherwise by s (and the pose).
+        violations: the variant's ``constraints`` at its rails (:func:`prrr.constraints.violation`);
+            None when it sets no limit. Where no rails in the box keep every limit the point is
+            *infeasible* and the optimiser's rails are the least-violating ones it found.
     """
 
     variant: Variant
@@ -87,6 +91,7 @@ class VariantResult(NamedTuple):
     tradeoff: list | None = None
     s: np.ndarray | None = None
     by_x: bool = True
+    violations: Violations | None = None
 
     @property
     def path_length(self) -> np.ndarray:
@@ -103,6 +108,34 @@ class VariantResult(NamedTuple):
     def torque_norm(self) -> np.ndarray:
         """‖τ‖ over the three revolute torques, shape (P,) [N·m]."""
         return np.linalg.norm(self.efforts.tau, axis=-1)
+
+    @property
+    def feasible(self) -> np.ndarray | None:
+        """Points where every constraint holds, shape (P,) bool; None without constraints."""
+        return None if self.violations is None else self.violations.feasible
+
+    def infeasible_stretches(self) -> list[tuple[float, float]]:
+        """The runs of consecutive infeasible points as (first, last) x [m]; empty without constraints."""
+        if self.violations is None:
+            return []
+        bad = ~self.violations.feasible
+        x = self.poses[:, 0]
+        edges = np.diff(np.concatenate([[0], bad.astype(int), [0]]))
+        starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1
+        return [(float(x[a]), float(x[b])) for a, b in zip(starts, ends, strict=True)]
+
+    def infeasible_note(self) -> str:
+        """One line naming the infeasible points and the limits that bind there; '' when there are none."""
+        stretches = self.infeasible_stretches()
+        if not stretches:
+            return ""
+        bad = ~self.violations.feasible
+        binding = sorted(set(self.violations.binding()[bad]))
+        where = ", ".join(f"x = {a:.4g} m" if a == b else f"x = {a:.4g}..{b:.4g} m" for a, b in stretches)
+        return (
+            f"{self.variant.name}: {int(bad.sum())} of {len(bad)} points are infeasible (no rails in the box keep "
+            f"every constraint; the least-violating ones are reported) at {where}; binding: {', '.join(binding)}"
+        )
 
     @property
     def crossings(self) -> Crossings:
@@ -154,6 +187,12 @@ class VariantResult(NamedTuple):
             "max_cond": float(np.nanmax(self.indicators.cond)),
             "seconds": round(self.seconds, 6),
         }
+        if self.violations is not None:
+            bad = ~self.violations.feasible
+            out["infeasible_points"] = int(bad.sum())
+            out["infeasible_stretches_x"] = [list(s) for s in self.infeasible_stretches()]
+            binding = self.violations.binding()[bad]
+            out["binding_constraints"] = {k: int(np.count_nonzero(binding == k)) for k in sorted(set(binding))}
         if self.variant.manipulator.dokr:
             k = self.variant.manipulator.redundant_index
             r = self.rho[:, k]

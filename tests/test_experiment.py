@@ -110,9 +110,11 @@ def test_every_default_is_what_paper_yaml_says():
             got = dict(_leaves(bare))[path]
             assert got == value and type(got) in (type(value), float), f"{path}: default {got!r}, paper.yaml {value!r}"
     # And every resolved setting, the ones paper.yaml leaves out included, is the same (``workspace``, the
-    # grid of ``prrr workspace``, has no default: a study file has none).
+    # grid of ``prrr workspace``, has no default: a study file has none; a file without limits has no
+    # ``constraints`` section resolved: none is the default, tests/test_constraints.py).
     assert "workspace" not in bare and "workspace" not in full
-    for key in set(TOP_KEYS) - {"name", "description", "variants", "workspace"}:
+    assert "constraints" not in full and "constraints" not in bare
+    for key in set(TOP_KEYS) - {"name", "description", "variants", "workspace", "constraints"}:
         assert dict(_leaves(full[key], key)) == dict(_leaves(bare[key], key)), key
     assert bare["video"]["enabled"] is True
     assert bare["variants"] == full["variants"][:4] == written["variants"][:4]
@@ -163,7 +165,7 @@ def test_resolved_settings_parse_back_to_the_same_experiment(doc):
     exp = parse_experiment(doc, source="exp.yaml")
     settings = resolved_settings(exp)
     assert list(settings) == [k for k in TOP_KEYS if k in settings]
-    assert set(TOP_KEYS) - set(settings) <= {"description", "workspace"}
+    assert set(TOP_KEYS) - set(settings) <= {"description", "workspace", "constraints"}
     for text in (None, yaml.safe_dump(settings)):
         again = parse_experiment(settings if text is None else yaml.safe_load(text), source="exp.yaml")
         assert dataclasses.replace(again, raw=None, notes=()) == dataclasses.replace(exp, raw=None, notes=())

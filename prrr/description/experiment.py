@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from prrr.constraints import Constraints
 from prrr.description import paper
 from prrr.description.schema import (
     Context,
@@ -157,6 +158,7 @@ class Variant:
     name: str
     manipulator: Manipulator
     optimizer: OptimizerSpec
+    constraints: Constraints = field(default_factory=Constraints)
 
 
 @dataclass(frozen=True)
@@ -207,6 +209,7 @@ class Experiment:
     thresholds: Thresholds
     mujoco: MujocoSpec
     video: VideoSpec
+    constraints: Constraints = field(default_factory=Constraints)
     source: str = "<memory>"
     raw: Any = None
     notes: tuple[str, ...] = ()
@@ -229,6 +232,7 @@ TOP_KEYS = (
     "load",
     "variants",
     "optimizer",
+    "constraints",
     "singularity",
     "mujoco",
     "video",
@@ -552,8 +556,21 @@ def _replace(obj: Any, **kw: Any) -> Any:
     return dataclasses.replace(obj, **kw)
 
 
+def _constraints(ctx: Context, data: Any, base: Constraints | None = None) -> Constraints:
+    """The ``constraints:`` section: its keys over ``base``'s (a variant's over the file's)."""
+    base = base or Constraints()
+    merged = {f: getattr(base, f) for f in _field_names(Constraints)}
+    merged.update(check_keys(ctx, data, list(merged)))
+    return from_mapping(ctx, Constraints, merged)
+
+
 def _variants(
-    ctx: Context, data: Any, manipulator: Manipulator, optimizer: OptimizerSpec, n_points: int = 2
+    ctx: Context,
+    data: Any,
+    manipulator: Manipulator,
+    optimizer: OptimizerSpec,
+    n_points: int = 2,
+    constraints: Constraints | None = None,
 ) -> tuple[Variant, ...]:
     if data is None:
         data = DEFAULT_VARIANTS
@@ -562,7 +579,7 @@ def _variants(
     out, names = [], set()
     for i, item in enumerate(data):
         c = ctx.at(i)
-        item = check_keys(c, item, ("name", "redundant_legs", "optimizer"), required=("name",))
+        item = check_keys(c, item, ("name", "redundant_legs", "optimizer", "constraints"), required=("name",))
         name = _file_name(c.at("name"), item["name"])
         if name in names:
             raise c.at("name").error(f"variant name {name!r} is used twice")
@@ -571,7 +588,10 @@ def _variants(
         opt = (
             _optimizer(c.at("optimizer"), item["optimizer"], optimizer, n_points) if "optimizer" in item else optimizer
         )
-        out.append(Variant(name, manip, opt))
+        limits = constraints or Constraints()
+        if "constraints" in item:
+            limits = _constraints(c.at("constraints"), item["constraints"], limits)
+        out.append(Variant(name, manip, opt, limits))
     return tuple(out)
 
 
@@ -616,7 +636,10 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
     load, load_notes = _load(root.at("load"), data.get("load"))
     _check_direction_of_travel(root.at("load"), load, trajectory)
     optimizer = _optimizer(root.at("optimizer"), data.get("optimizer"), n_points=trajectory.count)
-    variants = _variants(root.at("variants"), data.get("variants"), manipulator, optimizer, trajectory.count)
+    constraints = _constraints(root.at("constraints"), data.get("constraints"))
+    variants = _variants(
+        root.at("variants"), data.get("variants"), manipulator, optimizer, trajectory.count, constraints
+    )
     _check_memory(root, data.get("variants"), variants, trajectory.count)
     thresholds = from_mapping(root.at("singularity"), Thresholds, data.get("singularity"))
     mujoco = _mujoco(root.at("mujoco"), data.get("mujoco"))
@@ -634,6 +657,7 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
         variants=variants,
         optimizer=optimizer,
         thresholds=thresholds,
+        constraints=constraints,
         mujoco=mujoco,
         video=video,
         source=source,
@@ -778,7 +802,11 @@ def resolved_settings(exp: Experiment) -> dict:
         item: dict[str, Any] = {"name": v.name, "redundant_legs": list(v.manipulator.redundant_legs)}
         if v.optimizer != exp.optimizer:
             item["optimizer"] = _differences(_optimizer_settings(v.optimizer), out["optimizer"])
+        if v.constraints != exp.constraints:
+            item["constraints"] = _differences(_fields(v.constraints), _fields(exp.constraints))
         out["variants"].append(item)
+    if exp.constraints.any:  # a file without limits resolves as before
+        out["constraints"] = _fields(exp.constraints)
     out = {key: out[key] for key in TOP_KEYS if key in out}  # the file's order
     out["singularity"] = _fields(exp.thresholds)
     out["mujoco"] = _fields(exp.mujoco)

@@ -79,6 +79,9 @@ def trajectory_rows(result) -> tuple[list[str], list[list[Any]]]:
     mask = manip.redundant_mask
     header = list(BASE_COLUMNS)
     sims = [name for name in SIM_COLUMNS if getattr(result.sim, name) is not None]  # failed checks: no columns
+    feasible = result.feasible
+    if feasible is not None:  # a variant with constraints
+        header.append("feasible")
     for name in sims:
         header += SIM_COLUMNS[name]
     rows = []
@@ -102,6 +105,8 @@ def trajectory_rows(result) -> tuple[list[str], list[list[Any]]]:
             # Never an unflagged inf/NaN: a non-finite analytic value marks its row (a safety net;
             # the statics makes efforts NaN only at flagged poses).
             row[FLAG], row[FLAG + 1] = True, "non-finite"
+        if feasible is not None:
+            row.append(bool(feasible[p]))
         for name in sims:
             check = getattr(result.sim, name)
             if name == "replay":
