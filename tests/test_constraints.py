@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import math
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from conftest import PAPER_WRENCH, own_dimensionless_jx
@@ -21,6 +22,7 @@ from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.kinematics import inverse_kinematics
 from prrr.objective import fast_objective_values, fast_rail_objective, objective_values
+from prrr.outputs.figures import _torques
 from prrr.outputs.tables import fmt, trajectory_rows
 from prrr.pipeline import run_experiment, run_variant
 from prrr.singularity import indicators
@@ -271,3 +273,15 @@ def test_a_variants_bad_constraint_names_its_path():
     doc["variants"][0]["constraints"] = {"elbow_min": 5}
     with pytest.raises(ConfigError, match=r"^c\.yaml: variants\[0\]\.constraints\.elbow_min: .*'elbow_min_deg'"):
         parse_experiment(doc, source="c.yaml")
+
+
+def test_figures_shade_the_infeasible_points():
+    exp = parse_experiment(_doc("exhaustive", {"torque_max": 0.5}, legs=((1,),)))
+    res = run_variant(exp, exp.variants[0], log=lambda message: None)
+    fig, ax = plt.subplots()
+    _torques(ax, res)
+    spans = [p for p in ax.patches if p.get_label() == "infeasible (constraints)"]
+    assert len(spans) == 1
+    x0, x1 = spans[0].get_x(), spans[0].get_x() + spans[0].get_width()
+    assert x0 < 0.33 < 0.36 < x1  # the whole stretch: every point is infeasible
+    plt.close(fig)

@@ -168,9 +168,16 @@ def _shade(ax, x: np.ndarray, mask: np.ndarray, color: str, label: str | None = 
         ax.axvspan(lo - dx / 2, hi + dx / 2, color=color, alpha=0.12, lw=0, label=label if j == 0 else None)
 
 
+#: Legend entry of the points where no rails keep a variant's constraints.
+INFEASIBLE = "infeasible (constraints)"
+
+
 def _shade_singular(ax, res) -> None:
-    """Shade the near-singular points of a variant along the trajectory."""
+    """Shade the near-singular points of a variant along the trajectory, and (grey, legend entry
+    ``infeasible (constraints)``) the points where no rails keep its constraints."""
     _shade(ax, _along(res), res.singular, SINGULAR, NEAR_SINGULAR)
+    if res.feasible is not None:
+        _shade(ax, _along(res), ~res.feasible, "#555555", INFEASIBLE)
 
 
 def _slug(name: str) -> str:
