@@ -133,8 +133,9 @@ class VariantResult(NamedTuple):
         binding = sorted(set(self.violations.binding()[bad]))
         where = ", ".join(f"x = {a:.4g} m" if a == b else f"x = {a:.4g}..{b:.4g} m" for a, b in stretches)
         return (
-            f"{self.variant.name}: {int(bad.sum())} of {len(bad)} points are infeasible (no rails in the box keep "
-            f"every constraint; the least-violating ones are reported) at {where}; binding: {', '.join(binding)}"
+            f"{self.variant.name}: {int(bad.sum())} of {len(bad)} points are infeasible (its optimiser found no "
+            f"rails keeping every constraint; the least-violating ones are reported) at {where}; "
+            f"binding: {', '.join(binding)}"
         )
 
     @property
