@@ -112,3 +112,24 @@ def test_dynamics_section_matches_its_summary(report):
         assert row, v["name"]
         # The report prints 3 significant digits.
         assert float(row.group(2)) == pytest.approx(d["max_abs_difference_from_static"], rel=5e-3)
+
+
+def test_constrained_section_matches_the_csv(report):
+    """The constrained table's peak ‖τ‖, its saving against the 3-RRR and the infeasible counts, recomputed
+    from paper_constrained's trajectory.csv (τ and feasible columns)."""
+    text, results = report
+    cols = _columns(results / "paper_constrained")
+    section = text[text.index("## Beyond the paper: under a real machine's limits") :]
+    peak = {
+        name: float(np.nanmax(np.linalg.norm([c["tau1"], c["tau2"], c["tau3"]], axis=0))) for name, c in cols.items()
+    }
+    for name, c in cols.items():
+        row = re.search(
+            rf"^\| {re.escape(name)} \| ([^|]+) \| ([^|]+) \| [^|]+ \| [^|]+ \| [^|]+ \| (\d+)", section, re.M
+        )
+        assert row, name
+        assert float(row.group(1)) == pytest.approx(peak[name], rel=5e-4)
+        assert int(row.group(3)) == int(np.sum(c["feasible"] == 0))
+        if name != "3-RRR":
+            saved = 100.0 * (1.0 - peak[name] / peak["3-RRR"])
+            assert float(row.group(2).rstrip(" %")) == pytest.approx(saved, abs=0.051)

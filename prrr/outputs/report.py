@@ -36,7 +36,14 @@ __all__ = [
 #: The experiment whose workspace maps the report has a section on (when its file is there).
 WORKSPACE_EXPERIMENT = "workspace"
 
-REPORT_EXPERIMENTS = ("paper", "paper_exhaustive", "paper_rails_from_zero", "paper_objective_all", "paper_dynamics")
+REPORT_EXPERIMENTS = (
+    "paper",
+    "paper_exhaustive",
+    "paper_rails_from_zero",
+    "paper_objective_all",
+    "paper_dynamics",
+    "paper_constrained",
+)
 
 
 def working_mode_scan(manip: Manipulator, poses: np.ndarray) -> list[dict]:
@@ -201,7 +208,7 @@ def write_report(
         workspace: the ``summary.json`` of ``prrr workspace experiments/workspace.yaml``, or None (no
             workspace section).
     """
-    paper, exh, zero, obj_all, dyn = (res[n] for n in REPORT_EXPERIMENTS)
+    paper, exh, zero, obj_all, dyn = (res[n] for n in REPORT_EXPERIMENTS[:5])
     poses, wrench = exp.poses(), exp.wrench()
     L: list[str] = []
     w = L.append
@@ -517,8 +524,80 @@ def write_report(
         w("")
         w("Figures: `results/paper/fig8_path_vs_per_point.png`, `results/paper/fig9_path_tradeoff.png`.")
         w("")
+    L += constrained_section(res["paper_constrained"], paper, dyn)
     if workspace is not None:
         L += workspace_section(workspace)
     out = Path(out)
     out.write_text("\n".join(L) + "\n", encoding="utf-8")
     return out
+
+
+def _saved(value: float, reference: float) -> str:
+    """How much lower ``value`` is than ``reference``, in per cent."""
+    return f"{100.0 * (1.0 - value / reference):.1f} %"
+
+
+def constrained_section(constrained: Results, paper: Results, dyn: Results) -> list[str]:
+    """Under a real machine's limits (``experiments/paper_constrained.yaml``): the torque the redundancy
+    still saves against the 3-RRR, the infeasible points and the limit that binds there, the rail forces,
+    and MuJoCo inverse dynamics along the constrained schedules against the unconstrained ones."""
+    L: list[str] = []
+    w = L.append
+    limits = constrained.summary["settings"].get("constraints", {})
+    one = {k: (v[0] if isinstance(v, list) and len(set(v)) == 1 else v) for k, v in limits.items() if v is not None}
+    shown = ", ".join(f"`{k}: {v:g}`" if not isinstance(v, list) else f"`{k}: {v}`" for k, v in one.items())
+    variants = constrained.summary["variants"]
+    rrr = next((v for v in variants if not v["redundant_legs"]), None)
+    free = {v["name"]: v for v in paper.summary["variants"]}
+    free_dyn = {v["name"]: v.get("mujoco_dynamics", {}) for v in dyn.summary["variants"]}
+    w("## Beyond the paper: under a real machine's limits")
+    w("")
+    w(f"`experiments/paper_constrained.yaml`: the paper's line and load with the constraints {shown} kept by")
+    w("the optimiser (`singularity:` still flags above cond 100). ‖τ‖ over the three revolute torques; savings")
+    w("against the 3-RRR of the same file; the unconstrained per-point optimum of `paper.yaml` beside it.")
+    w("")
+    w(
+        "| variant | peak ‖τ‖ [N·m] | saved vs 3-RRR | mean ‖τ‖ [N·m] | saved vs 3-RRR | unconstrained peak / mean "
+        "| infeasible points (x [m]) | binding | max \\|f\\| [N] |"
+    )
+    w("|---|---|---|---|---|---|---|---|---|")
+    for v in variants:
+        peak, mean = v["peak_torque_norm"], v["mean_torque_norm"]
+        ref = free.get(v["name"])
+        stretches = v.get("infeasible_stretches_x", [])
+        where = ", ".join(f"{a:.3f}" if a == b else f"{a:.3f}–{b:.3f}" for a, b in stretches)
+        binding = ", ".join(f"{k} ({n})" for k, n in v.get("binding_constraints", {}).items())
+        base = rrr is None or v is rrr
+        saved_peak = "—" if base else _saved(peak, rrr["peak_torque_norm"])
+        saved_mean = "—" if base else _saved(mean, rrr["mean_torque_norm"])
+        unconstrained = "—" if ref is None else f"{_fmt(ref['peak_torque_norm'])} / {_fmt(ref['mean_torque_norm'])}"
+        infeasible = f"{v.get('infeasible_points', 0)}" + (f" ({where})" if where else "")
+        force = _fmt(v["max_abs_force"]) if "max_abs_force" in v else "—"
+        w(
+            f"| {v['name']} | {_fmt(peak)} | {saved_peak} | {_fmt(mean)} | {saved_mean} | {unconstrained} "
+            f"| {infeasible} | {binding or '—'} | {force} |"
+        )
+    w("")
+    w("An infeasible point is one where the optimiser found no rails within the box (and, for a `path`")
+    w("schedule, within its rail-step bound) that keep every limit: its least-violating rails are reported,")
+    w("and `binding` names the limit exceeded most there (number of points).")
+    w("")
+    dyns = [v for v in variants if "traversal_time" in v.get("mujoco_dynamics", {})]
+    if dyns:
+        t = dyns[0]["mujoco_dynamics"]["traversal_time"]
+        w(f"MuJoCo inverse dynamics along the constrained schedules (line traversed in {t:g} s), against the")
+        w("unconstrained schedules of `experiments/paper_dynamics.yaml` where it has the variant:")
+        w("")
+        w("| variant | max \\|τ_dyn − τ\\| [N·m] | at x [m] | unconstrained max [N·m] | at x [m] |")
+        w("|---|---|---|---|---|")
+        for v in dyns:
+            d, u = v["mujoco_dynamics"], free_dyn.get(v["name"], {})
+            un = u.get("max_abs_difference_from_static")
+            was = "—" if un is None else _fmt(un, 3)
+            was_at = "—" if un is None else f"{u['max_abs_difference_at_x']:.3f}"
+            w(
+                f"| {v['name']} | {_fmt(d['max_abs_difference_from_static'], 3)} "
+                f"| {d['max_abs_difference_at_x']:.3f} | {was} | {was_at} |"
+            )
+        w("")
+    return L
