@@ -115,11 +115,12 @@ class VariantResult(NamedTuple):
         return None if self.violations is None else self.violations.feasible
 
     def infeasible_stretches(self) -> list[tuple[float, float]]:
-        """The runs of consecutive infeasible points as (first, last) x [m]; empty without constraints."""
+        """The runs of consecutive infeasible points as (first, last) place along the path [m] (x on a line
+        along x, else s: :attr:`along`); empty without constraints."""
         if self.violations is None:
             return []
         bad = ~self.violations.feasible
-        x = self.poses[:, 0]
+        x = self.along[0]
         edges = np.diff(np.concatenate([[0], bad.astype(int), [0]]))
         starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1
         return [(float(x[a]), float(x[b])) for a, b in zip(starts, ends, strict=True)]
@@ -131,7 +132,8 @@ class VariantResult(NamedTuple):
             return ""
         bad = ~self.violations.feasible
         binding = sorted(set(self.violations.binding()[bad]))
-        where = ", ".join(f"x = {a:.4g} m" if a == b else f"x = {a:.4g}..{b:.4g} m" for a, b in stretches)
+        at = self.along[1]
+        where = ", ".join(f"{at} = {a:.4g} m" if a == b else f"{at} = {a:.4g}..{b:.4g} m" for a, b in stretches)
         return (
             f"{self.variant.name}: {int(bad.sum())} of {len(bad)} points are infeasible (its optimiser found no "
             f"rails keeping every constraint; the least-violating ones are reported) at {where}; "
@@ -191,7 +193,7 @@ class VariantResult(NamedTuple):
         if self.violations is not None:
             bad = ~self.violations.feasible
             out["infeasible_points"] = int(bad.sum())
-            out["infeasible_stretches_x"] = [list(s) for s in self.infeasible_stretches()]
+            out[f"infeasible_stretches_{self.along[1]}"] = [list(s) for s in self.infeasible_stretches()]
             binding = self.violations.binding()[bad]
             out["binding_constraints"] = {k: int(np.count_nonzero(binding == k)) for k in sorted(set(binding))}
         if self.variant.manipulator.dokr:
