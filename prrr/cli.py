@@ -3,6 +3,7 @@
     prrr run [EXPERIMENT.yaml] [--out DIR] [--force] [--no-mujoco] [--video/--no-video]
     prrr render [EXPERIMENT.yaml] [--variant NAME] [--out FILE.mp4 | DIR] [--force]
     prrr workspace [EXPERIMENT.yaml] [--out DIR] [--force] [--workers N]
+    prrr sweep [SWEEP.yaml] [--out DIR] [--workers N] [--dask ADDRESS|local] [--resume]
     prrr report [--results DIR] [--out REPRODUCTION.md]
     prrr models [EXPERIMENT.yaml] [--out DIR]
 
@@ -55,6 +56,7 @@ _HELP = {
     "render": "render the MuJoCo replay of one variant, or of every variant, to MP4",
     "workspace": "map reachability, singularities and optimal rails of every variant over the file's "
     "workspace: grid (default: experiments/workspace.yaml)",
+    "sweep": "run a sweep of designs (default: experiments/sweep_rails.yaml) on all cores or a Dask cluster",
     "report": "regenerate REPRODUCTION.md from the results of the report's experiments, running those missing",
     "models": "regenerate the MJCF files of the paper's manipulators, or of an experiment's variants",
 }
@@ -110,6 +112,15 @@ def _parser() -> argparse.ArgumentParser:
     ws.add_argument("--no-figures", action="store_true", help="do not write figures")
     ws.add_argument("--quiet", action="store_true", help="no progress bars")
     ws.add_argument("--debug", action="store_true", help=DEBUG_HELP)
+    sweep = sub.add_parser("sweep", help=_HELP["sweep"], description=_HELP["sweep"])
+    sweep.add_argument("experiment", nargs="?", type=Path, help="sweep YAML file (an experiment with a sweep:)")
+    sweep.add_argument("--out", type=Path, help="sweep folder (default: results/<name>/)")
+    sweep.add_argument("--workers", type=_positive, help="local worker processes (default: all cores)")
+    sweep.add_argument("--dask", metavar="ADDRESS|local", help="run on a Dask scheduler, or a new LocalCluster")
+    sweep.add_argument("--resume", action="store_true", help="keep the designs an interrupted sweep finished")
+    sweep.add_argument("--no-figures", action="store_true", help="do not write figures")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep.add_argument("--debug", action="store_true", help=DEBUG_HELP)
 
     report = sub.add_parser("report", help=_HELP["report"], description=_HELP["report"])
     report.add_argument(
@@ -198,6 +209,55 @@ def _cmd_workspace(args) -> int:
     return 0
 
 
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return value
+
+
+def _cmd_sweep(args) -> int:
+    from prrr.description.sweep import load_sweep
+    from prrr.sweep import notes, run_sweep
+
+    path = args.experiment or default_experiment().with_name("sweep_rails.yaml")
+    sweep = load_sweep(path)
+    design_notes = list(dict.fromkeys(n for d in sweep.runnable for n in d.experiment.notes))
+    for note in design_notes[:3]:
+        _note(note)
+    if len(design_notes) > 3:
+        _note(f"and {len(design_notes) - 3} more notes of the same kind")
+    out = args.out or Path("results") / sweep.name
+    try:
+        result = run_sweep(
+            sweep,
+            out,
+            resume=args.resume,
+            progress=not args.quiet,
+            figures=not args.no_figures,
+            workers=args.workers,
+            dask=args.dask,
+        )
+    except KeyboardInterrupt:
+        print(
+            f"prrr: interrupted; the designs finished so far are stored in {out}/designs/: "
+            f"rerun with --resume to continue",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    for note in notes(result):
+        _note(note)
+    print(
+        f"{sweep.name}: {len(sweep.designs)} designs ({result.count('done')} run, {result.count('stored')} "
+        f"from the store, {result.count('skipped')} skipped) on {result.executor} in {result.seconds:.1f} s"
+    )
+    print(f"results: {out}/")
+    return 0
+
+
 def _cmd_report(args) -> int:
     from prrr.pipeline import report
 
@@ -235,6 +295,7 @@ def main(argv: list[str] | None = None) -> int:
         "run": _cmd_run,
         "render": _cmd_render,
         "workspace": _cmd_workspace,
+        "sweep": _cmd_sweep,
         "report": _cmd_report,
         "models": _cmd_models,
     }

@@ -5,6 +5,7 @@ from __future__ import annotations
 __all__ = [
     "PrrrError",
     "ConfigError",
+    "UnreachableTrajectory",
     "UnreachablePose",
     "SingularPose",
     "SimulationError",
@@ -32,6 +33,13 @@ class ConfigError(PrrrError, ValueError):
         super().__init__(message)
         self.key = key
         self.reason = message if reason is None else reason
+
+
+class UnreachableTrajectory(ConfigError):
+    """An experiment's trajectory has points that a variant cannot reach for any rail position in its box.
+
+    A :class:`ConfigError` like any other refused experiment; a sweep may skip such a design instead.
+    """
 
 
 class UnreachablePose(PrrrError, ValueError):

@@ -277,7 +277,7 @@ def test_render_overwrites_an_mp4_only_with_force(tmp_path, capsys, fake_render)
 # What the command line tells a new user: every argument in --help, a near file name, report stages.
 
 
-@pytest.mark.parametrize("command", ["run", "render", "report", "models"])
+@pytest.mark.parametrize("command", ["run", "render", "sweep", "report", "models"])
 def test_help_describes_every_argument(capsys, command):
     from prrr.cli import _parser
 

@@ -14,6 +14,7 @@ import yaml
 
 from prrr.description import paper
 from prrr.description.experiment import TOP_KEYS, MujocoSpec, load_experiment, parse_experiment, resolved_settings
+from prrr.description.sweep import load_sweep
 from prrr.errors import ConfigError
 from prrr.sim.settings import TRACK_TOL, DynamicsSettings, Inertia, ReplaySettings
 
@@ -70,6 +71,10 @@ def test_shipped_experiments_load():
     files = sorted((ROOT / "experiments").glob("*.yaml"))
     assert PAPER in files
     for path in files:
+        if "sweep" in yaml.safe_load(path.read_text()):  # a sweep file: every design is an experiment
+            sweep = load_sweep(path)
+            assert sweep.runnable and all(d.experiment.variants for d in sweep.runnable)
+            continue
         exp = load_experiment(path)
         assert exp.name and exp.variants
 
@@ -158,7 +163,11 @@ ROUND_TRIP = [
 
 
 @pytest.mark.parametrize(
-    "doc", [*ROUND_TRIP, *(yaml.safe_load(p.read_text()) for p in sorted(PAPER.parent.glob("*.yaml")))]
+    "doc",
+    [
+        *ROUND_TRIP,
+        *(d for p in sorted(PAPER.parent.glob("*.yaml")) if "sweep" not in (d := yaml.safe_load(p.read_text()))),
+    ],
 )
 def test_resolved_settings_parse_back_to_the_same_experiment(doc):
     """resolved_settings is an experiment file: parsed (also after a YAML round trip) it is the same experiment."""

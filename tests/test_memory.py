@@ -14,6 +14,7 @@ import yaml
 from prrr.cli import main
 from prrr.description import experiment
 from prrr.description.experiment import parse_experiment
+from prrr.description.sweep import load_sweep
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
 from prrr.objective import EVALUATION_BYTES, fast_rail_objective
@@ -180,8 +181,13 @@ def test_the_estimate_is_compared_with_the_limit(monkeypatch):
 
 
 def test_shipped_experiments_fit_comfortably():
+    exps = []
     for path in sorted((Path(__file__).resolve().parent.parent / "experiments").glob("*.yaml")):
-        exp = experiment.load_experiment(path)
+        if "sweep" in yaml.safe_load(path.read_text()):  # a sweep file: each of its designs
+            exps += [(path, d.experiment) for d in load_sweep(path).runnable]
+        else:
+            exps.append((path, experiment.load_experiment(path)))
+    for path, exp in exps:
         for v in exp.variants:
             if v.manipulator.dokr:
                 spec = v.optimizer

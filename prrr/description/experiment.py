@@ -41,7 +41,7 @@ from prrr.description.schema import (
 )
 from prrr.description.trajectory import MAX_POINTS, Arc, Line, Trajectory
 from prrr.description.workspace import CHUNK_POSES, PER_POSE_METHODS, WorkspaceSpec, parse_workspace
-from prrr.errors import ConfigError
+from prrr.errors import ConfigError, UnreachableTrajectory
 from prrr.geometry import Manipulator
 from prrr.kinematics import platform_points
 from prrr.objective import EVALUATION_BYTES, OBJECTIVES
@@ -62,6 +62,7 @@ __all__ = [
     "VideoSpec",
     "Experiment",
     "load_experiment",
+    "read_document",
     "parse_experiment",
     "resolved_settings",
     "check_feasible",
@@ -627,6 +628,8 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
         ConfigError: naming ``source``, the key path and what was expected.
     """
     root = Context(source)
+    if isinstance(data, dict) and "sweep" in data:
+        raise root.at("sweep").error("this file is a sweep of designs: run it with 'prrr sweep', not as one experiment")
     data = check_keys(root, data, TOP_KEYS, required=("name",))
     name = _file_name(root.at("name"), data["name"])
     if "description" in data:
@@ -914,9 +917,13 @@ def check_feasible(exp: Experiment, shown: int = 3) -> tuple[str, ...]:
                 f"expected within [{lo_r[leg]:.6g}, {hi_r[leg]:.6g}] m"
             )
         more = f"; and {bad.size - shown} more" if bad.size > shown else ""
-        raise root.at("trajectory").error(
-            f"{bad.size} of {len(poses)} points are out of reach of variant {variant.name!r} "
-            f"(variants[{j}], working mode {manip.working_mode!r}): {'; '.join(parts)}{more}"
+        raise UnreachableTrajectory(
+            str(
+                root.at("trajectory").error(
+                    f"{bad.size} of {len(poses)} points are out of reach of variant {variant.name!r} "
+                    f"(variants[{j}], working mode {manip.working_mode!r}): {'; '.join(parts)}{more}"
+                )
+            )
         )
     notes = []
     wrench = exp.wrench()
@@ -944,6 +951,15 @@ def load_experiment(path: str | Path) -> Experiment:
     Raises:
         ConfigError: for a missing file, a YAML syntax error (with its line) or an invalid value.
     """
+    return parse_experiment(read_document(path), source=str(path))
+
+
+def read_document(path: str | Path) -> Any:
+    """The parsed YAML document of an experiment (or sweep) file, before any check of its keys.
+
+    Raises:
+        ConfigError: for a missing file, a file that is not UTF-8 text or a YAML syntax error (with its line).
+    """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -962,4 +978,4 @@ def load_experiment(path: str | Path) -> Experiment:
         raise ConfigError(one_line(f"{path}:{where} YAML syntax error: {problem}")) from None
     except (ValueError, RecursionError) as exc:  # e.g. an integer of more than 4300 digits
         raise ConfigError(one_line(f"{path}: YAML value cannot be read: {exc}")) from None
-    return parse_experiment(data, source=str(path))
+    return data
