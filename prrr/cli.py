@@ -80,6 +80,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--video", dest="video", action="store_true", default=None, help="write videos")
     run.add_argument("--no-video", dest="video", action="store_false", help="do not write videos")
     run.add_argument("--no-figures", action="store_true", help="do not write figures")
+    run.add_argument(
+        "--workers",
+        type=_positive,
+        help="processes running the variants and videos in parallel (default: all cores; 1: one at a time)",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress bars")
     run.add_argument("--debug", action="store_true", help=DEBUG_HELP)
 
@@ -171,6 +176,7 @@ def _cmd_run(args) -> int:
         mujoco=not args.no_mujoco,
         video=args.video,
         figures=not args.no_figures,
+        workers=args.workers,
     )
     print(summary_table(study))
     print(f"results: {out}/")
@@ -221,7 +227,7 @@ def _positive(text: str) -> int:
 
 def _cmd_sweep(args) -> int:
     from prrr.description.sweep import load_sweep
-    from prrr.sweep import notes, run_sweep
+    from prrr.pipeline import run_sweep, sweep_notes
 
     path = args.experiment or default_experiment().with_name("sweep_rails.yaml")
     sweep = load_sweep(path)
@@ -248,7 +254,7 @@ def _cmd_sweep(args) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
-    for note in notes(result):
+    for note in sweep_notes(result):
         _note(note)
     print(
         f"{sweep.name}: {len(sweep.designs)} designs ({result.count('done')} run, {result.count('stored')} "

@@ -3,7 +3,8 @@
 Data flow one way: :mod:`prrr.description` (the experiment) → the analytic core (:mod:`prrr.kinematics`,
 :mod:`prrr.statics`, :mod:`prrr.singularity`) → :mod:`prrr.optim` (rail positions) → :mod:`prrr.sim`
 (MuJoCo checks) → typed :mod:`prrr.results` → :mod:`prrr.outputs` (tables, figures, video, report), which
-only write. Nothing below this module imports it.
+only write. Nothing below this module imports it. A design sweep (:func:`run_sweep`) runs many experiments
+(:mod:`prrr.description.sweep`) on an executor (:mod:`prrr.executor`).
 """
 
 from __future__ import annotations
@@ -14,12 +15,16 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from prrr.constraints import violation
-from prrr.description.experiment import EXPERIMENTS_DIR, Experiment, Variant, load_experiment
+from prrr.description.experiment import EXPERIMENTS_DIR, Experiment, Variant, load_experiment, parse_experiment
+from prrr.description.schema import one_line
+from prrr.description.sweep import Sweep, load_sweep
 from prrr.errors import ConfigError, RenderError
+from prrr.executor import Executor, make_executor
 from prrr.kinematics import inverse_kinematics
 from prrr.objective import fast_rail_objective, objective_of
 from prrr.optim import OPTIMISERS
@@ -27,8 +32,19 @@ from prrr.optim.base import OptimProgress, OptimResult
 from prrr.outputs.figures import write_figures
 from prrr.outputs.folders import Contents, atomic_folder
 from prrr.outputs.maps import load_map_summary, write_maps
-from prrr.outputs.report import REPORT_EXPERIMENTS, WORKSPACE_EXPERIMENT, write_report
+from prrr.outputs.report import REPORT_EXPERIMENTS, REPORT_SWEEP, WORKSPACE_EXPERIMENT, write_report
 from prrr.outputs.summary import summary_dict
+from prrr.outputs.sweep_figures import write_sweep_figures
+from prrr.outputs.sweep_report import sweep_markdown
+from prrr.outputs.sweep_tables import (
+    DesignStore,
+    prepare_folder,
+    read_sweep_csv,
+    sweep_table,
+    write_sweep_csv,
+    write_sweep_json,
+    write_text_atomic,
+)
 from prrr.outputs.tables import Results, load_results, write_csv, write_summary
 from prrr.outputs.video import gl_backend, render_variant, slug
 from prrr.progress import TqdmProgress
@@ -36,6 +52,7 @@ from prrr.results import StudyResult, VariantResult
 from prrr.sim.checks import SimChecks, simulate_variant
 from prrr.singularity import indicators
 from prrr.statics import efforts
+from prrr.sweep_results import DesignOutcome, DesignResult, DesignRow, SweepResult
 from prrr.workspace import WorkspaceMaps, workspace_maps
 
 __all__ = [
@@ -46,6 +63,9 @@ __all__ = [
     "render_videos",
     "report",
     "map_workspace",
+    "run_design",
+    "run_sweep",
+    "sweep_notes",
     "Progress",
 ]
 
@@ -158,10 +178,15 @@ def run_variant(
         log(f"prrr: note: {note}")
     if not mujoco:
         return res
-    sim = simulate_variant(exp, res, progress)
-    for problem in sim.problems():
-        log(f"prrr: {variant.name}: {problem}")
-    return res._replace(sim=sim)
+    res = res._replace(sim=simulate_variant(exp, res, progress))
+    _note_problems(res, log)
+    return res
+
+
+def _note_problems(res: VariantResult, log: Callable[[str], None]) -> None:
+    """One line per MuJoCo problem of a variant (see :meth:`prrr.sim.checks.SimChecks.problems`)."""
+    for problem in res.sim.problems():
+        log(f"prrr: {res.variant.name}: {problem}")
 
 
 def _stderr(message: str) -> None:
@@ -173,6 +198,7 @@ def run_study(
     progress: Progress | None = None,
     mujoco: bool = True,
     log: Callable[[str], None] | None = None,
+    executor: Executor | None = None,
 ) -> StudyResult:
     """Run every variant of ``exp``, then the MuJoCo checks its ``mujoco`` section asks for.
 
@@ -181,10 +207,40 @@ def run_study(
         progress: ``progress(label, done, total)`` callback, or None.
         mujoco: False skips every MuJoCo check whatever the file says.
         log: where MuJoCo problems are noted (see :func:`run_variant`); default stderr.
+        executor: with more than one worker, the variants run in parallel on it (progress then counts
+            finished variants, and the problems are noted as the variants come back); the results are
+            the same as one after the other.
     """
     t0 = time.perf_counter()
-    results = tuple(run_variant(exp, variant, progress, mujoco=mujoco, log=log) for variant in exp.variants)
+    if executor is None or executor.workers == 1:
+        results = tuple(run_variant(exp, variant, progress, mujoco=mujoco, log=log) for variant in exp.variants)
+    else:
+        tasks = [(exp, i, mujoco) for i in range(len(exp.variants))]
+        results = _gather(executor, _study_variant, tasks, "variants", progress)
+        for res in results:
+            _note_problems(res, log or _stderr)
     return StudyResult(exp, results, time.perf_counter() - t0)
+
+
+def _study_variant(exp: Experiment, index: int, mujoco: bool) -> VariantResult:
+    """One variant of a study, as a worker runs it (the progress bars and the notes are the parent's)."""
+    return run_variant(exp, exp.variants[index], None, mujoco=mujoco, log=_silent)
+
+
+def _silent(message: str) -> None:
+    """A worker's ``log``: the parent notes the problems of the results it gets back."""
+
+
+def _gather(executor: Executor, fn: Callable, tasks: list[tuple], label: str, progress: Progress | None) -> tuple:
+    """``fn(*task)`` for every task on ``executor``, results in task order; progress counts finished tasks."""
+    out: list[Any] = [None] * len(tasks)
+    for done, (i, result, error) in enumerate(executor.completed(fn, tasks), 1):
+        if error is not None:
+            raise RuntimeError(f"{label}: {error}")
+        out[i] = result
+        if progress is not None:
+            progress(label, done, len(tasks))
+    return tuple(out)
 
 
 def _optimiser_progress(variant: Variant, progress: Progress | None) -> OptimProgress | None:
@@ -204,6 +260,7 @@ def run_experiment(
     figures: bool = True,
     log: Callable[[str], None] | None = None,
     label: str = "",
+    workers: int | None = 1,
 ) -> StudyResult:
     """Run ``exp`` and write ``trajectory.csv``, ``summary.json`` and figures into ``out``, atomically.
 
@@ -218,6 +275,8 @@ def run_experiment(
         figures: write the PNG figures.
         log: where one-line notes go (MuJoCo problems, a missing GL backend); default stderr.
         label: put in front of every progress stage's label (``prrr report`` names the experiment).
+        workers: processes running the variants (and then the videos) in parallel, None for all cores;
+            1 runs them one after the other in this process. The files are the same bytes either way.
     """
     bars = TqdmProgress(progress)
     log = log or bars.write  # notes (e.g. MuJoCo problems) on their own lines, not inside a bar
@@ -225,9 +284,13 @@ def run_experiment(
     source = Path(exp.source)
     keep = (source,) if source.is_file() else ()
     tick = (lambda stage, done, total: bars(f"{label}: {stage}", done, total)) if label else bars
-    with atomic_folder(Path(out), force=force, keep=keep, expected=_expected(exp, mujoco, figures, want_video)) as tmp:
+    expected = _expected(exp, mujoco, figures, want_video)
+    with (
+        atomic_folder(Path(out), force=force, keep=keep, expected=expected) as tmp,
+        make_executor(workers, preload=[__name__]) as executor,
+    ):
         try:
-            study = run_study(exp, tick, mujoco=mujoco, log=log)
+            study = run_study(exp, tick, mujoco=mujoco, log=log, executor=executor)
         finally:
             bars.close()
         write_csv(tmp / "trajectory.csv", study.variants)
@@ -235,11 +298,20 @@ def run_experiment(
         if figures:
             write_figures(study, tmp)
         if want_video:
+            serial = executor.workers == 1
+            targets = [
+                (res, tmp / f"{slug(res.variant.name)}.mp4", exp.video, progress and serial) for res in study.variants
+            ]
             try:
-                for res in study.variants:
-                    render_variant(res, tmp / f"{slug(res.variant.name)}.mp4", exp.video, progress)
+                if serial:
+                    for target in targets:
+                        render_variant(*target)
+                else:
+                    _gather(executor, render_variant, targets, "videos", tick)
             except RenderError as exc:
                 log(f"prrr: video skipped: {exc}")
+            finally:
+                bars.close()
     return study
 
 
@@ -354,7 +426,7 @@ def report(
     progress: bool = True,
     experiments: Path | None = None,
 ) -> Path:
-    """``prrr report``: run the report's experiments whose results are missing, then write the report.
+    """``prrr report``: run the report's experiments (and sweep) whose results are missing, then write the report.
 
     When the experiments folder has ``workspace.yaml``, the report also has its workspace section, from
     ``<results_root>/<its name>-workspace/`` (mapped first when missing).
@@ -365,7 +437,8 @@ def report(
         results_root: where the results folders are (``<root>/<experiment name>/``).
         out: the Markdown file to write.
         progress: progress bars while running missing experiments.
-        experiments: folder holding the experiment files of :data:`REPORT_EXPERIMENTS`.
+        experiments: folder holding the experiment files of :data:`REPORT_EXPERIMENTS` and the sweep file
+            :data:`REPORT_SWEEP` (its results in ``<root>/<its name>/``, run on all cores when missing).
     """
     results_root = Path(results_root)
     experiments = Path(experiments) if experiments is not None else EXPERIMENTS_DIR
@@ -387,4 +460,154 @@ def report(
                 print(f"prrr report: mapping {ws_exp.name} ({folder}/ has no results)", file=sys.stderr)
             map_workspace(ws_exp, folder, progress=progress)
         workspace = load_map_summary(folder)
-    return write_report(results, load_experiment(experiments / "paper.yaml"), out, workspace)
+    sweep = load_sweep(experiments / f"{REPORT_SWEEP}.yaml")
+    folder = results_root / sweep.name
+    if not (folder / "sweep.csv").is_file():
+        if progress:
+            print(f"prrr report: running the sweep {sweep.name} ({folder}/ has no sweep.csv)", file=sys.stderr)
+        run_sweep(sweep, folder, progress=progress)
+    table = read_sweep_csv(folder / "sweep.csv")
+    return write_report(results, load_experiment(experiments / "paper.yaml"), out, workspace, sweep=table)
+
+
+# --------------------------------------------------------------------------------------------------
+# Design sweeps: every design of a sweep file (prrr.description.sweep) on an executor (prrr.executor),
+# each stored under its content hash as it finishes, the outputs written in design order so that their
+# bytes do not depend on the executor, the number of workers or interruptions.
+
+
+def _sim_problem(res: VariantResult) -> str:
+    """One line when a MuJoCo check of the variant failed or its replay went unstable, else ""."""
+    sim = res.sim
+    problems = [f"MuJoCo {name} failed: {error}" for name, _, error in sim.ran() if error is not None]
+    if sim.replay is not None and not sim.replay.replay.stable:
+        problems += [p for p in sim.replay.problems() if p.startswith("MuJoCo replay went unstable")]
+    return one_line("; ".join(problems))
+
+
+def _design_row(res: VariantResult) -> DesignRow:
+    """The sweep's figures of one variant's result (see :class:`prrr.sweep_results.DesignRow`)."""
+    s = res.summary()
+    return DesignRow(
+        variant=res.variant.name,
+        peak_torque_norm=s["peak_torque_norm"],
+        mean_torque_norm=s["mean_torque_norm"],
+        max_abs_torque=s["max_abs_torque"],
+        max_rail_force=s.get("max_abs_force"),
+        rail_travel=s.get("rail_travel", 0.0),
+        near_singular_points=s["near_singular_points"],
+        infeasible_points=s.get("infeasible_points"),
+        error=_sim_problem(res),
+    )
+
+
+def run_design(settings: Any, source: str) -> DesignOutcome:
+    """Run one design: every variant, its optimiser and the MuJoCo checks its file enables (no video).
+
+    The task of every executor. A variant that raises is recorded with its one-line error and the other
+    variants go on; ``settings`` is the design's experiment mapping (already checked by the sweep).
+    """
+    t0 = time.perf_counter()
+    exp = parse_experiment(settings, source=source)
+    rows = []
+    for variant in exp.variants:
+        try:
+            rows.append(_design_row(run_variant(exp, variant, None, mujoco=True, log=_silent)))
+        except Exception as exc:  # noqa: BLE001 - a design's failure is a result, the sweep goes on
+            rows.append(DesignRow(variant.name, error=one_line(f"{type(exc).__name__}: {exc}")))
+    return DesignOutcome(tuple(rows), time.perf_counter() - t0)
+
+
+def run_sweep(
+    sweep: Sweep,
+    out: Path,
+    executor: Executor | None = None,
+    resume: bool = False,
+    progress: bool | Progress = True,
+    figures: bool = True,
+    workers: int | None = None,
+    dask: str | None = None,
+) -> SweepResult:
+    """Run every design of ``sweep`` not stored yet and write ``sweep.csv``, ``sweep.json``, ``sweep.md``
+    and the figures into ``out``.
+
+    Args:
+        out: the sweep's folder (see :func:`prrr.outputs.sweep_tables.prepare_folder`).
+        executor: where designs run; None makes one from ``workers`` and ``dask``
+            (:func:`prrr.executor.make_executor`) and closes it at the end.
+        resume: take designs already in ``out``'s store instead of running them again.
+        progress: a bar over the designs on stderr (True), none (False), or a ``progress(label, done,
+            total)`` callback.
+        figures: write the PNG figures.
+
+    On Ctrl-C (KeyboardInterrupt) the executor is stopped and the exception propagates: every design
+    finished so far is in the store, for ``--resume``.
+    """
+    t0 = time.perf_counter()
+    out = Path(out)
+    prepare_folder(out, resume)
+    store = DesignStore(out / "designs")
+    outcomes: dict[str, DesignOutcome] = {}
+    stored: set[str] = set()
+    if resume:
+        for d in sweep.runnable:
+            found = store.read(d.key)
+            if found is not None:
+                outcomes[d.key] = found
+                stored.add(d.key)
+    todo = [d for d in sweep.runnable if d.key not in outcomes]
+    lost: dict[str, str] = {}
+    bars: Any = TqdmProgress(progress) if isinstance(progress, bool) else progress
+    total, done = len(sweep.runnable), len(outcomes)
+    own = executor is None
+    executor = executor if executor is not None else make_executor(workers, dask, preload=[__name__])
+    try:
+        bars("designs", done, total)
+        tasks = [(d.settings, d.experiment.source) for d in todo]
+        for i, outcome, error in executor.completed(run_design, tasks):
+            design = todo[i]
+            if error is not None:
+                lost[design.key] = error
+            else:
+                store.write(design.key, outcome, design.settings)
+                outcomes[design.key] = outcome
+            done += 1
+            bars("designs", done, total)
+    finally:
+        if isinstance(bars, TqdmProgress):
+            bars.close()
+        if own:
+            executor.close()
+    designs = []
+    for d in sweep.designs:
+        if d.skipped is not None:
+            designs.append(DesignResult(d, None, "skipped", d.skipped))
+        elif d.key in lost:
+            designs.append(DesignResult(d, None, "lost", lost[d.key]))
+        else:
+            designs.append(DesignResult(d, outcomes[d.key], "stored" if d.key in stored else "done"))
+    result = SweepResult(sweep, tuple(designs), executor.description, executor.workers, time.perf_counter() - t0)
+    table = sweep_table(result)
+    write_sweep_csv(out / "sweep.csv", table)
+    write_text_atomic(out / "sweep.md", sweep_markdown(sweep, table))
+    if figures:
+        write_sweep_figures(table, out)
+    write_sweep_json(out / "sweep.json", result)
+    return result
+
+
+def sweep_notes(result: SweepResult) -> list[str]:
+    """One-line notes for the CLI: failed, skipped and lost designs."""
+    out = []
+    failed = result.failed
+    if failed:
+        first = next(r for r in failed[0].outcome.rows if r.error)
+        out.append(
+            f"{len(failed)} of {len(result.designs)} designs had a failing variant (see the error column of "
+            f"sweep.csv), e.g. {failed[0].design.id} {first.variant}: {first.error}"
+        )
+    if result.count("skipped"):
+        out.append(f"{result.count('skipped')} designs skipped as out of reach (on_unreachable: skip; see sweep.md)")
+    if result.count("lost"):
+        out.append(f"{result.count('lost')} designs were lost by the executor and not computed; rerun with --resume")
+    return out

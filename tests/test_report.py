@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
-from prrr.outputs.report import REPORT_EXPERIMENTS
+from prrr.outputs.report import REPORT_EXPERIMENTS, REPORT_SWEEP
 from prrr.pipeline import report as write_report
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -30,6 +30,10 @@ def report(tmp_path_factory):
         data["mujoco"] = {"static_check": False, "replay": False, "dynamics": dynamics}
         data["video"] = {"enabled": False}
         (exps / f"{name}.yaml").write_text(yaml.safe_dump(data))
+    data = yaml.safe_load((ROOT / "experiments" / f"{REPORT_SWEEP}.yaml").read_text())  # the sweep, as short
+    data["trajectory"] = SHORT
+    data["mujoco"] = {"static_check": False, "replay": False}
+    (exps / f"{REPORT_SWEEP}.yaml").write_text(yaml.safe_dump(data))
     out = write_report(tmp / "results", tmp / "REPRODUCTION.md", progress=False, experiments=exps)
     return out.read_text(), tmp / "results"
 
@@ -50,6 +54,18 @@ def _columns(folder: Path) -> dict[str, dict[str, np.ndarray]]:
         }
         for name, d in out.items()
     }
+
+
+def test_sweep_section_reads_the_sweeps_csv(report):
+    text, results = report
+    section = text[text.index("## Beyond the paper: which legs to make redundant") :]
+    with open(results / "sweep_rails" / "sweep.csv", newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["variant"] == "DOKR"]
+    assert len(rows) == 42 and not any(r["error"] for r in rows)
+    best = min(rows, key=lambda r: float(r["peak_torque_norm"]))
+    assert f"({best['design']}): peak ‖τ‖ {float(best['peak_torque_norm']):.4g} N·m" in section
+    assert "| redundant legs | [0.05, 0.1] * |" in section  # the paper's rail box is marked
+    assert section.count("\n- rails ") == 6
 
 
 def test_every_claim_has_a_verdict(report):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import json
 import math
 from pathlib import Path
 
@@ -17,15 +18,16 @@ import pytest
 import yaml
 
 import prrr.pipeline
-import prrr.sweep as runner
+import prrr.pipeline as runner
 from prrr.cli import EXIT_INTERRUPTED, EXIT_OK, EXIT_USER, main
 from prrr.description.experiment import load_experiment
 from prrr.description.sweep import MAX_DESIGNS, design_seed, load_sweep, parse_sweep
 from prrr.errors import ConfigError
 from prrr.executor import LocalPool, Serial
+from prrr.outputs.sweep_report import reproduction_section
 from prrr.outputs.sweep_tables import read_sweep_csv, sweep_table
+from prrr.pipeline import run_design, run_sweep
 from prrr.sim.checks import SimChecks
-from prrr.sweep import run_design, run_sweep
 
 BASE = {
     "name": "tiny",
@@ -285,7 +287,7 @@ def test_csv_reads_back_to_the_same_table(tmp_path):
 def test_local_pool_two_workers_gives_the_bytes_of_one_worker(tmp_path):
     sweep = load_sweep(write(tmp_path, sweep_doc()))
     run_sweep(sweep, tmp_path / "one", executor=Serial(), progress=False)
-    with LocalPool(2, preload=["prrr.sweep"]) as pool:
+    with LocalPool(2, preload=["prrr.pipeline"]) as pool:
         result = run_sweep(sweep, tmp_path / "two", executor=pool, progress=False)
     assert result.workers == 2 and "local process pool" in result.executor
     one, two = files(tmp_path / "one"), files(tmp_path / "two")
@@ -368,10 +370,10 @@ def test_a_failing_variant_is_recorded_and_the_others_go_on(tmp_path, capsys, mo
     path = write(tmp_path, sweep_doc())
     real = runner.run_variant
 
-    def broken(exp, variant, progress=None, mujoco=False):
+    def broken(exp, variant, progress=None, mujoco=False, **kw):
         if variant.manipulator.redundant_legs == (2,):
             raise RuntimeError("boom\nsecond line")
-        return real(exp, variant, progress, mujoco=mujoco)
+        return real(exp, variant, progress, mujoco=mujoco, **kw)
 
     monkeypatch.setattr(runner, "run_variant", broken)
     out = tmp_path / "out"
@@ -429,3 +431,43 @@ def test_a_folder_that_is_not_a_sweep_is_never_touched(tmp_path, capsys):
 def test_bad_workers_option_is_a_usage_error(tmp_path, capsys):
     assert main(["sweep", str(write(tmp_path, sweep_doc())), "--workers", "0"]) == EXIT_USER
     assert "expected a whole number >= 1" in capsys.readouterr().err
+
+
+# --- the REPRODUCTION.md section ------------------------------------------------------------------------
+
+ALL_SETS = [[1], [2], [3], [1, 2], [1, 3], [2, 3], [1, 2, 3]]
+
+
+def test_reproduction_section_numbers_come_from_the_csv(tmp_path):
+    doc = sweep_doc({"manipulator.rail_limits": [[0.05, 0.1], [0.0, 0.2]], "variants[1].redundant_legs": ALL_SETS})
+    del doc["optimizer"]["ga"]  # the paper's GA: within 0.1 % of the optimum, as the section assumes
+    sweep = parse_sweep(doc, "s.yaml")
+    run_sweep(sweep, tmp_path / "out", executor=Serial(), progress=False, figures=False)
+    text = "\n".join(reproduction_section(read_sweep_csv(tmp_path / "out" / "sweep.csv"), "[0.05, 0.1]"))
+    rows = csv_rows(tmp_path / "out" / "sweep.csv")
+    dokr = {(r["manipulator.rail_limits"], r["variants[1].redundant_legs"]): r for r in rows if r["variant"] == "DOKR"}
+    rrr = max(float(r["peak_torque_norm"]) for r in rows if r["variant"] == "3-RRR")
+    assert f"the 3-RRR's peak ‖τ‖ is {rrr:.4g} N·m" in text
+    for legs in ALL_SETS:
+        label = json.dumps(legs)
+        cells = []
+        for box in ("[0.05, 0.1]", "[0.0, 0.2]"):
+            r = dokr[(box, label)]
+            cells.append(f"{float(r['peak_torque_norm']):.4g} ({float(r['mean_torque_norm']):.3g})")
+        assert f"| {label} | {cells[0]} | {cells[1]} |" in text
+    best = min(dokr.values(), key=lambda r: float(r["peak_torque_norm"]))
+    assert f"({best['design']}): peak ‖τ‖ {float(best['peak_torque_norm']):.4g} N·m" in text
+    for box in ("[0.05, 0.1]", "[0.0, 0.2]"):
+        below = sum(float(dokr[(box, json.dumps(s))]["peak_torque_norm"]) < rrr for s in ALL_SETS)
+        chain = [float(dokr[(box, json.dumps(s))]["peak_torque_norm"]) for s in ([1], [1, 2], [1, 2, 3])]
+        falls = chain[1] <= chain[0] * 1.001 and chain[2] <= chain[1] * 1.001
+        line = next(x for x in text.splitlines() if x.startswith(f"- rails {box} m"))
+        assert f"{below} of 7 redundant sets have a lower peak" in line
+        assert ("holds (" if falls else "does not hold (") in line
+    # What the section says of a box from 0: a set's optimum is never above any of its subsets' (to the GA's 0.1 %).
+    for s in ALL_SETS:
+        for sub in ALL_SETS:
+            if set(sub) < set(s):
+                big = float(dokr[("[0.0, 0.2]", json.dumps(s))]["peak_torque_norm"])
+                small = float(dokr[("[0.0, 0.2]", json.dumps(sub))]["peak_torque_norm"])
+                assert big <= small * 1.001, (s, sub, big, small)

@@ -18,8 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from prrr.description.experiment import Experiment
+from prrr.description.sweep import value_label
 from prrr.geometry import WORKING_MODES, Manipulator
 from prrr.kinematics import inverse_kinematics
+from prrr.outputs.sweep_report import reproduction_section
+from prrr.outputs.sweep_tables import SweepTable
 from prrr.outputs.tables import Results
 from prrr.singularity import indicators
 from prrr.statics import efforts
@@ -27,6 +30,7 @@ from prrr.statics import efforts
 __all__ = [
     "write_report",
     "REPORT_EXPERIMENTS",
+    "REPORT_SWEEP",
     "working_mode_scan",
     "singular_approach",
     "workspace_section",
@@ -44,6 +48,8 @@ REPORT_EXPERIMENTS = (
     "paper_dynamics",
     "paper_constrained",
 )
+#: The sweep file whose results the report's last section reads (``experiments/<name>.yaml``).
+REPORT_SWEEP = "sweep_rails"
 
 
 def working_mode_scan(manip: Manipulator, poses: np.ndarray) -> list[dict]:
@@ -197,7 +203,11 @@ def workspace_section(summary: dict, folder: str = "results/workspace-workspace"
 
 
 def write_report(
-    res: dict[str, Results], exp: Experiment, out: Path = Path("REPRODUCTION.md"), workspace: dict | None = None
+    res: dict[str, Results],
+    exp: Experiment,
+    out: Path = Path("REPRODUCTION.md"),
+    workspace: dict | None = None,
+    sweep: SweepTable | None = None,
 ) -> Path:
     """Write the reproduction report to ``out``.
 
@@ -207,6 +217,7 @@ def write_report(
         out: the Markdown file to write.
         workspace: the ``summary.json`` of ``prrr workspace experiments/workspace.yaml``, or None (no
             workspace section).
+        sweep: the table of :data:`REPORT_SWEEP`'s results (``sweep.csv``), for its section.
     """
     paper, exh, zero, obj_all, dyn = (res[n] for n in REPORT_EXPERIMENTS[:5])
     poses, wrench = exp.poses(), exp.wrench()
@@ -528,6 +539,9 @@ def write_report(
     if workspace is not None:
         L += workspace_section(workspace)
     out = Path(out)
+    if sweep is not None:
+        paper_rails = value_label([float(v) for v in np.asarray(exp.manipulator.rail_limits)[0]])
+        L += ["", *reproduction_section(sweep, paper_rails)]
     out.write_text("\n".join(L) + "\n", encoding="utf-8")
     return out
 
