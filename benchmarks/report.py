@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from benchmarks import bench_sweep
+
 __all__ = ["markdown"]
 
 
@@ -152,6 +154,7 @@ SECTIONS = {
     "replay": ("4c. Quasi-static replay", _replay),
     "video": ("4d. Video", _video),
     "path": ("4e. Path optimiser", _path),
+    **bench_sweep.SECTIONS,
 }
 
 
@@ -239,6 +242,7 @@ def summary_rows(figures: dict[str, Any]) -> list[dict[str, str]]:
             "≤ 5 s",
             f["target"]["met"] if "target" in f else None,
         )
+    bench_sweep.summary_rows(figures, add)
     for name, fig in figures.items():
         if "error" in fig:
             add(name, f"failed: {fig['error']}", "-", False)

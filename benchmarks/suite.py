@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks import bench_sweep
 from benchmarks.peers import PEERS, PeerMissing, PeerSettings, available, run_peer
 from benchmarks.scalar import scalar_objective
 from benchmarks.timing import interleaved, profile_top, ratio_stats, stats
@@ -95,6 +96,10 @@ class Config:
     path_resolution: int = 41
     peers: tuple[str, ...] = tuple(PEERS)
     profile: bool = True
+    sweep_designs: int = 32
+    sweep_points: int = 231
+    dask_designs: int = 64
+    paper_points: int = 231
 
 
 FULL = Config()
@@ -110,6 +115,10 @@ QUICK = Config(
     replay_points=2,
     video_stride=77,
     path_resolution=11,
+    sweep_designs=4,
+    sweep_points=11,
+    dask_designs=4,
+    paper_points=11,
 )
 
 Log = Callable[[str], None]
@@ -660,4 +669,7 @@ def run_suite(config: Config, log: Log = print) -> dict:
         guarded("replay", lambda: bench_replay(config, study, log))
         guarded("video", lambda: bench_video(config, study, log))
     guarded("path", lambda: bench_path(config, log))
+    guarded("sweep_workers", lambda: bench_sweep.bench_sweep_workers(config, log))
+    guarded("dask_overhead", lambda: bench_sweep.bench_dask_overhead(config, log))
+    guarded("paper_run", lambda: bench_sweep.bench_paper_run(config, log))
     return figures

@@ -41,6 +41,10 @@ TINY = suite.Config(
     replay_points=2,
     video_stride=100,
     path_resolution=5,
+    sweep_designs=2,
+    sweep_points=3,
+    dask_designs=2,
+    paper_points=3,
 )
 
 
@@ -130,6 +134,11 @@ def test_harness_tiny_run_writes_a_complete_report(tmp_path, monkeypatch):
     _check_stats(figs["replay"]["steps_per_second"]["replay"])
     assert "skipped" in figs["video"] or figs["video"]["frames"] == 1
     _check_stats(figs["path"]["seconds"])
-    for section in ("## Targets", "## 1.", "## 2-3.", "## 4a.", "## 4e.", "Load average", "CPU:"):
+    for name in ("sweep_workers", "dask_overhead", "paper_run"):  # the same results on every contender
+        assert "skipped" in figs[name] or figs[name]["identical_csv"] is True, name
+    _check_stats(figs["sweep_workers"]["speedup"])
+    _check_stats(figs["dask_overhead"]["seconds"]["dask"])
+    assert "skipped" in figs["paper_run"] or figs["paper_run"]["seconds"]["1 worker"]["repeats"] == 1
+    for section in ("## Targets", "## 1.", "## 2-3.", "## 4a.", "## 4e.", "## 5a.", "## 5c.", "Load average", "CPU:"):
         assert section in md
     assert "pymoo | skipped" in md
