@@ -19,7 +19,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from prrr.outputs.figures import DPI, VARIANT_COLORS  # noqa: E402
+from prrr.outputs.figures import DPI  # noqa: E402
+from prrr.outputs.style import variant_colour  # noqa: E402
 from prrr.outputs.sweep_report import HEADS  # noqa: E402
 from prrr.outputs.sweep_tables import SweepRow, SweepTable  # noqa: E402
 
@@ -74,12 +75,12 @@ def fig_parameter(table: SweepTable, k: int, path: Path) -> Path:
     x = numbers if numbers is not None else list(range(len(labels)))
     fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharex=True)
     for ax, metric in zip(axes.flat, PLOTTED, strict=True):
-        for j, name in enumerate(table.variants):
+        for name in table.variants:
             rows = table.computed(name)
             y = [_best([r for r in rows if r.values[k] == label], metric) for label in labels]
             if not np.isfinite(y).any():
                 continue
-            ax.plot(x, y, "o-", color=VARIANT_COLORS[j % len(VARIANT_COLORS)], label=name, ms=4, lw=1.2)
+            ax.plot(x, y, "o-", color=variant_colour(name), label=name, ms=4, lw=1.2)
         ax.set_ylabel(HEADS[metric])
         if numbers is None:
             ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
@@ -124,11 +125,11 @@ def fig_pareto(table: SweepTable, path: Path) -> Path | None:
     if not rows:
         return None
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for j, name in enumerate(table.variants):
+    for name in table.variants:
         pts = [(r.metric("rail_travel"), r.metric("peak_torque_norm")) for r in rows if r.variant == name]
         if pts:
             xs, ys = zip(*pts, strict=True)
-            ax.plot(xs, ys, "o", color=VARIANT_COLORS[j % len(VARIANT_COLORS)], ms=4, alpha=0.7, label=name)
+            ax.plot(xs, ys, "o", color=variant_colour(name), ms=4, alpha=0.7, label=name)
     front = table.pareto()
     if front:
         fx = [r.metric("rail_travel") for r in front]
