@@ -13,19 +13,25 @@ A pose is classified by thresholds stated in :class:`Thresholds`: Type II near-s
 cond(J_x) > ``cond_max`` (or J_x exactly singular), Type I near-singular when a leg's indicator is below
 ``type1_min``; regular otherwise. Type II takes precedence when both hold. A pose that a leg cannot
 reach is classified ``unreachable`` (its indicators are NaN).
+
+Along a sequence of poses: :func:`sign_changes` finds where det J_x changes sign (a Type II locus
+crossed), :func:`working_mode_scan` does it for the 8 working modes of the 3-RRR, and
+:func:`singular_approach` bisects the first crossing and tabulates the torque as it is approached.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
 from prrr.description.schema import Context, number
-from prrr.geometry import Manipulator
+from prrr.geometry import WORKING_MODES, Manipulator
 from prrr.jacobians import cross2
-from prrr.kinematics import LegSolution
+from prrr.kinematics import LegSolution, inverse_kinematics
+from prrr.statics import efforts
 
 __all__ = [
     "Thresholds",
@@ -39,6 +45,11 @@ __all__ = [
     "CLASS_NAMES",
     "SignChanges",
     "sign_changes",
+    "ModeScan",
+    "working_mode_scan",
+    "SingularApproach",
+    "singular_approach",
+    "APPROACH_DISTANCES",
 ]
 
 REGULAR, TYPE_I, TYPE_II, UNREACHABLE = 0, 1, 2, 3
@@ -134,3 +145,102 @@ def sign_changes(det: np.ndarray, s: np.ndarray) -> SignChanges:
     det, s = np.asarray(det), np.asarray(s)
     index = np.nonzero(np.sign(det[1:]) * np.sign(det[:-1]) < 0)[0]
     return SignChanges(index, 0.5 * (s[index] + s[index + 1]))
+
+
+class ModeScan(NamedTuple):
+    """One working mode of the 3-RRR along a sequence of poses.
+
+    Attributes:
+        mode: the working mode, e.g. ``"+++"``.
+        reachable: whether every pose is reachable in this mode.
+        sign_changes_at: x [m] where det J_x changes sign (midpoints between poses), shape (k,).
+        min_abs_det: the smallest |det| of the dimensionless J_x along the poses.
+    """
+
+    mode: str
+    reachable: bool
+    sign_changes_at: np.ndarray
+    min_abs_det: float
+
+
+def working_mode_scan(manip: Manipulator, poses: np.ndarray) -> tuple[ModeScan, ...]:
+    """Each of the 8 working modes of ``manip`` without rails (its 3-RRR), along ``poses`` (shape (P, 3)).
+
+    This is how the paper's working mode is identified: the one whose first Type II singularity on the
+    paper's line lies at x ≈ 0.405 m.
+    """
+    out = []
+    for mode in WORKING_MODES:
+        m = manip.replace(working_mode=mode, redundant_legs=())
+        legs = inverse_kinematics(m, poses)
+        det = indicators(m, legs).det
+        out.append(
+            ModeScan(mode, bool(legs.ok.all()), sign_changes(det, poses[:, 0]).at, float(np.nanmin(np.abs(det))))
+        )
+    return tuple(out)
+
+
+#: Distances before the singular point at which :func:`singular_approach` evaluates the torque [m].
+APPROACH_DISTANCES = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7)
+
+
+class SingularApproach(NamedTuple):
+    """The first Type II crossing along a line of poses, and the torque as it is approached.
+
+    Attributes:
+        x_star: x of the crossing [m], by bisection of det J_x between the two poses that bracket it;
+            NaN when det J_x never changes sign along the poses.
+        distance: distances before the crossing, along the line, shape (k,) [m]; empty with no crossing.
+        torque_norm: ‖τ‖ over the revolute torques at those points, shape (k,) [N·m].
+    """
+
+    x_star: float
+    distance: np.ndarray
+    torque_norm: np.ndarray
+
+
+def singular_approach(
+    manip: Manipulator,
+    poses: np.ndarray,
+    wrench: np.ndarray,
+    distances: tuple[float, ...] = APPROACH_DISTANCES,
+) -> SingularApproach:
+    """Locate the first Type II crossing along ``poses`` and evaluate ‖τ‖ as it is approached.
+
+    The crossing is bracketed by the first sign change of det J_x between consecutive poses and
+    bisected until the bracket is below 1e-15 m; the torque is evaluated at ``distances`` before its
+    midpoint along the line from the first pose to the last. Near a Type II singularity ‖τ‖ grows
+    as 1/distance.
+
+    Args:
+        manip: the manipulator (rails at 0).
+        poses: shape (P, 3) [m, m, rad], along a straight line.
+        wrench: applied wrench, shape (3,) [N, N, N·m].
+        distances: where to evaluate the torque before the crossing [m].
+    """
+    det = indicators(manip, inverse_kinematics(manip, poses)).det
+    changes = sign_changes(det, poses[:, 0]).index
+    if not changes.size:
+        return SingularApproach(math.nan, np.zeros(0), np.zeros(0))
+    i = changes[0]
+    lo, hi = poses[i].copy(), poses[i + 1].copy()
+
+    def det_at(p: np.ndarray) -> np.ndarray:
+        return indicators(manip, inverse_kinematics(manip, p)).det
+
+    d_lo = det_at(lo)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        d_mid = det_at(mid)
+        if np.sign(d_mid) == np.sign(d_lo):
+            lo, d_lo = mid, d_mid
+        else:
+            hi = mid
+        if np.max(np.abs(hi - lo)) < 1e-15:
+            break
+    direction = (poses[-1] - poses[0]) / np.linalg.norm(poses[-1] - poses[0])
+    norms = [
+        float(np.linalg.norm(efforts(manip, inverse_kinematics(manip, 0.5 * (lo + hi) - d * direction), wrench).tau))
+        for d in distances
+    ]
+    return SingularApproach(float(0.5 * (lo[0] + hi[0])), np.array(distances, dtype=float), np.array(norms))

@@ -13,7 +13,17 @@ from prrr.geometry import Manipulator
 from prrr.jacobians import jacobians
 from prrr.kinematics import inverse_kinematics
 from prrr.objective import objective_of, objective_values
-from prrr.singularity import REGULAR, TYPE_I, TYPE_II, UNREACHABLE, Thresholds, indicators
+from prrr.singularity import (
+    REGULAR,
+    TYPE_I,
+    TYPE_II,
+    UNREACHABLE,
+    Thresholds,
+    indicators,
+    sign_changes,
+    singular_approach,
+    working_mode_scan,
+)
 from prrr.statics import efforts
 
 
@@ -196,3 +206,53 @@ def test_det_and_cond_independently(mode, rng, paper_line):
 def test_thresholds_checked(kw, pattern):
     with pytest.raises(ConfigError, match=pattern):
         Thresholds(**kw)
+
+
+# --------------------------------------------------------------------------------------------------
+# Along a line: sign changes of det J_x, the working-mode scan, the approach to the singularity.
+
+
+def test_sign_changes_count_only_strict_changes():
+    det = np.array([1.0, 2.0, -1.0, -3.0, 0.0, 2.0, np.nan, -1.0, 4.0])
+    s = np.arange(9.0) * 0.5
+    got = sign_changes(det, s)
+    # 2 → −1 between points 1 and 2, −1 → 4 between 7 and 8; through 0 or NaN is no strict change.
+    assert got.index.tolist() == [1, 7]
+    assert got.at.tolist() == [0.75, 3.75]
+    assert sign_changes(np.ones(4), s[:4]).index.size == 0
+
+
+def test_working_mode_scan_against_own_det(paper_manip, paper_line):
+    """Every mode's sign changes and min |det| agree with a det J_x built from scratch on the paper's line."""
+    scan = working_mode_scan(paper_manip.replace(redundant_legs=(1, 2)), paper_line)  # rails are ignored
+    assert [row.mode for row in scan] == list(ALL_MODES)
+    for row in scan:
+        m = Manipulator(working_mode=row.mode)
+        sol = inverse_kinematics(m, paper_line)
+        det = np.linalg.det(own_dimensionless_jx(m, sol.B, sol.C, paper_line[:, :2]))
+        flips = [k for k in range(len(det) - 1) if det[k] * det[k + 1] < 0]
+        x = paper_line[:, 0]
+        np.testing.assert_allclose(row.sign_changes_at, [(x[k] + x[k + 1]) / 2 for k in flips], rtol=0, atol=1e-15)
+        assert row.reachable == bool(np.all(sol.reachable))
+        assert row.min_abs_det == pytest.approx(np.min(np.abs(det)), rel=1e-9)
+    default = next(row for row in scan if row.mode == paper_manip.working_mode)
+    assert abs(default.sign_changes_at[0] - 0.405) < 1e-3
+
+
+def test_singular_approach_brackets_own_crossing_and_torque_grows_as_one_over_distance(paper_manip, paper_line):
+    got = singular_approach(paper_manip, paper_line, PAPER_WRENCH)
+    # x* lies where the det built from scratch changes sign, to 1e-12 m.
+    assert own_det(paper_manip, got.x_star - 1e-12) * own_det(paper_manip, got.x_star + 1e-12) < 0
+    assert got.distance.tolist() == [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7]
+    # Each torque is the one at x* − distance (the line runs along +x), from the statics itself.
+    for d, value in zip(got.distance, got.torque_norm, strict=True):
+        tau = efforts(paper_manip, inverse_kinematics(paper_manip, line_pose(got.x_star - d)), PAPER_WRENCH).tau
+        assert value == pytest.approx(float(np.linalg.norm(tau)), rel=1e-6)
+    product = got.torque_norm * got.distance
+    assert np.max(product[3:]) / np.min(product[3:]) < 1.02  # ‖τ‖·distance constant near x*
+    assert got.torque_norm[-1] > 1e3 * got.torque_norm[0]  # and ‖τ‖ itself grows without bound
+
+
+def test_singular_approach_without_a_crossing(paper_manip, paper_line):
+    got = singular_approach(paper_manip, paper_line[:100], PAPER_WRENCH)  # x up to 0.349 m: regular
+    assert math.isnan(got.x_star) and got.distance.size == 0 and got.torque_norm.size == 0
