@@ -1,0 +1,76 @@
+"""Every optimiser method with every redundancy set, alone and together, runs through to the figures.
+
+A short line, MuJoCo off, small optimiser settings: what is checked is that each combination is a
+valid experiment that runs, writes its figures and tables, and reports what it ran (the numbers
+themselves are checked elsewhere).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from prrr.description.experiment import parse_experiment
+from prrr.pipeline import run_experiment
+
+METHODS = ("ga", "exhaustive", "path")
+#: The redundancy sets: none, one leg, two, three.
+SETS = ((), (2,), (1, 3), (1, 2, 3))
+SMALL = {
+    "ga": {"population": 6, "generations": 3, "elite": 1},
+    "exhaustive": {"resolution": 4, "refine_rounds": 1, "starts": 1},
+    "path": {"resolution": 4, "max_rail_step": 0.01},
+}
+
+
+def _variant(method: str, legs: tuple[int, ...]) -> dict:
+    return {
+        "name": f"{method} {''.join(map(str, legs)) or 'none'}",
+        "redundant_legs": list(legs),
+        "optimizer": {"method": method},
+    }
+
+
+#: Each method with each redundancy set alone (the 3-RRR runs no optimiser: once).
+ALONE = [[_variant("ga", ())]] + [[_variant(m, legs)] for m in METHODS for legs in SETS if legs]
+#: Together: every set under ``path`` alone (no per-point optimum to compare with, the case that once
+#: crashed the workspace figure), and every method with every set in one study. (Per-point methods with
+#: every set together are the shipped studies' shape, which test_report runs with figures.)
+TOGETHER = [[_variant("path", legs) for legs in SETS], [_variant(m, legs) for m in METHODS for legs in SETS]]
+
+
+def _name(variants: list[dict]) -> str:
+    return variants[0]["name"] if len(variants) == 1 else f"{len(variants)} variants, from {variants[0]['name']}"
+
+
+@pytest.mark.parametrize("variants", ALONE + TOGETHER, ids=_name)
+def test_combination_runs_with_figures(variants, tmp_path):
+    doc = {
+        "name": "combo",
+        "trajectory": {"start": [0.30, 0.144], "end": [0.302, 0.144], "step": 0.001},
+        "variants": variants,
+        "optimizer": SMALL,
+        "mujoco": {"static_check": False, "replay": False},
+        "video": {"enabled": False},
+    }
+    out = tmp_path / "out"
+    study = run_experiment(parse_experiment(doc), out, progress=False, mujoco=False, video=False, figures=True)
+    assert [r.variant.name for r in study.variants] == [v["name"] for v in variants]
+    for res, v in zip(study.variants, variants, strict=True):
+        assert res.variant.manipulator.redundant_legs == tuple(v["redundant_legs"])
+        assert res.variant.optimizer.method == v["optimizer"]["method"]
+        assert res.rho.shape == (3, 3) and np.all(np.isfinite(res.objective))
+        # Rails without an actuator stay at 0; the others inside their limits.
+        free = ~res.variant.manipulator.redundant_mask
+        assert np.all(res.rho[:, free] == 0.0)
+        k = res.variant.manipulator.redundant_index
+        assert np.all((res.rho[:, k] >= 0.05) & (res.rho[:, k] <= 0.10))
+    summary = json.loads((out / "summary.json").read_text())
+    assert [v["name"] for v in summary["variants"]] == [v["name"] for v in variants]
+    figures = sorted(p.name for p in out.glob("*.png"))
+    assert "fig2_workspace.png" in figures and "fig7_torque_norm_comparison.png" in figures
+    redundant = [v for v in variants if v["redundant_legs"]]
+    assert ("fig4_rail_positions.png" in figures) == bool(redundant)
+    assert ("fig9_path_tradeoff.png" in figures) == any(v["optimizer"]["method"] == "path" for v in redundant)
