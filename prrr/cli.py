@@ -20,20 +20,18 @@ import argparse
 import sys
 from pathlib import Path
 
+from prrr.description.experiment import find_experiment
 from prrr.description.schema import one_line
 from prrr.errors import PrrrError
 
-__all__ = ["main", "default_experiment", "REPO_ROOT", "EXIT_OK", "EXIT_INTERNAL", "EXIT_USER", "EXIT_INTERRUPTED"]
+__all__ = ["main", "default_experiment", "EXIT_OK", "EXIT_INTERNAL", "EXIT_USER", "EXIT_INTERRUPTED"]
 
 EXIT_OK, EXIT_INTERNAL, EXIT_USER, EXIT_INTERRUPTED = 0, 1, 2, 130
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-
 
 def default_experiment(name: str = "paper.yaml") -> Path:
-    """``experiments/<name>`` of the working directory, else of the source checkout."""
-    local = Path("experiments") / name
-    return local if local.is_file() else REPO_ROOT / "experiments" / name
+    """``experiments/<name>`` of the working directory, else the copy shipped with prrr."""
+    return find_experiment(Path(name).stem)
 
 
 class _UsageError(Exception):
@@ -152,7 +150,7 @@ def _parser() -> argparse.ArgumentParser:
         "--out",
         type=Path,
         default=None,
-        help="folder for the .xml files (default: models/ of prrr, or models/<experiment name>/ for an experiment)",
+        help="folder for the .xml files (default: models/, or models/<experiment name>/ for an experiment, here)",
     )
     models.add_argument("--debug", action="store_true", help=DEBUG_HELP)
     return p
@@ -278,10 +276,10 @@ def _cmd_models(args) -> int:
     from prrr.sim.model import write_models, write_paper_models
 
     if args.experiment is None:
-        paths = write_paper_models(args.out or REPO_ROOT / "models")
+        paths = write_paper_models(args.out or Path("models"))
     else:
         exp = load_experiment(args.experiment)
-        out = args.out or REPO_ROOT / "models" / exp.name
+        out = args.out or Path("models") / exp.name
         paths = write_models({slug(v.name): v.manipulator for v in exp.variants}, out, exp.poses()[0])
     for path in paths:
         print(path)

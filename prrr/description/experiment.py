@@ -63,6 +63,8 @@ __all__ = [
     "Experiment",
     "load_experiment",
     "read_document",
+    "find_experiment",
+    "EXPERIMENTS_DIR",
     "parse_experiment",
     "resolved_settings",
     "check_feasible",
@@ -75,8 +77,9 @@ __all__ = [
 #: The optimisation methods: the keys of :data:`prrr.optim.OPTIMISERS`.
 METHODS = tuple(OPTIMISERS)
 
-#: The shipped experiment files (``experiments/`` of the source tree).
-EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent.parent / "experiments"
+#: The shipped experiment files: package data, installed with prrr (``prrr/experiments/``; the source
+#: tree's ``experiments/`` is a link to it).
+EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
 #: Longest experiment or variant name [characters]; names become folder and file names.
 MAX_NAME = 100
 #: Relative key paths of the dataclasses' own fields (see :class:`prrr.description.schema.Context`).
@@ -943,6 +946,13 @@ def _did_you_mean(path: Path) -> str:
         return ""
     near = difflib.get_close_matches(path.name, names, n=1, cutoff=0.6)
     return f"; did you mean {str(path.parent / near[0])!r}?" if near else ""
+
+
+def find_experiment(name: str) -> Path:
+    """The experiment file ``<name>.yaml``: in ``experiments/`` of the working directory if it is there,
+    else the copy shipped with prrr (:data:`EXPERIMENTS_DIR`)."""
+    local = Path("experiments") / f"{name}.yaml"
+    return local if local.is_file() else EXPERIMENTS_DIR / f"{name}.yaml"
 
 
 def load_experiment(path: str | Path) -> Experiment:
