@@ -13,7 +13,16 @@ import pytest
 import yaml
 
 from prrr.description import paper
-from prrr.description.experiment import TOP_KEYS, MujocoSpec, load_experiment, parse_experiment, resolved_settings
+from prrr.description.experiment import (
+    TOP_KEYS,
+    Load,
+    MujocoSpec,
+    Trajectory,
+    VideoSpec,
+    load_experiment,
+    parse_experiment,
+    resolved_settings,
+)
 from prrr.description.sweep import load_sweep
 from prrr.errors import ConfigError
 from prrr.sim.settings import TRACK_TOL, DynamicsSettings, Inertia, ReplaySettings
@@ -65,6 +74,19 @@ def test_paper_module_states_the_papers_set_up():
     assert paper.WRENCH == (-46.46, 0.0, 0.0) and math.copysign(1.0, paper.WRENCH[1]) == 1.0
     assert paper.HOME_POSE == (0.25, 0.144, 0.0)
     assert paper.VARIANTS == {"3-RRR": (), "1-DOKR": (1,), "2-DOKR": (1, 2), "3-DOKR": (1, 2, 3)}
+
+
+def test_dataclasses_check_their_own_fields_and_the_loader_names_the_key_path():
+    """One rule, one place: the dataclass refuses the value, naming its field; the file loader adds file and key."""
+    for make, message in (
+        (lambda: VideoSpec(width=3), "width: expected an integer >= 16, got 3"),
+        (lambda: Trajectory(step=0.0), "step: expected a number > 0.0, got 0.0"),
+        (lambda: Load(direction=(1.0, 1.0)), "direction: expected a unit vector [ux, uy], got one of length 1.41421"),
+    ):
+        with pytest.raises(ConfigError) as info:
+            make()
+        assert str(info.value) == message
+    _assert_refused({"name": "x", "video": {"width": 3}}, "exp.yaml: video.width: expected an integer >= 16, got 3", "")
 
 
 def test_shipped_experiments_load():

@@ -195,6 +195,12 @@ class VideoSpec:
     stride: int = 1
     camera: str = "top"
 
+    def __post_init__(self) -> None:
+        boolean(_FIELD.at("enabled"), self.enabled)
+        for name, low, high in (("width", 16, 4096), ("height", 16, 4096), ("fps", 1, 240), ("stride", 1, None)):
+            object.__setattr__(self, name, integer(_FIELD.at(name), getattr(self, name), low=low, high=high))
+        choice(_FIELD.at("camera"), self.camera, ["top"])
+
 
 @dataclass(frozen=True)
 class Experiment:
@@ -612,16 +618,7 @@ def _mujoco(ctx: Context, data: Any) -> MujocoSpec:
 
 
 def _video(ctx: Context, data: Any) -> VideoSpec:
-    data = check_keys(ctx, data, ("enabled", "width", "height", "fps", "stride", "camera"))
-    d = VideoSpec()
-    return VideoSpec(
-        enabled=boolean(ctx.at("enabled"), data.get("enabled", d.enabled)),
-        width=integer(ctx.at("width"), data.get("width", d.width), low=16, high=4096),
-        height=integer(ctx.at("height"), data.get("height", d.height), low=16, high=4096),
-        fps=integer(ctx.at("fps"), data.get("fps", d.fps), low=1, high=240),
-        stride=integer(ctx.at("stride"), data.get("stride", d.stride), low=1),
-        camera=choice(ctx.at("camera"), data.get("camera", d.camera), ["top"]),
-    )
+    return from_mapping(ctx, VideoSpec, data)
 
 
 def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
