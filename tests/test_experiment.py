@@ -81,7 +81,10 @@ def test_dataclasses_check_their_own_fields_and_the_loader_names_the_key_path():
     for make, message in (
         (lambda: VideoSpec(width=3), "width: expected an integer >= 16, got 3"),
         (lambda: Trajectory(step=0.0), "step: expected a number > 0.0, got 0.0"),
-        (lambda: Load(direction=(1.0, 1.0)), "direction: expected a unit vector [ux, uy], got one of length 1.41421"),
+        (
+            lambda: Load(direction=(0.0, 0.0)),
+            "direction: expected a non-zero vector [ux, uy] (the direction of the force), got [0.0, 0.0]",
+        ),
     ):
         with pytest.raises(ConfigError) as info:
             make()
