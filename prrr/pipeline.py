@@ -425,6 +425,7 @@ def report(
     out: Path = Path("REPRODUCTION.md"),
     progress: bool = True,
     experiments: Path | None = None,
+    log: Callable[[str], None] | None = None,
 ) -> Path:
     """``prrr report``: run the report's experiments (and sweep) whose results are missing, then write the report.
 
@@ -439,6 +440,7 @@ def report(
         progress: progress bars while running missing experiments.
         experiments: folder holding the experiment files of :data:`REPORT_EXPERIMENTS` and the sweep file
             :data:`REPORT_SWEEP` (its results in ``<root>/<its name>/``, run on all cores when missing).
+        log: where a ``prrr: note:`` line per section left out of the report goes; default stderr.
     """
     results_root = Path(results_root)
     experiments = Path(experiments) if experiments is not None else EXPERIMENTS_DIR
@@ -467,7 +469,15 @@ def report(
             print(f"prrr report: running the sweep {sweep.name} ({folder}/ has no sweep.csv)", file=sys.stderr)
         run_sweep(sweep, folder, progress=progress)
     table = read_sweep_csv(folder / "sweep.csv")
-    return write_report(results, load_experiment(experiments / "paper.yaml"), out, workspace, sweep=table)
+    note = log or (lambda msg: print(msg, file=sys.stderr))
+    return write_report(
+        results,
+        load_experiment(experiments / "paper.yaml"),
+        out,
+        workspace,
+        sweep=table,
+        log=lambda msg: note(f"prrr: note: {msg}"),
+    )
 
 
 # --------------------------------------------------------------------------------------------------

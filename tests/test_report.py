@@ -149,3 +149,28 @@ def test_constrained_section_matches_the_csv(report):
         if name != "3-RRR":
             saved = 100.0 * (1.0 - peak[name] / peak["3-RRR"])
             assert float(row.group(2).rstrip(" %")) == pytest.approx(saved, abs=0.051)
+
+
+def test_left_out_sections_are_named_in_the_report_and_on_stderr(report, capsys):
+    """The fixture's paper run has no MuJoCo static check or replay: the report once dropped the MuJoCo
+    section without a word. Now a line under the header and a note on stderr name it and say why."""
+    text, results = report
+    assert "## MuJoCo cross-check" not in text
+    why = f"{results / 'paper'}/ has no MuJoCo static check or replay (run without --no-mujoco to include it)"
+    ws = "the workspace section, because no workspace map was given (no workspace.yaml)"  # none in the fixture
+    assert text.count("*Left out: ") == 2
+    assert f"*Left out: the MuJoCo cross-check section, because {why}.*\n*Left out: {ws}.*" in text
+    assert "## Beyond the paper: workspace maps" not in text
+    assert text.index("*Left out: ") < text.index("## Which working mode")
+    # The sections whose results are there are in (dynamics in paper-dynamics, the path variants in paper).
+    assert "## Beyond statics: inertia" in text and "## Beyond the paper: rail schedules" in text
+    # The same report again from the same folders (nothing reruns): one note per left-out section.
+    capsys.readouterr()
+    again = write_report(
+        results, results.parent / "again.md", progress=False, experiments=results.parent / "experiments"
+    )
+    assert again.read_text() == text
+    assert capsys.readouterr().err.splitlines() == [
+        f"prrr: note: report: left out the MuJoCo cross-check section, because {why}",
+        f"prrr: note: report: left out {ws}",
+    ]

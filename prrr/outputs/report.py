@@ -14,6 +14,7 @@ Each section of the report is one function that returns its lines; :func:`write_
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
 
@@ -86,8 +87,12 @@ def write_report(
     out: Path = Path("REPRODUCTION.md"),
     workspace: dict | None = None,
     sweep: SweepTable | None = None,
+    log: Callable[[str], None] | None = None,
 ) -> Path:
     """Write the reproduction report to ``out``.
+
+    A section whose results are absent (e.g. the MuJoCo checks of a ``--no-mujoco`` run) is left out; the
+    report says so under its header, naming the section and why, and so does one ``log`` line each.
 
     Args:
         res: the results folders of :data:`REPORT_EXPERIMENTS`, by name.
@@ -96,20 +101,40 @@ def write_report(
         workspace: the ``summary.json`` of ``prrr workspace experiments/workspace.yaml``, or None (no
             workspace section).
         sweep: the table of :data:`REPORT_SWEEP`'s results (``sweep.csv``), for its section.
+        log: where a line per left-out section goes (None: nowhere).
     """
     paper, exh, zero, obj_all, dyn = (res[n] for n in REPORT_EXPERIMENTS[:5])
     poses = exp.poses()
+    optional = {
+        "MuJoCo cross-check": (
+            mujoco_section(paper, exp.thresholds.cond_max, exp.mujoco.replay_settings.track_tol),
+            f"{paper.folder}/ has no MuJoCo static check or replay (run without --no-mujoco to include it)",
+        ),
+        "MuJoCo inverse dynamics": (
+            dynamics_section(dyn),
+            f"{dyn.folder}/ has no MuJoCo inverse dynamics (run without --no-mujoco to include it)",
+        ),
+        "path-continuous rail schedules": (path_section(paper), f"{paper.folder}/ has no variant of method: path"),
+    }
+    left_out = [f"the {name} section, because {why}" for name, (section, why) in optional.items() if not section]
+    if workspace is None:
+        left_out.append("the workspace section, because no workspace map was given (no workspace.yaml)")
+    if sweep is None:
+        left_out.append("the design-sweep section, because no sweep table was given")
+    for note in left_out:
+        if log is not None:
+            log(f"report: left out {note}")
     lines = [
         *header_section(paper, exp),
+        *[f"*Left out: {note}.*" for note in left_out],
+        *([""] if left_out else []),
         *working_mode_section(working_mode_scan(exp.manipulator, poses), exp.manipulator.working_mode),
         *claim1_section(paper, singular_approach(exp.manipulator, poses, exp.wrench())),
         *claim2_section(paper, zero),
         *claim3_section(paper, zero),
         *ga_quality_section(paper, exh),
         *objective_section(paper, obj_all),
-        *mujoco_section(paper, exp.thresholds.cond_max, exp.mujoco.replay_settings.track_tol),
-        *dynamics_section(dyn),
-        *path_section(paper),
+        *(line for section, _ in optional.values() for line in section),
         *(workspace_section(workspace) if workspace is not None else []),
         *constrained_section(res["paper_constrained"], paper, dyn),
         *(sweep_section(sweep, exp) if sweep is not None else []),
