@@ -120,19 +120,23 @@ def qpos_from_ik(manip: Manipulator, legs: LegSolution, pose: np.ndarray, rho: n
     return np.stack(cols, axis=-1)
 
 
-def platform_load(model: mujoco.MjModel, data: mujoco.MjData, wrench: np.ndarray) -> np.ndarray:
+def platform_load(
+    model: mujoco.MjModel, data: mujoco.MjData, wrench: np.ndarray, body: int | None = None
+) -> np.ndarray:
     """``xfrc_applied`` of the platform for a wrench [F_x, F_y, M_z] applied about P, at the current state.
 
     MuJoCo applies ``xfrc_applied`` at the body's centre of mass G; the same load about G has the moment
     M_z + ((P − G) × F)_z. Call after the kinematics of ``data`` are current (e.g. after a step).
+    ``body``: the platform's body id when the caller has it (a replay calls this at every step).
 
     Returns:
         shape (6,): force (3,) [N] then torque (3,) [N·m], world frame.
     """
-    body = model.body("platform").id
-    arm = data.xpos[body] - data.xipos[body]  # P − G, world frame [m]
-    moment = wrench[2] + arm[0] * wrench[1] - arm[1] * wrench[0]
-    return np.array([wrench[0], wrench[1], 0.0, 0.0, 0.0, moment])
+    body = model.body("platform").id if body is None else body
+    p, g = data.xpos[body], data.xipos[body]
+    fx, fy, mz = float(wrench[0]), float(wrench[1]), float(wrench[2])
+    moment = mz + float(p[0] - g[0]) * fy - float(p[1] - g[1]) * fx  # arm P − G, world frame [m]
+    return np.array([fx, fy, 0.0, 0.0, 0.0, moment])
 
 
 def _shape(manip: Manipulator) -> str:

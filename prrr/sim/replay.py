@@ -143,24 +143,46 @@ def replay(
 
     load = [wrench[0]]
 
+    def check() -> bool:
+        """False (and the reason kept) on a MuJoCo warning or a non-finite state. Run after every call of
+        mj_step: a warning count first, as one array, since this runs ~10⁵ times per replay."""
+        if data.warning.number.any() or not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
+            warnings.extend(warning_text(data) or ["non-finite MuJoCo state"])
+            return False
+        return True
+
     def advance(nstep: int) -> bool:
-        """Step nstep times, keeping frames; False on a warning or a non-finite state."""
+        """Step nstep times at fixed targets, keeping frames; False on a warning or a non-finite state."""
         done = 0
         while done < nstep:
             chunk = min(nstep - done, frame_every - counter[0] % frame_every)
             # The load about P, moved to the centre of mass of the platform as it turns.
-            data.xfrc_applied[body] = platform_load(model, data, load[0])
+            data.xfrc_applied[body] = platform_load(model, data, load[0], body)
             mujoco.mj_step(model, data, nstep=chunk)
             done += chunk
             counter[0] += chunk
             if counter[0] % frame_every == 0:
                 frames.append(data.qpos.copy())
-            text = warning_text(data)
-            if text or not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
-                warnings.extend(text or ["non-finite MuJoCo state"])
+            if not check():
                 return False
         return True
 
+    def move(ctrl: np.ndarray) -> bool:
+        """One step per row of ``ctrl`` (the targets at each step, shape (steps, nu)), as advance(1) each."""
+        for row in ctrl:
+            data.ctrl[:] = row
+            data.xfrc_applied[body] = platform_load(model, data, load[0], body)
+            mujoco.mj_step(model, data)
+            counter[0] += 1
+            if counter[0] % frame_every == 0:
+                frames.append(data.qpos.copy())
+            if not check():
+                return False
+        return True
+
+    # The targets move along a smooth step 3a² − 2a³, a = j / steps_move (j = 1 … steps_move).
+    a = np.arange(1, steps_move + 1) / steps_move
+    blend = (a * a * (3.0 - 2.0 * a))[:, None]
     stable = True
     for k in range(n):
         load[0] = wrench[k]
@@ -168,15 +190,7 @@ def replay(
             data.ctrl[:] = targets[0]
             ok = advance(steps_first)
         else:
-            ok = True
-            for j in range(1, steps_move + 1):
-                a = j / steps_move
-                blend = a * a * (3.0 - 2.0 * a)
-                data.ctrl[:] = (1.0 - blend) * targets[k - 1] + blend * targets[k]
-                if not advance(1):
-                    ok = False
-                    break
-            ok = ok and advance(steps_settle)
+            ok = move((1.0 - blend) * targets[k - 1] + blend * targets[k]) and advance(steps_settle)
         extra = 0
         while ok and extra < steps_max_extra and float(np.max(np.abs(data.qvel))) > s.settle_tol:
             ok = advance(steps_extra)
