@@ -465,3 +465,42 @@ def test_panel_and_path_have_the_variants_colour(rrr):
         mid = np.rint(0.5 * (ov.path_px[0] + ov.path_px[1])).astype(int)  # the path's first step (regular)
         assert not ov.near[:2].any()
         np.testing.assert_array_equal(frame[mid[1], mid[0]], want)
+
+
+def test_sample_points_lie_on_their_segments_every_step_or_closer_ends_included():
+    rng = np.random.default_rng(3)
+    segments = rng.uniform(0.0, 300.0, (40, 2, 2))
+    segments[7, 1] = segments[7, 0]  # a point (a segment of length 0)
+    pts = render._sample(segments, step=2.0)
+    start = 0
+    for p, q in segments:
+        length = float(np.hypot(*(q - p)))
+        n = max(2, int(np.ceil(length / 2.0)) + 1)
+        mine = pts[start : start + n]
+        start += n
+        assert np.allclose(mine[0], p, atol=1e-12) and np.allclose(mine[-1], q, atol=1e-12)
+        gaps = np.hypot(*np.diff(mine, axis=0).T)
+        assert np.all(gaps <= 2.0 + 1e-9) and np.allclose(gaps, length / (n - 1))
+        cross = (mine[:, 0] - p[0]) * (q[1] - p[1]) - (mine[:, 1] - p[1]) * (q[0] - p[0])
+        assert np.allclose(cross, 0.0, atol=1e-9 * max(1.0, length) ** 2)
+    assert start == len(pts)
+    assert render._sample(np.zeros((0, 2, 2))).shape == (0, 2)
+
+
+def test_run_on_two_workers_goes_on_without_the_video_with_one_note(tmp_path):
+    """Each worker renders its own variant's video; without GL the run still completes, noted once."""
+    import os
+
+    import yaml
+
+    path = tmp_path / "clip.yaml"
+    path.write_text(yaml.safe_dump({**EXPERIMENT, "mujoco": {"replay": False, "static_check": False}}))
+    env = {**os.environ, "MUJOCO_GL": "disable", "MPLBACKEND": "Agg"}
+    args = [sys.executable, "-m", "prrr.cli", "run", str(path), "--out", str(tmp_path / "out"), "--workers", "2"]
+    proc = subprocess.run([*args, "--quiet"], env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    files = sorted(p.name for p in (tmp_path / "out").iterdir())
+    assert "trajectory.csv" in files and not any(f.endswith(".mp4") for f in files)
+    assert any(f.startswith("mujoco_") or f.startswith("fig") for f in files)
+    notes = [line for line in proc.stderr.splitlines() if "video skipped" in line]
+    assert len(notes) == 1 and "MUJOCO_GL=disable" in notes[0], proc.stderr

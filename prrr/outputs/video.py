@@ -504,11 +504,16 @@ def mechanism_segments(manip: Manipulator, joints: np.ndarray) -> np.ndarray:
 
 def _sample(segments: np.ndarray, step: float = 2.0) -> np.ndarray:
     """Points every ``step`` pixels along pixel segments of shape (S, 2, 2), shape (N, 2)."""
-    out = []
-    for p, q in segments:
-        n = max(2, int(math.ceil(float(np.hypot(*(q - p))) / step)) + 1)
-        out.append(p + np.linspace(0.0, 1.0, n)[:, None] * (q - p))
-    return np.concatenate(out) if out else np.zeros((0, 2))
+    segments = np.asarray(segments, dtype=float).reshape(-1, 2, 2)
+    if len(segments) == 0:
+        return np.zeros((0, 2))
+    p, d = segments[:, 0], segments[:, 1] - segments[:, 0]
+    n = np.maximum(2, np.ceil(np.hypot(d[:, 0], d[:, 1]) / step).astype(int) + 1)  # points per segment
+    seg = np.repeat(np.arange(len(segments)), n)
+    j = np.arange(seg.size) - np.repeat(np.cumsum(n) - n, n)  # index along its segment, 0 … n − 1
+    t = j * (1.0 / (n - 1))[seg]  # as np.linspace(0, 1, n) computes it, bit for bit
+    t[np.cumsum(n) - 1] = 1.0
+    return p[seg] + t[:, None] * d[seg]
 
 
 def label_box(
