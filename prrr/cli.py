@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 from prrr.description.experiment import find_experiment
@@ -166,6 +167,7 @@ def _cmd_run(args) -> int:
     for note in exp.notes:
         _note(note)
     out = args.out or Path("results") / exp.name
+    t0 = time.perf_counter()
     study = run_experiment(
         exp,
         out,
@@ -177,7 +179,7 @@ def _cmd_run(args) -> int:
         workers=args.workers,
     )
     print(summary_table(study))
-    print(f"results: {out}/")
+    print(f"results: {out}/ (done in {time.perf_counter() - t0:.1f} s: optimisation, MuJoCo checks and outputs)")
     return 0
 
 

@@ -29,7 +29,7 @@ from prrr.kinematics import inverse_kinematics
 from prrr.objective import fast_rail_objective, objective_of
 from prrr.optim import OPTIMISERS
 from prrr.optim.base import OptimProgress, OptimResult
-from prrr.outputs.figures import write_figures
+from prrr.outputs.figures import write_figures, write_variant_figures
 from prrr.outputs.folders import Contents, atomic_folder
 from prrr.outputs.maps import load_map_summary, write_maps
 from prrr.outputs.report import REPORT_EXPERIMENTS, REPORT_SWEEP, WORKSPACE_EXPERIMENT, write_report
@@ -289,30 +289,90 @@ def run_experiment(
         atomic_folder(Path(out), force=force, keep=keep, expected=expected) as tmp,
         make_executor(workers, preload=[__name__]) as executor,
     ):
-        try:
-            study = run_study(exp, tick, mujoco=mujoco, log=log, executor=executor)
-        finally:
-            bars.close()
-        write_csv(tmp / "trajectory.csv", study.variants)
-        write_summary(tmp / "summary.json", summary_dict(study))
-        if figures:
-            write_figures(study, tmp)
-        if want_video:
-            serial = executor.workers == 1
-            targets = [
-                (res, tmp / f"{slug(res.variant.name)}.mp4", exp.video, progress and serial) for res in study.variants
-            ]
+        if executor.workers == 1:
             try:
-                if serial:
-                    for target in targets:
-                        render_variant(*target)
-                else:
-                    _gather(executor, render_variant, targets, "videos", tick)
-            except RenderError as exc:
-                log(f"prrr: video skipped: {exc}")
+                study = run_study(exp, tick, mujoco=mujoco, log=log)
             finally:
                 bars.close()
+            _write_study(study, tmp, figures)
+            if want_video:
+                try:
+                    for res in study.variants:
+                        render_variant(res, tmp / f"{slug(res.variant.name)}.mp4", exp.video, progress)
+                except RenderError as exc:
+                    log(f"prrr: video skipped: {exc}")
+                finally:
+                    bars.close()
+        else:
+            try:
+                study = _study_with_outputs(exp, executor, tmp, mujoco, figures, want_video, tick, log)
+            finally:
+                bars.close()
+            _write_study(study, tmp, figures, variant_figures=False)
     return study
+
+
+def _write_study(study: StudyResult, folder: Path, figures: bool, variant_figures: bool = True) -> None:
+    """The study's tables, and its figures (``variant_figures``: each variant's own ones too)."""
+    write_csv(folder / "trajectory.csv", study.variants)
+    write_summary(folder / "summary.json", summary_dict(study))
+    if figures:
+        write_figures(study, folder, variants=variant_figures)
+
+
+def _study_with_outputs(
+    exp: Experiment,
+    executor: Executor,
+    folder: Path,
+    mujoco: bool,
+    figures: bool,
+    video: bool,
+    progress: Progress | None,
+    log: Callable[[str], None],
+) -> StudyResult:
+    """:func:`run_study` on ``executor``, each worker also writing its variant's own figures and video
+    into ``folder`` as soon as the variant is done (the same files as one after the other).
+
+    The variants are handed out dearest first (path optimisers, then more redundant rails), so that the
+    slowest does not start last; the results are put back in the experiment's order.
+    """
+    t0 = time.perf_counter()
+    order = sorted(
+        range(len(exp.variants)),
+        key=lambda i: (exp.variants[i].optimizer.method != "path", -exp.variants[i].manipulator.dokr, i),
+    )
+    tasks = [
+        (exp, i, mujoco, folder if figures else None, folder / f"{slug(exp.variants[i].name)}.mp4" if video else None)
+        for i in order
+    ]
+    label = "variants, figures and videos" if video else "variants"
+    done = _gather(executor, _variant_with_outputs, tasks, label, progress)
+    results: list[Any] = [None] * len(order)
+    for i, (res, _) in zip(order, done, strict=True):
+        results[i] = res
+    for res in results:
+        _note_problems(res, log)
+    errors = [error for _, error in done if error is not None]
+    if errors:
+        log(f"prrr: video skipped: {errors[0]}")
+    return StudyResult(exp, tuple(results), time.perf_counter() - t0)
+
+
+def _variant_with_outputs(
+    exp: Experiment, index: int, mujoco: bool, folder: Path | None, video: Path | None
+) -> tuple[VariantResult, str | None]:
+    """One variant of a study as a worker runs it, then its own figures (into ``folder`` unless None)
+    and its video (into ``video`` unless None). Returns the result and why the video was not written
+    (None when it was, or was not asked for)."""
+    res = _study_variant(exp, index, mujoco)
+    if folder is not None:
+        write_variant_figures(res, folder)
+    if video is not None:
+        try:
+            render_variant(res, video, exp.video, progress=False)
+        except RenderError as exc:
+            return res, str(exc)
+    return res, None
 
 
 def _expected(exp: Experiment, mujoco: bool, figures: bool, video: bool) -> Contents:

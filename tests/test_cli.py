@@ -131,13 +131,10 @@ def test_internal_error_exit_1_with_debug_hint(tmp_path, capsys, monkeypatch):
 
 
 def test_interrupt_exit_130_nothing_written(tmp_path, capsys, monkeypatch):
-    real = prrr.pipeline.run_study
-
-    def interrupted(*args, **kwargs):
-        real(*args, **kwargs)
+    def interrupted(*args, **kwargs):  # Ctrl-C once the variants are done, as the outputs are written
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(prrr.pipeline, "run_study", interrupted)
+    monkeypatch.setattr(prrr.pipeline, "_write_study", interrupted)
     path = write(tmp_path, TINY)
     code, _, err = run_cli(capsys, "run", path, "--out", tmp_path / "out", "--quiet", "--no-mujoco")
     assert code == EXIT_INTERRUPTED

@@ -1,5 +1,5 @@
-"""``prrr run --workers N``: the variants (with their MuJoCo checks) and the videos in parallel on a local
-process pool give the files of one worker, byte for byte."""
+"""``prrr run --workers N``: the variants (with their MuJoCo checks, their own figures and their videos)
+in parallel on a local process pool give the files of one worker, byte for byte."""
 
 from __future__ import annotations
 
@@ -35,10 +35,10 @@ def test_run_workers_2_gives_the_bytes_of_one_worker(tmp_path, capsys):
     one = {p.name: p.read_bytes() for p in sorted(outs[1].iterdir())}
     two = {p.name: p.read_bytes() for p in sorted(outs[2].iterdir())}
     assert {"trajectory.csv", "summary.json", "3-RRR.mp4", "1-DOKR.mp4", "2-DOKR_path.mp4"} <= one.keys(), err
+    assert any(n.startswith("mujoco_") for n in one) and any(n.startswith("fig") for n in one), sorted(one)
     assert one.keys() == two.keys()
-    for name in ("trajectory.csv", "summary.json"):
-        assert one[name] == two[name], name
-    assert [n for n in one if n.endswith(".mp4")] and all(one[n] == two[n] for n in one if n.endswith(".mp4"))
+    # Every file, the figures each worker drew of its own variant and the videos included.
+    assert [n for n in one if one[n] != two[n]] == []
 
 
 def test_run_study_on_a_pool_equals_one_after_the_other():

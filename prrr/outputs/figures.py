@@ -34,7 +34,7 @@ from prrr.outputs.style import LEG_COLOURS, SINGULAR, variant_colour
 from prrr.singularity import TYPE_II
 from prrr.workspace import workspace_grid
 
-__all__ = ["write_figures", "draw_figures", "Drawn", "figure_tag", "COLORS"]
+__all__ = ["write_figures", "write_variant_figures", "draw_figures", "Drawn", "figure_tag", "COLORS"]
 
 #: Colour of each revolute torque τ_i (its leg's colour).
 COLORS = {f"tau{i + 1}": c for i, c in enumerate(LEG_COLOURS)}
@@ -574,8 +574,13 @@ def _plan(study) -> list[tuple[str, Callable, Callable, tuple]]:
     plan.append(("fig8_path_vs_per_point.png", fig_path, path_figure, (study,)))
     plan.append(("fig9_path_tradeoff.png", fig_tradeoff, tradeoff_figure, (study,)))
     for res in study.variants:
-        plan.append((f"mujoco_{_file_slug(res.variant.name)}.png", fig_sim, sim_figure, (res,)))
+        plan += _variant_plan(res)
     return plan
+
+
+def _variant_plan(res) -> list[tuple[str, Callable, Callable, tuple]]:
+    """The figures of one variant alone (its MuJoCo checks), the last entries of :func:`_plan`."""
+    return [(f"mujoco_{_file_slug(res.variant.name)}.png", fig_sim, sim_figure, (res,))]
 
 
 def draw_figures(study) -> Iterator[Drawn]:
@@ -588,8 +593,24 @@ def draw_figures(study) -> Iterator[Drawn]:
             yield Drawn(name, fig)
 
 
-def write_figures(study, folder: Path) -> list[Path]:
-    """Write every figure of a study into ``folder``; returns the paths written."""
+def write_figures(study, folder: Path, variants: bool = True) -> list[Path]:
+    """Write every figure of a study into ``folder``; returns the paths written.
+
+    Args:
+        variants: also each variant's own figures (False: those :func:`write_variant_figures` writes are
+            left to it, e.g. by the worker that ran the variant).
+    """
     folder = Path(folder)
-    out = [write(*args, folder / name) for name, write, _, args in _plan(study)]
+    plan = _plan(study)
+    if not variants:
+        own = {entry[0] for res in study.variants for entry in _variant_plan(res)}
+        plan = [entry for entry in plan if entry[0] not in own]
+    out = [write(*args, folder / name) for name, write, _, args in plan]
+    return [p for p in out if p is not None]
+
+
+def write_variant_figures(res, folder: Path) -> list[Path]:
+    """Write the figures of one variant alone (a :class:`prrr.results.VariantResult`) into ``folder``:
+    the same files, bytes and names as :func:`write_figures` writes for it."""
+    out = [write(*args, Path(folder) / name) for name, write, _, args in _variant_plan(res)]
     return [p for p in out if p is not None]

@@ -137,5 +137,4 @@ def summary_table(study: StudyResult) -> str:
     if left_out:
         lines.append("*: points left out of the replay comparison (a point can have both reasons):")
         lines += left_out
-    lines.append(f"done in {study.seconds:.2f} s")
     return "\n".join(lines)
