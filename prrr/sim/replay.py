@@ -143,10 +143,15 @@ def replay(
 
     load = [wrench[0]]
 
-    def check() -> bool:
-        """False (and the reason kept) on a MuJoCo warning or a non-finite state. Run after every call of
-        mj_step: a warning count first, as one array, since this runs ~10⁵ times per replay."""
-        if data.warning.number.any() or not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
+    def check(state: bool = True) -> bool:
+        """False (and the reason kept) on a MuJoCo warning or (``state``) a non-finite state.
+
+        Run after every call of mj_step (~10⁵ per replay): the warning counts, read as one array. Each
+        mj_step starts by checking qpos and qvel itself (a non-finite or huge value raises its BADQPOS /
+        BADQVEL warning), so while the targets move the state is checked by the next step and by the
+        check at the end of the move (``state``), before any point is recorded.
+        """
+        if data.warning.number.any() or (state and not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())):
             warnings.extend(warning_text(data) or ["non-finite MuJoCo state"])
             return False
         return True
@@ -176,9 +181,9 @@ def replay(
             counter[0] += 1
             if counter[0] % frame_every == 0:
                 frames.append(data.qpos.copy())
-            if not check():
+            if not check(state=False):
                 return False
-        return True
+        return check()
 
     # The targets move along a smooth step 3a² − 2a³, a = j / steps_move (j = 1 … steps_move).
     a = np.arange(1, steps_move + 1) / steps_move
