@@ -14,8 +14,10 @@ import math
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+import yaml
 from conftest import PAPER_WRENCH, own_dimensionless_jx
 
+from prrr.cli import EXIT_USER, main
 from prrr.constraints import INFEASIBLE_BASE, Constraints, ranked, violation
 from prrr.description.experiment import parse_experiment, resolved_settings
 from prrr.errors import ConfigError
@@ -244,28 +246,40 @@ def test_variant_constraints_override_the_files_and_round_trip():
     assert again.constraints == exp.constraints and [v.constraints for v in again.variants] == [a, b]
 
 
-@pytest.mark.parametrize(
-    "limits, path, expect",
-    [
-        ({"cond_max": 1.0}, "constraints.cond_max", "> 1.0"),
-        ({"cond_max": math.inf}, "constraints.cond_max", "finite"),
-        ({"type1_min": 1.0}, "constraints.type1_min", "(0, 1)"),
-        ({"type1_min": 0}, "constraints.type1_min", "> 0.0"),
-        ({"elbow_min_deg": 90}, "constraints.elbow_min_deg", "(0, 90)"),
-        ({"elbow_min_deg": -5}, "constraints.elbow_min_deg", "> 0.0"),
-        ({"torque_max": -1}, "constraints.torque_max", "> 0.0"),
-        ({"torque_max": [1, 2]}, "constraints.torque_max", "list of three"),
-        ({"rail_force_max": [1, 2, float("nan")]}, "constraints.rail_force_max[2]", "finite"),
-        ({"rail_force_max": "big"}, "constraints.rail_force_max", "expected a number"),
-        ({"torgue_max": 3}, "constraints.torgue_max", "did you mean 'torque_max'"),
-    ],
-)
+BAD_LIMITS = [
+    ({"cond_max": 1.0}, "constraints.cond_max", "> 1.0"),
+    ({"cond_max": math.inf}, "constraints.cond_max", "finite"),
+    ({"type1_min": 1.0}, "constraints.type1_min", "(0, 1)"),
+    ({"type1_min": 0}, "constraints.type1_min", "> 0.0"),
+    ({"elbow_min_deg": 90}, "constraints.elbow_min_deg", "(0, 90)"),
+    ({"elbow_min_deg": -5}, "constraints.elbow_min_deg", "> 0.0"),
+    ({"torque_max": -1}, "constraints.torque_max", "> 0.0"),
+    ({"torque_max": [1, 2]}, "constraints.torque_max", "list of three"),
+    ({"rail_force_max": [1, 2, float("nan")]}, "constraints.rail_force_max[2]", "finite"),
+    ({"rail_force_max": "big"}, "constraints.rail_force_max", "expected a number"),
+    ({"torgue_max": 3}, "constraints.torgue_max", "did you mean 'torque_max'"),
+]
+
+
+@pytest.mark.parametrize("limits, path, expect", BAD_LIMITS)
 def test_bad_constraints_are_refused_with_the_key_path(limits, path, expect):
     with pytest.raises(ConfigError) as info:
         parse_experiment(_doc("ga", limits), source="c.yaml")
     message = str(info.value)
     assert message.startswith(f"c.yaml: {path}"), message
     assert expect in message and "\n" not in message
+
+
+@pytest.mark.parametrize("limits, path, expect", BAD_LIMITS)
+def test_prrr_run_refuses_bad_constraints_with_exit_2_before_any_work(limits, path, expect, tmp_path, capsys):
+    file = tmp_path / "c.yaml"
+    file.write_text(yaml.safe_dump(_doc("ga", limits)), encoding="utf-8")
+    code = main(["run", str(file), "--out", str(tmp_path / "out"), "--quiet"])
+    out, err = capsys.readouterr()
+    assert code == EXIT_USER and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"prrr: error: {file}: {path}"), err
+    assert expect in lines[0] and not (tmp_path / "out").exists()
 
 
 def test_a_variants_bad_constraint_names_its_path():
