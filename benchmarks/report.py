@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from benchmarks import bench_sweep
+from benchmarks import bench_constraints, bench_sweep
 
 __all__ = ["markdown"]
 
@@ -155,6 +155,7 @@ SECTIONS = {
     "video": ("4d. Video", _video),
     "path": ("4e. Path optimiser", _path),
     **bench_sweep.SECTIONS,
+    **bench_constraints.SECTIONS,
 }
 
 
@@ -243,6 +244,7 @@ def summary_rows(figures: dict[str, Any]) -> list[dict[str, str]]:
             f["target"]["met"] if "target" in f else None,
         )
     bench_sweep.summary_rows(figures, add)
+    bench_constraints.summary_rows(figures, add)
     for name, fig in figures.items():
         if "error" in fig:
             add(name, f"failed: {fig['error']}", "-", False)

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks import bench_sweep
+from benchmarks import bench_constraints, bench_sweep
 from benchmarks.peers import PEERS, PeerMissing, PeerSettings, available, run_peer
 from benchmarks.scalar import scalar_objective
 from benchmarks.timing import interleaved, profile_top, ratio_stats, stats
@@ -69,6 +69,7 @@ class Config:
         escalations: how many times a peer that misses the quality share gets twice the generations
             (and, for SciPy's DE, a 10× tighter ``tol``).
         study_points: points of the whole paper study (231 = the paper).
+        constrained_points: points of the constrained GA study (the first of the paper's line).
         replay_points: trajectory points of the quasi-static replay stretch.
         video_stride: trajectory points per video frame.
         path_resolution: lattice nodes per rail axis of the path optimiser (41 = the 41³ target).
@@ -91,6 +92,7 @@ class Config:
     )
     escalations: int = 3
     study_points: int = 231
+    constrained_points: int = 231
     replay_points: int = 5
     video_stride: int = 1
     path_resolution: int = 41
@@ -119,6 +121,7 @@ QUICK = Config(
     sweep_points=11,
     dask_designs=4,
     paper_points=11,
+    constrained_points=21,
 )
 
 Log = Callable[[str], None]
@@ -672,4 +675,5 @@ def run_suite(config: Config, log: Log = print) -> dict:
     guarded("sweep_workers", lambda: bench_sweep.bench_sweep_workers(config, log))
     guarded("dask_overhead", lambda: bench_sweep.bench_dask_overhead(config, log))
     guarded("paper_run", lambda: bench_sweep.bench_paper_run(config, log))
+    guarded("constrained", lambda: bench_constraints.bench_constrained(config, log))
     return figures

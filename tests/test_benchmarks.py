@@ -45,6 +45,7 @@ TINY = suite.Config(
     sweep_points=3,
     dask_designs=2,
     paper_points=3,
+    constrained_points=5,
 )
 
 
@@ -139,6 +140,11 @@ def test_harness_tiny_run_writes_a_complete_report(tmp_path, monkeypatch):
     _check_stats(figs["sweep_workers"]["speedup"])
     _check_stats(figs["dask_overhead"]["seconds"]["dask"])
     assert "skipped" in figs["paper_run"] or figs["paper_run"]["seconds"]["1 worker"]["repeats"] == 1
-    for section in ("## Targets", "## 1.", "## 2-3.", "## 4a.", "## 4e.", "## 5a.", "## 5c.", "Load average", "CPU:"):
+    con = figs["constrained"]
+    _check_stats(con["seconds"])
+    assert set(con["quality"]) == {"1-DOKR", "2-DOKR", "3-DOKR"} and con["points"] == 5
+    assert all(0 <= q["within"] <= q["feasible"] <= 5 for q in con["quality"].values())
+    sections = ("## Targets", "## 1.", "## 2-3.", "## 4a.", "## 4e.", "## 5a.", "## 5c.", "## 6.", "Load average")
+    for section in (*sections, "CPU:"):
         assert section in md
     assert "pymoo | skipped" in md
