@@ -141,7 +141,8 @@ def rail_objective(
 
     Returns:
         ``f(rho, idx)``: rho shape (P', N, k) [m], idx int shape (P',) -> shape (P', N); ``inf`` for
-        infeasible candidates.
+        infeasible candidates. ``f.signed(rho, idx)`` -> (the same values, sign of det J_x), both of
+        shape (P', N); the sign is 0 where the value is ``inf`` (unreachable or singular).
     """
     check_objective(kind)
     poses = np.asarray(poses, dtype=float)
@@ -350,7 +351,9 @@ def fast_rail_objective(
     limits: Constraints | None = None,
 ) -> ObjectiveFn:
     """Same signature and semantics as :func:`rail_objective`, evaluated fast; with ``limits``, ranked
-    feasibility first (:func:`prrr.constraints.ranked`, violation from the same pass).
+    feasibility first (:func:`prrr.constraints.ranked`, violation from the same pass). The function also
+    has ``f.signed(rho, idx) -> (values, sign)``: the same values and, from the same pass, the sign of
+    det J_x per candidate (0 where undefined), which the path optimiser keeps along its schedule.
 
     Everything that does not depend on the candidate rail positions (platform joints, the legs
     without a rail, the scaled wrench) is computed once here, per trajectory point.
@@ -364,7 +367,8 @@ def fast_rail_objective(
 
     Returns:
         ``f(rho, idx)``: rho shape (P', N, k) [m], idx int shape (P',) -> shape (P', N); ``inf`` for
-        infeasible candidates.
+        infeasible candidates. ``f.signed(rho, idx)`` -> (the same values, sign of det J_x), both of
+        shape (P', N); the sign is 0 where the value is ``inf`` (unreachable or singular).
     """
     check_objective(kind)
     poses = np.asarray(poses, dtype=float)
@@ -398,7 +402,7 @@ def fast_rail_objective(
         fixed_ok &= fixed[i][4]
     length2 = float(length) ** 2
 
-    def f(rho: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    def signed(rho: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         rho = np.asarray(rho, dtype=float)
         idx = np.asarray(idx)
         if rho.ndim != 3 or rho.shape[0] != idx.shape[0] or rho.shape[2] != k:
@@ -419,13 +423,21 @@ def fast_rail_objective(
                     nx, ny, m, g, ok_i = _leg(dx, dy, l1[i], l2[i], sig[i], rs[i][0][idx], rs[i][1][idx])
                     ok = ok & ok_i
                 rows[i], gs[i] = (nx, ny, m), g
-            value, t, regular, _, tau = _value(rows, gs, *(None if fc is None else fc[idx] for fc in F))
+            value, t, regular, det, tau = _value(rows, gs, *(None if fc is None else fc[idx] for fc in F))
             value = _finish(kind, value, t, tau, rows, u, red, length2)
             excess = _violation(limits, rows, gs, t, tau, u, l1, red)
             good = ok & regular & np.isfinite(value)
         out = np.where(good, value, np.inf)
         if excess is not None:
             out = ranked(out, np.where(good, excess, np.inf))
-        return out if out.shape == rho.shape[:2] else np.broadcast_to(out, rho.shape[:2]).copy()
+        sign = np.where(good, np.sign(det), 0.0)
+        shape = rho.shape[:2]
+        if out.shape != shape:
+            out, sign = np.broadcast_to(out, shape).copy(), np.broadcast_to(sign, shape).copy()
+        return out, sign
 
+    def f(rho: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        return signed(rho, idx)[0]
+
+    f.signed = signed  # type: ignore[attr-defined]  # (values, sign det J_x): see prrr.optim.base
     return f

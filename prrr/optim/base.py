@@ -7,6 +7,11 @@ points ``idx`` (int array of shape (P',)) and returns shape (P', N); ``inf`` mar
 candidate (unreachable or singular). Optimisers may call it with any subset of points and any N, so
 that they can chunk to bound memory. The objectives themselves are in :mod:`prrr.objective`.
 
+An objective may also carry ``f.signed(rho, idx) -> (values, sign)``: the same values and, from the same
+pass, the sign of det J_x (dimensionless) of each candidate, shape (P', N) each, 0 where it is undefined
+(:func:`prrr.objective.fast_rail_objective`'s does). The path optimiser then keeps that sign along its
+schedule (a sign change between two points is a Type II crossing); without it, it does not.
+
 Progress is one convention for all: ``progress(done, total)`` with ``done`` a running count of
 ``total`` units of work (generations, refinement rounds, trajectory points); an optimiser's last call
 is ``progress(total, total)``, also when it stops early (its work is then done).
@@ -55,12 +60,17 @@ class OptimResult(NamedTuple):
         value: objective there, shape (P,).
         evaluations: objective evaluations spent (candidates × points).
         iterations: generations (GA), refinement rounds (exhaustive) or DP stages (path).
+        sign_lost_at: the path optimiser with a signed objective, where no schedule within its bounds
+            keeps the sign of det J_x: the first trajectory point (0-based) that no sign-keeping
+            schedule from point 0 reaches (the schedule returned then has the fewest sign changes);
+            None otherwise.
     """
 
     rho: np.ndarray
     value: np.ndarray
     evaluations: int
     iterations: int
+    sign_lost_at: int | None = None
 
 
 class MemoryEstimate(NamedTuple):
