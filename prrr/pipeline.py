@@ -173,14 +173,19 @@ def run_variant(
         traj.by_x,
         limits,
     )
-    note = res.infeasible_note()
-    if note:
-        log(f"prrr: note: {note}")
+    _note_optimiser(res, log)
     if not mujoco:
         return res
     res = res._replace(sim=simulate_variant(exp, res, progress))
     _note_problems(res, log)
     return res
+
+
+def _note_optimiser(res: VariantResult, log: Callable[[str], None]) -> None:
+    """A ``prrr: note:`` line for infeasible points, one for a path schedule that cannot keep the sign of det J_x."""
+    for note in (res.infeasible_note(), res.sign_note()):
+        if note:
+            log(f"prrr: note: {note}")
 
 
 def _note_problems(res: VariantResult, log: Callable[[str], None]) -> None:
@@ -218,6 +223,7 @@ def run_study(
         tasks = [(exp, i, mujoco) for i in range(len(exp.variants))]
         results = _gather(executor, _study_variant, tasks, "variants", progress)
         for res in results:
+            _note_optimiser(res, log or _stderr)
             _note_problems(res, log or _stderr)
     return StudyResult(exp, results, time.perf_counter() - t0)
 

@@ -154,6 +154,27 @@ class VariantResult(NamedTuple):
         of a Type II crossing (:attr:`crossings`)."""
         return (self.indicators.kind != 0) | self.crossings.rows(len(self.poses))
 
+    @property
+    def sign_lost_at(self) -> int | None:
+        """The path optimiser's first point that no schedule within its bounds reaches keeping the sign of
+        det J_x (:attr:`prrr.optim.base.OptimResult.sign_lost_at`); None where it kept the sign (or for
+        another method)."""
+        return None if self.optim is None else self.optim.sign_lost_at
+
+    def sign_note(self) -> str:
+        """One line saying that no schedule within the bounds keeps the sign of det J_x, and where; '' otherwise."""
+        p = self.sign_lost_at
+        if p is None:
+            return ""
+        x, at = self.along
+        n = int(np.count_nonzero(~self.crossings.jump))
+        return (
+            f"{self.variant.name}: no rail schedule within the bounds (max_rail_step "
+            f"{self.variant.optimizer.path.max_rail_step:g} m) keeps the sign of det J_x: none reaches {at} = "
+            f"{x[p]:.4g} m (point {p}) without a Type II crossing; the schedule with the fewest is returned "
+            f"({n} crossing{'' if n == 1 else 's'}, flagged)"
+        )
+
     def summary(self) -> dict[str, Any]:
         """Per-variant figures for the summary table and ``summary.json`` (SI units)."""
         tn = self.torque_norm
@@ -206,6 +227,10 @@ class VariantResult(NamedTuple):
             if self.optim is not None:
                 out["evaluations"] = int(self.optim.evaluations)
                 out["iterations"] = int(self.optim.iterations)
+            if self.variant.optimizer.method == "path":
+                p = self.sign_lost_at
+                out["sign_lost_at_x"] = None if p is None else float(x[p])
+                out["sign_lost_at_s"] = None if p is None else float(path[p])
         return out
 
 
