@@ -602,11 +602,15 @@ def bench_path(config: Config, log: Log) -> dict:
     spent = [0.0]
 
     def timed(rho, idx):
+        return timed.signed(rho, idx)[0]
+
+    def timed_signed(rho, idx):  # the study's objective has f.signed: the path optimiser keeps det J_x's sign
         t = time.perf_counter()
-        out = f(rho, idx)
+        out = f.signed(rho, idx)
         spent[0] += time.perf_counter() - t
         return out
 
+    timed.signed = timed_signed
     settings = PathSettings(max_rail_step=0.001, resolution=config.path_resolution)
     holder: dict[str, Any] = {}
 
