@@ -579,7 +579,7 @@ def _lexicographic(
             if not np.any(group):
                 continue
             a = arrival(p - 1, target)
-            for level in np.unique(need[group]):
+            for level in np.flatnonzero(np.bincount(need[group], minlength=least + 1)):  # keys 0 … least
                 where = group & (need == level)
                 window.load(D[p - 1], where=a == level)
                 np.copyto(D[p], combine(c, window.run()), where=where)
