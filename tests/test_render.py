@@ -209,10 +209,14 @@ def test_replay_clip_and_run_experiment_writes_one_video_per_variant(exp, tmp_pa
     run_experiment(exp, tmp_path / "out", progress=False, figures=False, video=True, log=notes.append)
     out = tmp_path / "out"
     assert (out / "trajectory.csv").is_file() and (out / "summary.json").is_file()
-    # No note but the replay's problems across the singularity (the video was not skipped).
-    assert notes and all(
-        note.startswith(("prrr: 3-RRR: MuJoCo replay ", "prrr: 1-DOKR path: MuJoCo replay ")) for note in notes
-    ), notes
+    # No note but the replay's problems across the singularity (the video was not skipped), and the path
+    # optimiser's that no schedule keeps the sign of det J_x across it.
+    allowed = (
+        "prrr: 3-RRR: MuJoCo replay ",
+        "prrr: 1-DOKR path: MuJoCo replay ",
+        "prrr: note: 1-DOKR path: no rail schedule within the bounds",
+    )
+    assert notes and all(note.startswith(allowed) for note in notes), notes
     for name in ("3-RRR", "1-DOKR_path"):
         meta, frames = decode(out / f"{name}.mp4")
         assert frames.shape == (10, 300, 400, 3)
