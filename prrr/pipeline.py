@@ -357,6 +357,7 @@ def _study_with_outputs(
     for i, (res, _) in zip(order, done, strict=True):
         results[i] = res
     for res in results:
+        _note_optimiser(res, log)
         _note_problems(res, log)
     errors = [error for _, error in done if error is not None]
     if errors:
