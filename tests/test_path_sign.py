@@ -301,3 +301,30 @@ def test_the_issue_case_phi_15_crosses_because_it_must_flagged_and_noted():
     (note,) = [n for n in notes if "sign of det J_x" in n]
     assert note.startswith("prrr: note: 3-DOKR path: no rail schedule within the bounds")
     assert f"x = {poses[p, 0]:.4g} m (point {p})" in note and "1 crossing, flagged" in note
+
+
+def test_the_note_comes_once_with_one_worker_or_two(tmp_path, capsys):
+    """The note is the study's, not a worker's: `prrr run --workers 2` prints it as one worker does."""
+    import yaml
+
+    from prrr.cli import EXIT_OK, main
+
+    doc = {
+        "name": "across",
+        "trajectory": {"start": [0.39, 0.144], "end": [0.42, 0.144], "step": 0.003},
+        "variants": [
+            {"name": "3-RRR", "redundant_legs": []},
+            {"name": "1-DOKR path", "redundant_legs": [1], "optimizer": {"method": "path", "path": {"resolution": 11}}},
+        ],
+        "mujoco": {"static_check": False, "replay": False},
+        "video": {"enabled": False},
+    }
+    path = tmp_path / "across.yaml"
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    notes = {}
+    for n in (1, 2):
+        assert main(["run", str(path), "--out", str(tmp_path / f"w{n}"), "--workers", str(n), "--quiet"]) == EXIT_OK
+        err = capsys.readouterr().err
+        notes[n] = [line for line in err.splitlines() if "keeps the sign of det J_x" in line]
+    assert len(notes[1]) == 1 and notes[1] == notes[2]
+    assert notes[1][0].startswith("prrr: note: 1-DOKR path: no rail schedule within the bounds (max_rail_step 0.001 m)")
