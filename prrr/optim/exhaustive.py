@@ -27,7 +27,9 @@ Everything is vectorised over trajectory points (chunked to bound memory) and st
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -41,6 +43,10 @@ __all__ = [
     "memory_estimate",
     "DEFAULT_RESOLUTION",
     "lattice",
+    "compass",
+    "pattern_search",
+    "PatternState",
+    "lattice_starts",
 ]
 
 #: Lattice points per rail axis when ``ExhaustiveSettings.resolution`` is ``None``, by k: about
@@ -187,6 +193,163 @@ def _local_minima(values: np.ndarray, k: int, res: int) -> np.ndarray:
     return is_min.reshape(values.shape)
 
 
+def compass(k: int) -> np.ndarray:
+    """The compass stencil of :func:`pattern_search`: ±1 along each rail axis, shape (2k, k)."""
+    return np.concatenate([np.eye(k), -np.eye(k)])
+
+
+def lattice_starts(
+    f: ObjectiveFn, lower: np.ndarray, upper: np.ndarray, n_points: int, resolution: int, starts: int, chunk: int
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """The lattice stage of :func:`exhaustive_minimize`: at every point, the ``starts`` best lattice local
+    minima (no axis neighbour lower), filled up with the best other lattice points.
+
+    Args:
+        f: the objective; lower, upper: the rail box, shape (k,) [m]; n_points: P.
+        resolution: lattice points per rail axis; starts: S; chunk: most evaluations per objective call.
+
+    Returns:
+        (x, fx, evaluations): starts (P, min(S, resolution^k), k) [m], their values, and the lattice
+        evaluations (P · resolution^k).
+    """
+    k, P = lower.shape[0], int(n_points)
+    grid = lattice(lower, upper, resolution)  # (G, k)
+    G = grid.shape[0]
+    S = min(starts, G)
+    per_call = max(1, chunk // G)  # points per objective call
+    per_slice = min(G, chunk)  # lattice points per objective call
+    all_idx = np.arange(P)
+    x = np.empty((P, S, k))
+    fx = np.empty((P, S))
+    evaluations = 0
+    for start in range(0, P, per_call):
+        idx = all_idx[start : start + per_call]
+        vals = np.empty((idx.size, G))
+        for g0 in range(0, G, per_slice):
+            sub = grid[g0 : g0 + per_slice]
+            vals[:, g0 : g0 + per_slice] = f(np.broadcast_to(sub, (idx.size,) + sub.shape), idx)
+        evaluations += vals.size
+        # Rank lattice local minima first, then everything else, each by value (stable: ties by index).
+        key = np.where(_local_minima(vals, k, resolution), 0, 1)
+        order = np.lexsort((vals, key), axis=-1)[:, :S]
+        x[idx] = grid[order]
+        fx[idx] = np.take_along_axis(vals, order, axis=1)
+    return x, fx, int(evaluations)
+
+
+class PatternState(NamedTuple):
+    """Where a :func:`pattern_search` stands: per point and start, the incumbent and its search.
+
+    Attributes:
+        x: incumbents, shape (P, S, k) [m]; fx: their values, shape (P, S).
+        width: the stencil half-width w, a fraction of the box, shape (P, S).
+        delta: the last accepted move Δ, shape (P, S, k) [m].
+    """
+
+    x: np.ndarray
+    fx: np.ndarray
+    width: np.ndarray
+    delta: np.ndarray
+
+    @classmethod
+    def begin(cls, x: np.ndarray, fx: np.ndarray, width: float) -> PatternState:
+        """Starts ``x`` (P, S, k) of values ``fx`` (P, S), each with half-width ``width`` and no move yet."""
+        x = np.array(x, dtype=float)
+        return cls(x, np.array(fx, dtype=float), np.full(x.shape[:2], float(width)), np.zeros_like(x))
+
+    def done(self, min_width: float) -> np.ndarray:
+        """Points whose every start has a half-width below ``min_width``, shape (P,) bool."""
+        return np.all(self.width < min_width, axis=1)
+
+
+def pattern_search(
+    f: ObjectiveFn,
+    state: PatternState,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    offsets: np.ndarray,
+    rounds: int,
+    expand: float = 1.5,
+    chunk: int = 16_384,
+    min_width: float = 0.0,
+    progress: Callable[[int], None] | None = None,
+    about_move: bool = True,
+) -> tuple[PatternState, int]:
+    """The refinement of :func:`exhaustive_minimize` (module docstring), from any :class:`PatternState`.
+
+    Each round evaluates, per start, the stencil ``x + w·offsets·(upper − lower)`` about x and about
+    x + Δ, and the pattern moves x + 2^j·Δ (j = 0..3) along the last accepted move Δ, all clipped to the
+    box; the best of them, if strictly better, is accepted (Δ is the move, w grows by ``expand``, at most
+    to ½), else w and Δ halve.
+
+    Args:
+        f: the objective (:data:`prrr.optim.base.ObjectiveFn`), at trajectory points 0..P−1.
+        state: where to start (e.g. :meth:`PatternState.begin`).
+        lower, upper: the rail box, shape (k,) [m].
+        offsets: the stencil in [−1, 1]^k, shape (M, k): the lattice of ``stencil``^k points
+            (exhaustive) or :func:`compass`.
+        rounds: the most rounds.
+        expand: growth of w after an accepted round.
+        chunk: most candidate evaluations in one objective call.
+        min_width: a point stops once every start's w is below this (0: every point runs ``rounds``).
+        progress: ``progress(r)`` after round r (0-based).
+        about_move: also evaluate the stencil about x + Δ (False: about x only).
+
+    Returns:
+        (state, evaluations): where the search stands after the rounds (its ``x``, ``fx`` the refined
+        starts), and the candidates evaluated. Running it on for more rounds from that state is the same,
+        bit for bit, as running that many rounds at once.
+    """
+    x, fx, w, delta = (np.array(a, dtype=float) for a in state)
+    P, S, k = x.shape
+    span = upper - lower
+    leaps = 2.0 ** np.arange(_LEAPS)  # pattern moves x + 2^j·Δ
+    n_cand = (2 if about_move else 1) * offsets.shape[0] + _LEAPS
+    per_call = max(1, chunk // (S * n_cand))
+    out = PatternState(x, fx, w, delta)  # filled in as points stop, and at the end
+    active = np.arange(P)
+    evaluations = 0
+    for r in range(rounds):
+        if min_width > 0.0:
+            going = np.any(w >= min_width, axis=1)
+            if not going.all():
+                stop = active[~going]
+                out.x[stop], out.fx[stop], out.width[stop], out.delta[stop] = (
+                    x[~going],
+                    fx[~going],
+                    w[~going],
+                    delta[~going],
+                )
+                active, x, fx, w, delta = active[going], x[going], fx[going], w[going], delta[going]
+            if not active.size:
+                break
+        n = active.size
+        step = (w[:, :, None, None] * offsets) * span
+        around_x = x[:, :, None, :] + step
+        around_p = [(x + delta)[:, :, None, :] + step] if about_move else []
+        leap = x[:, :, None, :] + leaps[:, None] * delta[:, :, None, :]
+        cand = np.clip(np.concatenate([around_x, *around_p, leap], axis=2), lower, upper)  # (n, S, n_cand, k)
+        vals = np.empty((n, S, n_cand))
+        for start in range(0, n, per_call):
+            rows = slice(start, start + per_call)
+            idx = active[rows]
+            flat = cand[rows].reshape(idx.size, S * n_cand, k)
+            vals[rows] = np.asarray(f(flat, idx), dtype=float).reshape(idx.size, S, n_cand)
+        evaluations += vals.size
+        j = np.argmin(vals, axis=-1)
+        best = np.take_along_axis(vals, j[..., None], axis=-1)[..., 0]
+        moved = best < fx
+        x_new = np.where(moved[..., None], np.take_along_axis(cand, j[..., None, None], axis=2)[:, :, 0], x)
+        delta = np.where(moved[..., None], x_new - x, 0.5 * delta)
+        x = x_new
+        fx = np.where(moved, best, fx)
+        w = np.where(moved, np.minimum(expand * w, 0.5), 0.5 * w)
+        if progress is not None:
+            progress(r)
+    out.x[active], out.fx[active], out.width[active], out.delta[active] = x, fx, w, delta
+    return out, int(evaluations)
+
+
 def exhaustive_minimize(
     f: ObjectiveFn,
     lower: np.ndarray,
@@ -223,59 +386,18 @@ def exhaustive_minimize(
         return OptimResult(np.zeros((P, 0)), value, P, 0)
 
     res = settings.resolution_for(k)
-    grid = lattice(lower, upper, res)  # (G, k)
-    G = grid.shape[0]
-    S = min(settings.starts, G)
-    per_call = max(1, settings.chunk // G)  # points per objective call
-    per_slice = min(G, settings.chunk)  # lattice points per objective call
-    x = np.empty((P, S, k))
-    fx = np.empty((P, S))
-    evaluations = 0
-    for start in range(0, P, per_call):
-        idx = all_idx[start : start + per_call]
-        vals = np.empty((idx.size, G))
-        for g0 in range(0, G, per_slice):
-            sub = grid[g0 : g0 + per_slice]
-            vals[:, g0 : g0 + per_slice] = f(np.broadcast_to(sub, (idx.size,) + sub.shape), idx)
-        evaluations += vals.size
-        # Rank lattice local minima first, then everything else, each by value (stable: ties by index).
-        key = np.where(_local_minima(vals, k, res), 0, 1)
-        order = np.lexsort((vals, key), axis=-1)[:, :S]
-        x[idx] = grid[order]
-        fx[idx] = np.take_along_axis(vals, order, axis=1)
+    x, fx, evaluations = lattice_starts(f, lower, upper, P, res, settings.starts, settings.chunk)
     if progress is not None:
         progress(1, total)
 
-    span = upper - lower
-    m = settings.stencil
-    offsets = lattice(-np.ones(k), np.ones(k), m)  # (m^k, k) in [-1, 1]^k
-    leaps = 2.0 ** np.arange(_LEAPS)  # pattern moves x + 2^j·Δ
-    n_cand = _candidates(settings, k)
-    w = np.full((P, S), 1.0 / (res - 1))  # half-width as a fraction of the box
-    delta = np.zeros((P, S, k))  # the last accepted move [m]
-    per_call = max(1, settings.chunk // (S * n_cand))
-    for r in range(settings.refine_rounds):
-        step = (w[:, :, None, None] * offsets) * span
-        around_x = x[:, :, None, :] + step
-        around_p = (x + delta)[:, :, None, :] + step
-        leap = x[:, :, None, :] + leaps[:, None] * delta[:, :, None, :]
-        cand = np.clip(np.concatenate([around_x, around_p, leap], axis=2), lower, upper)  # (P, S, n_cand, k)
-        vals = np.empty((P, S, n_cand))
-        for start in range(0, P, per_call):
-            idx = all_idx[start : start + per_call]
-            flat = cand[idx].reshape(idx.size, S * n_cand, k)
-            vals[idx] = np.asarray(f(flat, idx), dtype=float).reshape(idx.size, S, n_cand)
-        evaluations += vals.size
-        j = np.argmin(vals, axis=-1)
-        best = np.take_along_axis(vals, j[..., None], axis=-1)[..., 0]
-        moved = best < fx
-        x_new = np.where(moved[..., None], np.take_along_axis(cand, j[..., None, None], axis=2)[:, :, 0], x)
-        delta = np.where(moved[..., None], x_new - x, 0.5 * delta)
-        x = x_new
-        fx = np.where(moved, best, fx)
-        w = np.where(moved, np.minimum(settings.expand * w, 0.5), 0.5 * w)
-        if progress is not None:
-            progress(2 + r, total)
+    offsets = lattice(-np.ones(k), np.ones(k), settings.stencil)  # (m^k, k) in [-1, 1]^k
+    tick = None if progress is None else (lambda r: progress(2 + r, total))
+    state = PatternState.begin(x, fx, 1.0 / (res - 1))
+    state, spent = pattern_search(
+        f, state, lower, upper, offsets, settings.refine_rounds, settings.expand, settings.chunk, progress=tick
+    )
+    x, fx = state.x, state.fx
+    evaluations += spent
 
     b = np.argmin(fx, axis=1)
     rho = x[all_idx, b]
