@@ -26,8 +26,7 @@ from prrr.description.sweep import Sweep, load_sweep
 from prrr.errors import ConfigError, RenderError
 from prrr.executor import Executor, make_executor
 from prrr.kinematics import inverse_kinematics
-from prrr.objective import fast_rail_objective, objective_of
-from prrr.optim import OPTIMISERS
+from prrr.objective import objective_of
 from prrr.optim.base import OptimProgress, OptimResult
 from prrr.outputs.figures import write_figures, write_variant_figures
 from prrr.outputs.folders import Contents, atomic_folder
@@ -47,6 +46,7 @@ from prrr.outputs.sweep_tables import (
 )
 from prrr.outputs.tables import Results, load_results, write_csv, write_summary
 from prrr.outputs.video import gl_backend, render_variant, slug
+from prrr.problem import rail_problem
 from prrr.progress import TqdmProgress
 from prrr.results import StudyResult, VariantResult
 from prrr.sim.checks import SimChecks, simulate_variant
@@ -90,18 +90,15 @@ def optimise_rails(
         sweep (``path``: :data:`prrr.optim.path.TRADEOFF_STEPS` and the experiment's own bound) also
         every swept value's result as (value, result), from one evaluation; None for the others.
     """
-    manip, spec = variant.manipulator, variant.optimizer
-    entry = OPTIMISERS[spec.method]
-    settings = getattr(spec, spec.method)
-    f = fast_rail_objective(manip, poses, wrench, spec.objective, spec.characteristic_length, variant.constraints)
-    k = manip.redundant_index
-    lower, upper = manip.rho_lower[k], manip.rho_upper[k]
-    n, rng = len(poses), np.random.default_rng(spec.seed)
+    problem = rail_problem(variant, poses, wrench)
+    entry, settings, rng = problem.entry, problem.settings, np.random.default_rng(problem.seed)
     if entry.tradeoff is None:
-        return entry.minimise(f, lower, upper, n, settings, rng, progress), None
+        return problem.minimise(rng, progress), None
     own = getattr(settings, entry.tradeoff.setting)
     values = sorted(set(entry.tradeoff.values) | {own})
-    sweep = entry.tradeoff.run(f, lower, upper, n, settings, rng, progress, values)
+    sweep = entry.tradeoff.run(
+        problem.f, problem.lower, problem.upper, problem.n_points, settings, rng, progress, values
+    )
     return sweep[values.index(own)], list(zip(values, sweep, strict=True))
 
 
