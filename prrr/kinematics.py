@@ -22,7 +22,13 @@ __all__ = [
     "loop_closure",
     "forward_kinematics",
     "rotation",
+    "nearest_reaching",
+    "REACH_MARGIN",
 ]
+
+#: How far inside its reach :func:`nearest_reaching` puts a leg that it moves [m] (so that round-off does
+#: not put it back outside).
+REACH_MARGIN = 1e-9
 
 
 class LegSolution(NamedTuple):
@@ -268,3 +274,56 @@ def forward_kinematics(
                 keep.append(j)
         out.append(arr[keep])
     return out
+
+
+def nearest_reaching(manip: Manipulator, pose: np.ndarray, rho: np.ndarray) -> np.ndarray:
+    """The rails nearest to ``rho``, leg by leg, at which every leg reaches ``pose``, within the rail box.
+
+    A leg reaches where |l1 − l2| ≤ |C_i − A_i(ρ_i)| ≤ l1 + l2 and the distance is positive. With
+    w = C_i − O_i, b = w·u_i and q = |w|² − b², the squared distance is (ρ_i − b)² + q, so leg i reaches
+    exactly for ρ_i − b in [−s_hi, −s_lo] ∪ [s_lo, s_hi], s_hi = √(r_hi² − q), s_lo = √(max(r_lo² − q, 0)).
+    Each leg's reach depends on its own rail only, so the rails that reach form a box (per rail one or two
+    intervals, intersected with [ρ_min, ρ_max]), and the nearest such rails are found leg by leg: ρ_i
+    itself where it reaches, else the nearest end of an interval, moved :data:`REACH_MARGIN` inside it.
+    A leg without a rail keeps ρ_i = 0.
+
+    Args:
+        pose: shape (..., 3) [m, m, rad]; rho: full rail vectors, shape (..., 3) [m]; broadcasting.
+
+    Returns:
+        shape of the broadcast (..., 3) [m]; NaN for every rail of a pose that some leg cannot reach
+        with any rail in the box.
+    """
+    pose, rho = np.asarray(pose, dtype=float), np.asarray(rho, dtype=float)
+    C, _ = platform_points(manip, pose)  # (..., 3, 2)
+    w = C - manip.base_points
+    u = manip.rail_directions
+    b = w[..., 0] * u[:, 0] + w[..., 1] * u[:, 1]
+    q = np.maximum(w[..., 0] ** 2 + w[..., 1] ** 2 - b**2, 0.0)
+    r_lo, r_hi = np.abs(manip.l1 - manip.l2), manip.l1 + manip.l2
+    lo = np.where(manip.redundant_mask, manip.rho_lower, 0.0)
+    hi = np.where(manip.redundant_mask, manip.rho_upper, 0.0)
+    with np.errstate(invalid="ignore"):
+        s_hi = np.sqrt(r_hi**2 - q)  # NaN: out of reach everywhere on the rail's line
+        s_lo = np.sqrt(np.maximum(r_lo**2 - q, 0.0))
+    rho, b = np.broadcast_arrays(rho, b)
+    best = np.full(rho.shape, np.nan)
+    gap = np.full(rho.shape, np.inf)
+    for sign in (-1.0, 1.0):  # the interval b − s_hi .. b − s_lo, then b + s_lo .. b + s_hi
+        a = np.maximum(b + np.minimum(sign * s_hi, sign * s_lo), lo)
+        z = np.minimum(b + np.maximum(sign * s_hi, sign * s_lo), hi)
+        with np.errstate(invalid="ignore"):
+            ok = a <= z
+            m = np.minimum(REACH_MARGIN, 0.5 * (z - a))
+            x = np.clip(rho, a + m, z - m)
+            x = np.where((rho >= a) & (rho <= z), rho, x)
+            d = np.abs(x - rho)
+            take = ok & (d < gap)
+        best, gap = np.where(take, x, best), np.where(take, d, gap)
+    fixed = ~manip.redundant_mask
+    with np.errstate(invalid="ignore"):
+        fixed_ok = (q + b**2 >= r_lo**2) & (q + b**2 <= r_hi**2) & (q + b**2 > 0)
+    best = np.where(fixed, np.where(fixed_ok, 0.0, np.nan), best)
+    # d > 0 fails only at the single rail position ρ_i = b when q = 0 (r_lo = 0): moved off it by the margin
+    best = np.where(~fixed & (q == 0.0) & (best == b), np.minimum(best + REACH_MARGIN, hi), best)
+    return np.where(np.all(np.isfinite(best), axis=-1, keepdims=True), best, np.nan)
