@@ -16,14 +16,17 @@ import pytest
 import yaml
 
 from prrr.cli import main
-from prrr.description.experiment import parse_experiment
+from prrr.constraints import violation
+from prrr.description.experiment import parse_experiment, resolved_settings
 from prrr.description.workspace import WorkspaceSpec
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
-from prrr.kinematics import inverse_kinematics, platform_points
+from prrr.kinematics import inverse_kinematics, nearest_reaching, platform_points
 from prrr.outputs.maps import MAP_COLUMNS, load_map_summary, write_map_csv, write_maps
 from prrr.outputs.report import workspace_section
 from prrr.pipeline import run_variant
+from prrr.singularity import dimensionless_jx, indicators
+from prrr.statics import efforts
 from prrr.workspace import areas, map_poses, workspace_maps
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -330,3 +333,240 @@ def test_a_general_machine_maps_with_exact_reach_and_rails_in_its_box():
             (m.rho[ok][:, mask] >= v.manipulator.rho_lower[mask])
             & (m.rho[ok][:, mask] <= v.manipulator.rho_upper[mask])
         )
+
+
+# --------------------------------------------------------------------------------------------------
+# Constraints: what the map calls feasible is what a study calls feasible
+
+LIMITS = {"elbow_min_deg": 5.0, "cond_max": 50.0, "rail_force_max": 300.0, "torque_max": [8.0, 8.0, 6.0]}
+
+
+def kept_by_brute_force(manip: Manipulator, poses: np.ndarray, rho: np.ndarray, wrench, limits: dict) -> np.ndarray:
+    """Every limit of ``limits`` at the rails, from the analytic core written out here: the elbow angle from
+    the joint positions, cond J_x by SVD of the dimensionless Jacobian, |τ| and |f| of the efforts."""
+    legs = inverse_kinematics(manip, poses, rho)
+    eff = efforts(manip, legs, wrench)
+    e, n = legs.B - legs.A, legs.C - legs.B
+    cos = np.sum(e * n, axis=-1) / (np.linalg.norm(e, axis=-1) * np.linalg.norm(n, axis=-1))
+    psi = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    s = np.linalg.svd(np.nan_to_num(dimensionless_jx(manip, legs)), compute_uv=False)
+    ok = legs.ok & np.all(np.isfinite(eff.tau), axis=-1)
+    ok &= np.all((psi >= limits["elbow_min_deg"] - 1e-9) & (psi <= 180.0 - limits["elbow_min_deg"] + 1e-9), axis=-1)
+    ok &= s[..., 0] / s[..., -1] <= limits["cond_max"] * (1 + 1e-9)
+    ok &= np.all(np.abs(eff.tau) <= np.array(limits["torque_max"]) * (1 + 1e-9), axis=-1)
+    rails = manip.redundant_mask
+    ok &= np.all(np.where(rails, np.abs(eff.force) <= limits["rail_force_max"] * (1 + 1e-9), True), axis=-1)
+    return ok
+
+
+def read_csv(path: Path) -> list[dict]:
+    with open(path, encoding="utf-8", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.mark.parametrize("warm", [True, False])
+def test_every_feasible_row_keeps_every_constraint_and_infeasible_rows_least_violate(tmp_path, warm):
+    """Recomputed from workspace.csv's rails by the analytic core; with warm starts, an infeasible row's rails
+    violate no more (to 0.1 %) than the least-violating rails of a lattice over the box (a brute force)."""
+    exp = experiment(
+        constraints=LIMITS,
+        variants=[
+            {"name": "3-RRR", "redundant_legs": []},
+            {"name": "2-DOKR", "redundant_legs": [1, 2]},
+            {"name": "3-DOKR", "redundant_legs": [1, 2, 3]},
+        ],
+        workspace={"x": [0.0, 0.5], "y": [0.0, 0.45], "step": 0.05, "warm_start": warm},
+    )
+    maps = workspace_maps(exp)
+    write_maps(maps, tmp_path, figures=False)
+    rows = read_csv(tmp_path / "workspace.csv")
+    summary = load_map_summary(tmp_path)
+    wrench = exp.wrench()
+    seen = {"feasible": 0, "infeasible": 0}
+    for v in exp.variants:
+        mine = [r for r in rows if r["variant"] == v.name]
+        manip = v.manipulator
+        poses = np.array([[float(r["x"]), float(r["y"]), float(r["phi"])] for r in mine])
+        found = np.array([r["rho1"] != "" for r in mine])
+        feasible = np.array([r["feasible"] == "1" for r in mine])
+        rho = np.array([[float(r[f"rho{i}"]) if r[f"rho{i}"] else 0.0 for i in (1, 2, 3)] for r in mine])
+        kept = kept_by_brute_force(manip, poses, rho, wrench, LIMITS)
+        np.testing.assert_array_equal(feasible, found & kept)
+        per_leg = {k: [x] * 3 if k == "rail_force_max" else x for k, x in LIMITS.items()}
+        assert summary["variants"][v.name]["constraints"] == per_leg
+        assert summary["variants"][v.name]["infeasible_poses"] == int((found & ~feasible).sum())
+        seen["feasible"] += int(feasible.sum())
+        # the least-violating rails at the infeasible rows, against a lattice of 9 points per rail (the
+        # warm-started map polishes them; without warm starts they are the per-point GA's, as in a study)
+        bad = np.flatnonzero(found & ~feasible)
+        seen["infeasible"] += bad.size
+        bad = bad if warm else bad[:0]
+        k = manip.redundant_index
+        axes = [np.linspace(manip.rho_lower[i], manip.rho_upper[i], 9) for i in k]
+        lattice = (
+            np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(k)) if len(k) else np.zeros((1, 0))
+        )
+        for g in bad:
+            full = manip.full_rho(np.vstack([rho[g, k], lattice]))
+            legs = inverse_kinematics(manip, poses[g], full)
+            eff = efforts(manip, legs, wrench)
+            total = violation(manip, legs, eff, indicators(manip, legs, exp.thresholds), v.constraints).total
+            assert total[1:].min() > 0.0  # no lattice rails are feasible either
+            assert total[0] <= total[1:].min() * (1 + 1e-3), (v.name, poses[g])
+    assert seen["feasible"] > 0 and seen["infeasible"] > 0
+
+
+def test_with_constraints_a_map_of_the_study_path_is_the_study_bit_for_bit():
+    exp = experiment(
+        optimizer={"method": "ga"},
+        constraints={"elbow_min_deg": 5, "cond_max": 50, "rail_force_max": 300},
+        trajectory={"start": [0.25, 0.144], "end": [0.48, 0.144], "step": 0.01},
+    )
+    for v in exp.variants:
+        study = run_variant(exp, v)
+        m = map_poses(v, exp.poses(), exp.wrench(), exp.thresholds, chunk=len(exp.poses()))
+        np.testing.assert_array_equal(m.rho, study.rho)
+        np.testing.assert_array_equal(m.objective, study.objective)
+        feasible = np.ones(len(m.poses), bool) if study.feasible is None else study.feasible
+        np.testing.assert_array_equal(m.feasible, feasible)
+        if study.violations is not None:
+            np.testing.assert_array_equal(m.violation, study.violations.total)
+
+
+def test_the_torque_area_is_a_direct_count_and_workspace_md_shows_it(tmp_path):
+    limit = [6.0, 7.0, 5.0]
+    exp = experiment(
+        constraints={"torque_max": limit},
+        variants=[{"name": "3-RRR", "redundant_legs": []}, {"name": "3-DOKR", "redundant_legs": [1, 2, 3]}],
+        workspace={"x": [0.0, 0.5], "y": [0.0, 0.45], "step": 0.025},
+    )
+    maps = workspace_maps(exp)
+    write_maps(maps, tmp_path, figures=False)
+    rows = read_csv(tmp_path / "workspace.csv")
+    summary = load_map_summary(tmp_path)
+    md = (tmp_path / "workspace.md").read_text()
+    assert "within torque_max [m²]" in md and "3-DOKR: 6, 7, 5" in md
+    cond_max = exp.thresholds.cond_max
+    for v in exp.variants:
+        count = sum(
+            r["variant"] == v.name
+            and r["feasible"] == "1"
+            and float(r["cond_jx"]) <= cond_max
+            and all(abs(float(r[f"tau{i + 1}"])) <= limit[i] for i in range(3))
+            for r in rows
+        )
+        (a,) = summary["variants"][v.name]["areas"]
+        assert a["within_torque"] == pytest.approx(count * 0.025**2, rel=1e-12) and count > 0
+        assert f"| {v.name} | {a['reachable']:.5f} | {a['singularity_free']:.5f} | {count * 0.025**2:.5f} |" in md
+
+
+# --------------------------------------------------------------------------------------------------
+# The warm-started search (the default of prrr workspace)
+
+
+def test_warm_started_map_of_a_grid_through_the_path_is_within_the_quality_tolerance_of_the_study():
+    """On the path's row of a grid, the warm-started GA map is within 0.1 % of the study's per-point GA, or
+    better (its polish finds lower values than the GA's 16-bit strings): the tolerance README states."""
+    traj = {"start": [0.25, 0.144], "end": [0.48, 0.144], "step": 0.01}
+    exp = experiment(
+        trajectory=traj,
+        workspace={"x": [0.15, 0.55], "y": [0.084, 0.204], "step": 0.01},
+    )
+    row = (
+        np.isclose(exp.workspace.poses().reshape(-1, 3)[:, 1], 0.144)
+        & (exp.workspace.poses().reshape(-1, 3)[:, 0] >= 0.25 - 1e-9)
+        & (exp.workspace.poses().reshape(-1, 3)[:, 0] <= 0.48 + 1e-9)
+    )
+    assert row.sum() == len(exp.poses())
+    for v, m in zip(exp.variants, workspace_maps(exp).maps, strict=True):
+        study = run_variant(exp, v)
+        np.testing.assert_allclose(m.poses[row], study.poses, atol=1e-12)
+        assert np.all(m.objective[row] <= study.objective * (1 + 1e-3)), v.name
+
+
+def test_warm_started_map_is_near_the_exhaustive_optimum():
+    """≥ 99 % of sampled reachable poses within 0.1 % of the exhaustive reference (here all of them)."""
+    exp = experiment(
+        variants=[{"name": "3-DOKR", "redundant_legs": [1, 2, 3]}],
+        workspace={"x": [0, 0.5], "y": [0, 0.5], "step": 0.02},
+    )
+    v = exp.variants[0]
+    m = workspace_maps(exp).maps[0]
+    picked = np.random.default_rng(3).choice(np.flatnonzero(m.reachable), size=40, replace=False)
+    ref_exp = experiment(variants=[{"name": "3-DOKR", "redundant_legs": [1, 2, 3]}], optimizer={"method": "exhaustive"})
+    ref = map_poses(ref_exp.variants[0], m.poses[picked], exp.wrench(), exp.thresholds)
+    assert np.all(np.isfinite(ref.objective))
+    rel = (m.objective[picked] - ref.objective) / ref.objective
+    assert np.mean(rel <= 1e-3) >= 0.99 and np.all(rel <= 1e-3), np.sort(rel)[-3:]
+    assert v.manipulator.dokr == 3
+
+
+def test_warm_started_map_does_not_depend_on_the_workers_or_the_chunks_run_here():
+    exp = experiment(
+        variants=[{"name": "2-DOKR", "redundant_legs": [1, 2]}],
+        workspace={"x": [0.0, 0.5], "y": [0.0, 0.45], "step": 0.025, "phi_deg": [0, 10]},
+    )
+    v, grid = exp.variants[0], exp.workspace.poses()
+    one = map_poses(v, grid, exp.wrench(), exp.thresholds, workers=1, chunk=40, warm_start=True)
+    two = map_poses(v, grid, exp.wrench(), exp.thresholds, workers=2, chunk=40, warm_start=True)
+    for a, b in zip(one[1:-1], two[1:-1], strict=True):
+        np.testing.assert_array_equal(a, b)
+    with pytest.raises(ConfigError, match="needs a grid of poses"):
+        map_poses(v, grid.reshape(-1, 3), exp.wrench(), warm_start=True)
+
+
+def test_warm_start_is_a_workspace_key_and_false_maps_every_pose_on_its_own():
+    ws = {"x": [0.1, 0.4], "y": [0.05, 0.3], "step": 0.05}
+    on = experiment(variants=[{"name": "1-DOKR", "redundant_legs": [1]}], workspace=ws)
+    off = experiment(variants=[{"name": "1-DOKR", "redundant_legs": [1]}], workspace={**ws, "warm_start": False})
+    assert on.workspace.warm_start and not off.workspace.warm_start
+    assert resolved_settings(off)["workspace"]["warm_start"] is False
+    cold = workspace_maps(off).maps[0]
+    direct = map_poses(off.variants[0], off.workspace.poses().reshape(-1, 3), off.wrench(), off.thresholds)
+    np.testing.assert_array_equal(cold.rho, direct.rho)
+    with pytest.raises(ConfigError, match=r"ws.yaml: workspace.warm_start: expected true or false"):
+        experiment(workspace={**ws, "warm_start": "yes"})
+
+
+def test_nearest_reaching_rails_agree_with_the_exact_reach_test_and_a_brute_force_search():
+    exp = experiment(variants=[{"name": "v", "redundant_legs": [1, 3]}])
+    manip = exp.variants[0].manipulator
+    rng = np.random.default_rng(7)
+    poses = np.column_stack([rng.uniform(-0.2, 0.7, 400), rng.uniform(-0.3, 0.6, 400), rng.uniform(-0.5, 0.5, 400)])
+    rho = np.where(manip.redundant_mask, rng.uniform(-0.05, 0.2, (400, 3)), 0.0)
+    near = nearest_reaching(manip, poses, rho)
+    ok = np.all(np.isfinite(near), axis=-1)
+    np.testing.assert_array_equal(ok, exact_reach(manip, poses))
+    assert 0 < ok.sum() < len(poses)
+    assert inverse_kinematics(manip, poses[ok], near[ok]).ok.all()
+    lo, hi = manip.rho_lower, manip.rho_upper
+    for p in np.flatnonzero(ok)[:60]:
+        for i in np.flatnonzero(manip.redundant_mask):
+            grid = np.linspace(lo[i], hi[i], 4001)
+            full = np.tile(near[p], (grid.size, 1))
+            full[:, i] = grid
+            reach = inverse_kinematics(manip, poses[p], full).reachable[:, i]
+            # no rail of the grid that reaches is nearer than the answer (to the grid's spacing)
+            assert abs(near[p, i] - rho[p, i]) <= np.abs(grid[reach] - rho[p, i]).min() + (hi[i] - lo[i]) / 4000
+            if reach[np.argmin(np.abs(grid - rho[p, i]))] and lo[i] <= rho[p, i] <= hi[i]:
+                assert near[p, i] == rho[p, i]
+    np.testing.assert_array_equal(near[ok][:, 1], 0.0)
+
+
+def test_the_memory_check_counts_one_chunk_per_worker(monkeypatch, tmp_path):
+    from prrr.description import experiment as module
+    from prrr.objective import EVALUATION_BYTES
+    from prrr.optim import OPTIMISERS
+
+    exp = experiment(
+        variants=[{"name": "3-DOKR", "redundant_legs": [1, 2, 3]}],
+        workspace={"x": [0.0, 0.5], "y": [0.0, 0.45], "step": 0.01},
+    )
+    spec = exp.variants[0].optimizer
+    need = OPTIMISERS["ga"].memory(spec.ga, 3, 512, EVALUATION_BYTES).bytes
+    monkeypatch.setattr(module, "memory_limit", lambda: 3 * need)
+    module.check_map_memory(exp, 3)
+    with pytest.raises(ConfigError) as err:
+        workspace_maps(exp, workers=4)
+    assert str(err.value).startswith("ws.yaml: optimizer.ga.population: the ga optimiser of variant '3-DOKR'")
+    assert "4 at once (one per worker)" in str(err.value) and "or fewer workers" in str(err.value)

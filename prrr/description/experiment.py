@@ -68,6 +68,7 @@ __all__ = [
     "parse_experiment",
     "resolved_settings",
     "check_feasible",
+    "check_map_memory",
     "leg_distance_range",
     "reachable_somewhere",
     "METHODS",
@@ -527,12 +528,13 @@ def _rail_speed(ctx: Context, sub: dict, n_points: int) -> dict:
     return sub
 
 
-def _check_memory(root: Context, data: Any, variants: tuple[Variant, ...], n_points: int) -> None:
+def _check_memory(root: Context, data: Any, variants: tuple[Variant, ...], n_points: int, copies: int = 1) -> None:
     """Refuse an optimiser whose estimated peak memory exceeds :func:`prrr.optim.base.memory_limit`.
 
-    The key path is that of the setting sizing the largest part of the estimate, in the section
-    the variant takes that method's settings from: its own ``optimizer.<method>`` when it has one,
-    the top-level one otherwise.
+    The estimate is the method's registry entry's, for ``n_points`` trajectory points, times ``copies``
+    (optimisations running at once: a workspace map's workers). The key path is that of the setting
+    sizing the largest part of the estimate, in the section the variant takes that method's settings
+    from: its own ``optimizer.<method>`` when it has one, the top-level one otherwise.
     """
     limit = None
     for i, variant in enumerate(variants):
@@ -543,15 +545,32 @@ def _check_memory(root: Context, data: Any, variants: tuple[Variant, ...], n_poi
         settings = getattr(spec, spec.method)
         need = OPTIMISERS[spec.method].memory(settings, k, n_points, EVALUATION_BYTES)
         limit = memory_limit() if limit is None else limit
-        if need.bytes <= limit:
+        if need.bytes * copies <= limit:
             continue
         own = isinstance(data, list) and spec.method in (data[i].get("optimizer") or {})
         where = (root.at("variants").at(i) if own else root).at("optimizer").at(spec.method).at(need.key)
+        runs = f" each, {copies} at once (one per worker)" if copies > 1 else ""
+        fewer = " or fewer workers" if copies > 1 else ""
         raise where.error(
-            f"the {spec.method} optimiser of variant {variant.name!r} would need about {_gib(need.bytes)} "
-            f"({n_points} trajectory points, {k} redundant rails), more than the limit of {_gib(limit)} "
-            f"(min(8 GiB, half of MemAvailable)); expected a smaller {need.key}, got {getattr(settings, need.key)!r}"
+            f"the {spec.method} optimiser of variant {variant.name!r} would need about {_gib(need.bytes * copies)} "
+            f"({n_points} trajectory points{runs}, {k} redundant rails), more than the limit of {_gib(limit)} "
+            f"(min(8 GiB, half of MemAvailable)); expected a smaller {need.key}{fewer}, "
+            f"got {getattr(settings, need.key)!r}"
         )
+
+
+def check_map_memory(exp: Experiment, workers: int) -> None:
+    """The memory check of a workspace map of ``exp`` on ``workers`` processes: each holds one optimisation
+    chunk (at most :data:`~prrr.description.workspace.CHUNK_POSES` poses) at a time.
+
+    Raises:
+        ConfigError: as :func:`parse_experiment` does, naming ``exp.source`` and the setting.
+    """
+    if exp.workspace is None:
+        return
+    raw = exp.raw.get("variants") if isinstance(exp.raw, dict) else None
+    n = min(CHUNK_POSES, math.prod(exp.workspace.shape))
+    _check_memory(Context(exp.source), raw, exp.variants, n, max(1, int(workers)))
 
 
 def _gib(n: int) -> str:
@@ -822,6 +841,7 @@ def resolved_settings(exp: Experiment) -> dict:
             "y": list(ws.y),
             "step": ws.step,
             "phi_deg": phi if len(phi) > 1 else phi[0],
+            "warm_start": ws.warm_start,
         }
     return out
 

@@ -5,12 +5,16 @@
       y: [min, max]      # m
       step: 0.005        # m, grid spacing along x and y
       phi_deg: 0         # a number or a list of platform orientations [deg]
+      warm_start: true   # neighbouring poses seed each other (false: every pose on its own, as prrr run)
 
 The grid runs from ``min`` in steps of ``step`` up to ``max`` (included when ``max − min`` is a whole
 number of steps, to 1e-9 of a step). The manipulator, load, variants, optimiser and thresholds of
 the map are the experiment's; the load must have a fixed direction (a map has no motion, so
 ``against_motion`` means nothing there) and every variant a per-pose optimiser (``ga`` or
-``exhaustive``: ``path`` needs an ordered trajectory).
+``exhaustive``: ``path`` needs an ordered trajectory). With ``warm_start`` (the default) the experiment's
+optimiser runs on a coarse sub-grid and the other poses start from their solved neighbours' rails
+(:func:`prrr.workspace.map_poses`); without it every pose is optimised on its own, as a trajectory point
+of ``prrr run``.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from prrr.description.schema import Context, check_keys, number, number_list, plain, show
+from prrr.description.schema import Context, boolean, check_keys, number, number_list, plain, show
 
 __all__ = ["WorkspaceSpec", "parse_workspace", "MAX_GRID_POSES", "PER_POSE_METHODS", "CHUNK_POSES"]
 
@@ -46,12 +50,14 @@ class WorkspaceSpec:
         x, y: (min, max) of the grid [m].
         step: grid spacing [m].
         phi: platform orientations [rad], one map each.
+        warm_start: neighbouring poses seed each other's optimisation (:func:`prrr.workspace.map_poses`).
     """
 
     x: tuple[float, float]
     y: tuple[float, float]
     step: float
     phi: tuple[float, ...]
+    warm_start: bool = True
 
     def axis(self, which: str) -> np.ndarray:
         """Grid abscissae (``"x"``) or ordinates (``"y"``), shape (n,) [m]."""
@@ -85,7 +91,7 @@ def _interval(ctx: Context, value: Any) -> tuple[float, float]:
 
 def parse_workspace(ctx: Context, data: Any) -> WorkspaceSpec:
     """Check the ``workspace:`` mapping and build the :class:`WorkspaceSpec` (ConfigError at its key path)."""
-    data = check_keys(ctx, data, ("x", "y", "step", "phi_deg"), required=("x", "y", "step"))
+    data = check_keys(ctx, data, ("x", "y", "step", "phi_deg", "warm_start"), required=("x", "y", "step"))
     x = _interval(ctx.at("x"), data["x"])
     y = _interval(ctx.at("y"), data["y"])
     step = number(ctx.at("step"), data["step"], low=0.0, strict_low=True)
@@ -103,7 +109,8 @@ def parse_workspace(ctx: Context, data: Any) -> WorkspaceSpec:
             raise where.error(f"expected distinct orientations, got {show(raw)}")
     else:
         degrees = [number(where, raw)]
-    spec = WorkspaceSpec(x, y, step, tuple(math.radians(d) for d in degrees))
+    warm = boolean(ctx.at("warm_start"), data.get("warm_start", True))
+    spec = WorkspaceSpec(x, y, step, tuple(math.radians(d) for d in degrees), warm)
     n = math.prod(spec.shape)
     if n > MAX_GRID_POSES:
         raise ctx.at("step").error(

@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
+from prrr.constraints import CONSTRAINT_NAMES  # noqa: E402
 from prrr.description.experiment import resolved_settings  # noqa: E402
 from prrr.errors import PrrrError  # noqa: E402
 from prrr.outputs.tables import fmt, versions, write_summary  # noqa: E402
@@ -43,8 +44,9 @@ MAP_COLUMNS = (
 )  # fmt: skip
 """``workspace.csv``'s columns: x, y [m], phi [rad], reachable and feasible 0/1, rho [m], tau [N·m],
 f [N] (empty for a leg without a rail), objective [N²·m²], cond_jx (unit-free). Every cell after
-``reachable`` is empty where the pose is unreachable; ``feasible`` is 0 and the numbers empty where it
-is reachable but no feasible rails were found."""
+``reachable`` is empty where the pose is unreachable; the numbers are empty (and ``feasible`` 0) where it
+is reachable but the optimiser found no rails that reach it; ``feasible`` is 0 with the numbers of the
+least-violating rails found where those break a constraint of the variant."""
 
 DPI = 150
 
@@ -76,10 +78,23 @@ def write_map_csv(path: Path, maps: WorkspaceMaps) -> None:
     path.write_text(buf.getvalue(), encoding="utf-8")
 
 
-def map_areas(maps: WorkspaceMaps, torque_max: float | None = None) -> dict[str, list[Areas]]:
-    """Per variant name, its :class:`~prrr.workspace.Areas` at each orientation."""
+def map_areas(maps: WorkspaceMaps) -> dict[str, list[Areas]]:
+    """Per variant name, its :class:`~prrr.workspace.Areas` at each orientation; ``within_torque`` by the
+    variant's ``constraints.torque_max`` where it has one."""
     exp = maps.experiment
-    return {m.name: areas(m, exp.workspace, exp.thresholds.cond_max, torque_max) for m in maps.maps}
+    return {
+        m.name: areas(m, exp.workspace, exp.thresholds.cond_max, v.constraints.torque_max)
+        for v, m in zip(exp.variants, maps.maps, strict=True)
+    }
+
+
+def _limits(constraints) -> dict:
+    """The constraints a variant keeps, by name (:data:`prrr.constraints.CONSTRAINT_NAMES`; only those set)."""
+    return {
+        k: list(v) if isinstance(v, tuple) else v
+        for k in CONSTRAINT_NAMES
+        if (v := getattr(constraints, k)) is not None
+    }
 
 
 def _reference(maps: WorkspaceMaps) -> str | None:
@@ -133,17 +148,23 @@ def _on_border(flags: np.ndarray) -> np.ndarray:
     return flags & border
 
 
-def map_summary(maps: WorkspaceMaps, torque_max: float | None = None) -> dict:
-    """``summary.json`` of a map: settings, versions, grid, per variant counts and areas [m²]."""
+def map_summary(maps: WorkspaceMaps) -> dict:
+    """``summary.json`` of a map: settings, versions, grid, per variant its constraints, counts and areas [m²]."""
     exp, spec = maps.experiment, maps.experiment.workspace
     n_phi, ny, nx = spec.shape
-    all_areas = map_areas(maps, torque_max)
+    all_areas = map_areas(maps)
     variants = {}
-    for m in maps.maps:
+    for v, m in zip(exp.variants, maps.maps, strict=True):
+        infeasible = m.found & ~m.feasible
+        binding = {k: int(np.sum(m.binding[infeasible] == k)) for k in CONSTRAINT_NAMES}
         variants[m.name] = {
+            "constraints": _limits(v.constraints),
             "poses": len(m.poses),
             "reachable_poses": int(m.reachable.sum()),
+            "found_poses": int(m.found.sum()),
             "feasible_poses": int(m.feasible.sum()),
+            "infeasible_poses": int(infeasible.sum()),
+            "binding_constraints": {k: n for k, n in binding.items() if n},
             "singularity_free_poses": int(m.singularity_free(exp.thresholds.cond_max).sum()),
             "near_singular_poses": int(m.near_singular.sum()),
             "reachable_on_border": int(_on_border(m.reachable.reshape(spec.shape)).sum()),
@@ -167,7 +188,7 @@ def map_summary(maps: WorkspaceMaps, torque_max: float | None = None) -> dict:
             "cell_area": spec.cell_area,
         },
         "reference_variant": _reference(maps),
-        "torque_max": torque_max,
+        "warm_start": spec.warm_start,
         "path": path_margins(maps),
         "versions": versions(),
         "variants": variants,
@@ -178,35 +199,50 @@ def _ratio(a: float | None, b: float | None) -> str:
     return "—" if a is None or not b else f"{a / b:.3f}"
 
 
-def map_markdown(maps: WorkspaceMaps, torque_max: float | None = None) -> str:
-    """``workspace.md``: the areas [m²] per variant and orientation, and their ratios to the 3-RRR."""
+def _torque_text(limit) -> str:
+    return "—" if limit is None else ", ".join(f"{t:g}" for t in dict.fromkeys(limit))
+
+
+def map_markdown(maps: WorkspaceMaps) -> str:
+    """``workspace.md``: the areas [m²] per variant and orientation (within its ``constraints.torque_max``
+    too, when some variant has one), and their ratios to the 3-RRR."""
     exp, spec = maps.experiment, maps.experiment.workspace
-    all_areas = map_areas(maps, torque_max)
+    all_areas = map_areas(maps)
     ref = _reference(maps)
     n_phi, ny, nx = spec.shape
+    limits = {v.name: v.constraints.torque_max for v in exp.variants}
+    torque = any(t is not None for t in limits.values())
     lines = [
         f"# Workspace maps of {exp.name}",
         "",
         f"Grid: x in [{spec.x[0]:g}, {spec.x[1]:g}] m, y in [{spec.y[0]:g}, {spec.y[1]:g}] m, step {spec.step:g} m "
-        f"({nx} × {ny} poses, each standing for {spec.cell_area:.3g} m²). Singularity-free: feasible with "
-        f"cond J_x ≤ {exp.thresholds.cond_max:g} at the optimal rails. Ratios are to {ref or '(no 3-RRR variant)'}.",
+        f"({nx} × {ny} poses, each standing for {spec.cell_area:.3g} m²). Singularity-free: feasible (every "
+        f"constraint of the variant kept) with cond J_x ≤ {exp.thresholds.cond_max:g} at the optimal rails. "
+        f"Ratios are to {ref or '(no 3-RRR variant)'}.",
         "",
     ]
-    torque_head = f" within torque_max {torque_max:g} N·m [m²] |" if torque_max is not None else ""
+    if torque:
+        lines += [
+            "Within torque_max: singularity-free with every |τ_i| ≤ the variant's constraints.torque_max [N·m] ("
+            + "; ".join(f"{name}: {_torque_text(t)}" for name, t in limits.items())
+            + ").",
+            "",
+        ]
+    torque_head = " within torque_max [m²] |" if torque else ""
     for i, phi in enumerate(spec.phi):
         lines += [
             f"## φ = {math.degrees(phi):g}°",
             "",
             f"| variant | reachable [m²] | singularity-free [m²] |{torque_head} reachable / 3-RRR | "
             "singularity-free / 3-RRR |",
-            "|---|---|---|" + ("---|" if torque_max is not None else "") + "---|---|",
+            "|---|---|---|" + ("---|" if torque else "") + "---|---|",
         ]
         base = all_areas[ref][i] if ref else None
         for m in maps.maps:
             a = all_areas[m.name][i]
-            torque = f" {a.within_torque:.5f} |" if torque_max is not None else ""
+            cell = "" if not torque else (" — |" if a.within_torque is None else f" {a.within_torque:.5f} |")
             lines.append(
-                f"| {m.name} | {a.reachable:.5f} | {a.singularity_free:.5f} |{torque} "
+                f"| {m.name} | {a.reachable:.5f} | {a.singularity_free:.5f} |{cell} "
                 f"{_ratio(a.reachable, base and base.reachable)} | "
                 f"{_ratio(a.singularity_free, base and base.singularity_free)} |"
             )
@@ -305,10 +341,10 @@ def load_map_summary(folder: Path) -> dict:
     return summary
 
 
-def write_maps(maps: WorkspaceMaps, folder: Path, figures: bool = True, torque_max: float | None = None) -> None:
+def write_maps(maps: WorkspaceMaps, folder: Path, figures: bool = True) -> None:
     """Everything ``prrr workspace`` writes into ``folder``."""
     write_map_csv(folder / "workspace.csv", maps)
-    write_summary(folder / "summary.json", map_summary(maps, torque_max))
-    (folder / "workspace.md").write_text(map_markdown(maps, torque_max), encoding="utf-8")
+    write_summary(folder / "summary.json", map_summary(maps))
+    (folder / "workspace.md").write_text(map_markdown(maps), encoding="utf-8")
     if figures:
         write_map_figures(maps, folder)
