@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from benchmarks import bench_constraints, bench_sweep
+from benchmarks import bench_constraints, bench_sweep, bench_workspace
 
 __all__ = ["markdown"]
 
@@ -156,6 +156,7 @@ SECTIONS = {
     "path": ("4e. Path optimiser", _path),
     **bench_sweep.SECTIONS,
     **bench_constraints.SECTIONS,
+    **bench_workspace.SECTIONS,
 }
 
 
@@ -245,6 +246,7 @@ def summary_rows(figures: dict[str, Any]) -> list[dict[str, str]]:
         )
     bench_sweep.summary_rows(figures, add)
     bench_constraints.summary_rows(figures, add)
+    bench_workspace.summary_rows(figures, add)
     for name, fig in figures.items():
         if "error" in fig:
             add(name, f"failed: {fig['error']}", "-", False)

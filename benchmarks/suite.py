@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks import bench_constraints, bench_sweep
+from benchmarks import bench_constraints, bench_sweep, bench_workspace
 from benchmarks.peers import PEERS, PeerMissing, PeerSettings, available, run_peer
 from benchmarks.scalar import scalar_objective
 from benchmarks.timing import interleaved, profile_top, ratio_stats, stats
@@ -75,6 +75,10 @@ class Config:
         path_resolution: lattice nodes per rail axis of the path optimiser (41 = the 41³ target).
         peers: peers to run (those not installed are skipped with a note).
         profile: write a cProfile of the prrr side of every missed target.
+        sweep_designs, sweep_points, dask_designs, paper_points: sizes of figures 5a-5c
+            (:mod:`benchmarks.bench_sweep`).
+        workspace_grid: poses per side of the workspace map (101 = the target's grid); workspace_sample:
+            reachable poses of its quality check (:mod:`benchmarks.bench_workspace`).
     """
 
     mode: str = "full"
@@ -102,6 +106,8 @@ class Config:
     sweep_points: int = 231
     dask_designs: int = 64
     paper_points: int = 231
+    workspace_grid: int = 101
+    workspace_sample: int = 200
 
 
 FULL = Config()
@@ -122,6 +128,8 @@ QUICK = Config(
     dask_designs=4,
     paper_points=11,
     constrained_points=21,
+    workspace_grid=21,
+    workspace_sample=20,
 )
 
 Log = Callable[[str], None]
@@ -680,4 +688,5 @@ def run_suite(config: Config, log: Log = print) -> dict:
     guarded("dask_overhead", lambda: bench_sweep.bench_dask_overhead(config, log))
     guarded("paper_run", lambda: bench_sweep.bench_paper_run(config, log))
     guarded("constrained", lambda: bench_constraints.bench_constrained(config, log))
+    guarded("workspace", lambda: bench_workspace.bench_workspace_map(config, log))
     return figures

@@ -46,6 +46,8 @@ TINY = suite.Config(
     dask_designs=2,
     paper_points=3,
     constrained_points=5,
+    workspace_grid=9,
+    workspace_sample=4,
 )
 
 
@@ -137,6 +139,11 @@ def test_harness_tiny_run_writes_a_complete_report(tmp_path, monkeypatch):
     _check_stats(figs["path"]["seconds"])
     for name in ("sweep_workers", "dask_overhead", "paper_run"):  # the same results on every contender
         assert "skipped" in figs[name] or figs[name]["identical_csv"] is True, name
+    ws = figs["workspace"]
+    assert ws["identical_on_1_worker"] is True and ws["poses"] == 81 and "target" not in ws
+    assert set(ws["runs"]) == {"warm start", "warm start, 1 worker", "per-point GA"}
+    assert all(r["cpu_seconds"] > 0 for rs in ws["runs"].values() for r in rs)
+    assert "## 7. Workspace map (prrr workspace)" in md
     _check_stats(figs["sweep_workers"]["speedup"])
     _check_stats(figs["dask_overhead"]["seconds"]["dask"])
     assert "skipped" in figs["paper_run"] or figs["paper_run"]["seconds"]["1 worker"]["repeats"] == 1

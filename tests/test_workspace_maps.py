@@ -352,7 +352,8 @@ def kept_by_brute_force(manip: Manipulator, poses: np.ndarray, rho: np.ndarray, 
     s = np.linalg.svd(np.nan_to_num(dimensionless_jx(manip, legs)), compute_uv=False)
     ok = legs.ok & np.all(np.isfinite(eff.tau), axis=-1)
     ok &= np.all((psi >= limits["elbow_min_deg"] - 1e-9) & (psi <= 180.0 - limits["elbow_min_deg"] + 1e-9), axis=-1)
-    ok &= s[..., 0] / s[..., -1] <= limits["cond_max"] * (1 + 1e-9)
+    with np.errstate(divide="ignore"):  # an exactly singular J_x: cond = inf, out of the limit
+        ok &= s[..., 0] / s[..., -1] <= limits["cond_max"] * (1 + 1e-9)
     ok &= np.all(np.abs(eff.tau) <= np.array(limits["torque_max"]) * (1 + 1e-9), axis=-1)
     rails = manip.redundant_mask
     ok &= np.all(np.where(rails, np.abs(eff.force) <= limits["rail_force_max"] * (1 + 1e-9), True), axis=-1)
