@@ -23,6 +23,7 @@ __all__ = [
     "forward_kinematics",
     "rotation",
     "nearest_reaching",
+    "closest_rails",
     "REACH_MARGIN",
 ]
 
@@ -276,6 +277,17 @@ def forward_kinematics(
     return out
 
 
+def closest_rails(manip: Manipulator, pose: np.ndarray) -> np.ndarray:
+    """The rail positions at which each base joint A_i passes closest to its platform joint C_i:
+    ρ_i = (C_i − O_i)·u_i, shape (..., 3) [m], for every leg (rail box and redundancy not applied).
+
+    There |A_i C_i| is least; where that distance is near 0 the objective has its narrowest valleys (the
+    leg's torque factor vanishes with it)."""
+    C, _ = platform_points(manip, np.asarray(pose, dtype=float))
+    w, u = C - manip.base_points, manip.rail_directions
+    return w[..., 0] * u[:, 0] + w[..., 1] * u[:, 1]
+
+
 def nearest_reaching(manip: Manipulator, pose: np.ndarray, rho: np.ndarray) -> np.ndarray:
     """The rails nearest to ``rho``, leg by leg, at which every leg reaches ``pose``, within the rail box.
 
@@ -297,8 +309,7 @@ def nearest_reaching(manip: Manipulator, pose: np.ndarray, rho: np.ndarray) -> n
     pose, rho = np.asarray(pose, dtype=float), np.asarray(rho, dtype=float)
     C, _ = platform_points(manip, pose)  # (..., 3, 2)
     w = C - manip.base_points
-    u = manip.rail_directions
-    b = w[..., 0] * u[:, 0] + w[..., 1] * u[:, 1]
+    b = closest_rails(manip, pose)
     q = np.maximum(w[..., 0] ** 2 + w[..., 1] ** 2 - b**2, 0.0)
     r_lo, r_hi = np.abs(manip.l1 - manip.l2), manip.l1 + manip.l2
     lo = np.where(manip.redundant_mask, manip.rho_lower, 0.0)

@@ -2,8 +2,9 @@
 
 - :func:`workspace_grid`: reachability and det J_x at fixed rails (the study's workspace figure).
 - :func:`map_poses` / :func:`workspace_maps`: per variant and pose, reachability over the rail box,
-  the rails the experiment's optimiser chooses there and what they give (``prrr workspace``);
-  :func:`areas` sums them into areas.
+  the rails chosen there (each pose the study's rail problem, :func:`prrr.problem.rail_problem`, its
+  constraints kept; on a grid by default warm-started from the neighbours' rails) and what they give
+  (``prrr workspace``); :func:`areas` sums them into areas.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from prrr.description.experiment import Experiment, Variant, check_map_memory, r
 from prrr.description.workspace import CHUNK_POSES, PER_POSE_METHODS, WorkspaceSpec
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
-from prrr.kinematics import inverse_kinematics, nearest_reaching
+from prrr.kinematics import closest_rails, inverse_kinematics, nearest_reaching
 from prrr.objective import objective_of
 from prrr.optim.exhaustive import PatternState, compass, lattice, lattice_starts, pattern_search
 from prrr.problem import rail_problem
@@ -428,11 +429,19 @@ def _warm_search(
             pending.append((at[going], PatternState(*(a[going] for a in state))))
 
     def neighbours(cells: np.ndarray, h: int) -> np.ndarray:
-        """The rails of the solved poses ``h`` rows and/or columns from ``cells`` (n, 3), each moved to the
-        nearest rails that reach the cell's pose (:func:`prrr.kinematics.nearest_reaching`): (n, 8, k)."""
+        """The rails of the solved poses ``h`` rows and/or columns from ``cells`` (n, 3), and each of those
+        with one rail moved to where its base joint passes closest to the platform joint (the objective's
+        narrowest valleys, :func:`prrr.kinematics.closest_rails`), all moved to the nearest rails that reach
+        the cell's pose (:func:`prrr.kinematics.nearest_reaching`): (n, 8 (1 + k), k)."""
         nonlocal evaluations
+        poses = grid[tuple(cells.T)]
         seeds = _neighbours(rails, cells, h)
-        near = nearest_reaching(manip, grid[tuple(cells.T)][:, None, :], manip.full_rho(np.nan_to_num(seeds)))
+        closest = np.clip(closest_rails(manip, poses)[:, red], manip.rho_lower[red], manip.rho_upper[red])
+        moved = np.repeat(seeds[:, :, None, :], k, axis=2)  # (n, 8, k rails moved, k)
+        one = np.arange(k)
+        moved[:, :, one, one] = closest[:, None, :]
+        seeds = np.concatenate([seeds, np.where(np.isnan(moved), np.nan, moved).reshape(len(cells), -1, k)], axis=1)
+        near = nearest_reaching(manip, poses[:, None, :], manip.full_rho(np.nan_to_num(seeds)))
         seeds = np.where(np.isnan(seeds), np.nan, near[..., red])
         evaluations += int(np.all(np.isfinite(seeds), axis=-1).sum())
         return seeds

@@ -21,7 +21,7 @@ from prrr.description.experiment import parse_experiment, resolved_settings
 from prrr.description.workspace import WorkspaceSpec
 from prrr.errors import ConfigError
 from prrr.geometry import Manipulator
-from prrr.kinematics import inverse_kinematics, nearest_reaching, platform_points
+from prrr.kinematics import closest_rails, inverse_kinematics, nearest_reaching, platform_points
 from prrr.outputs.maps import MAP_COLUMNS, load_map_summary, write_map_csv, write_maps
 from prrr.outputs.report import workspace_section
 from prrr.pipeline import run_variant
@@ -552,6 +552,15 @@ def test_nearest_reaching_rails_agree_with_the_exact_reach_test_and_a_brute_forc
             if reach[np.argmin(np.abs(grid - rho[p, i]))] and lo[i] <= rho[p, i] <= hi[i]:
                 assert near[p, i] == rho[p, i]
     np.testing.assert_array_equal(near[ok][:, 1], 0.0)
+    # closest_rails: no rail position of a fine grid brings A_i nearer to C_i
+    best = closest_rails(manip, poses[:50])
+    C, _ = platform_points(manip, poses[:50])
+    for i in range(3):
+        grid = np.linspace(best[:, i].min() - 0.5, best[:, i].max() + 0.5, 20001)
+        A = manip.base_points[i] + grid[:, None] * manip.rail_directions[i]
+        d = np.hypot(*(C[:, None, i, :] - A[None]).transpose(2, 0, 1))
+        at = np.hypot(*(C[:, i] - (manip.base_points[i] + best[:, i, None] * manip.rail_directions[i])).T)
+        assert np.all(at <= d.min(axis=1) + 1e-12)
 
 
 def test_the_memory_check_counts_one_chunk_per_worker(monkeypatch, tmp_path):
