@@ -188,7 +188,6 @@ def map_summary(maps: WorkspaceMaps) -> dict:
             "cell_area": spec.cell_area,
         },
         "reference_variant": _reference(maps),
-        "warm_start": spec.warm_start,
         "path": path_margins(maps),
         "versions": versions(),
         "variants": variants,
