@@ -157,7 +157,7 @@ def bench_paper_run(config, log) -> dict:
         data["video"]["stride"] = config.video_stride
     exp = parse_experiment(data, str(EXPERIMENTS_DIR / "paper.yaml"))
     cores = default_workers()
-    log(f"paper run: {config.paper_points} points, {cores} workers vs 1, {config.slow_repeats} repeats")
+    log(f"paper run: {config.paper_points} points, {cores} workers vs 1, {config.paper_repeats} repeats")
     with tempfile.TemporaryDirectory() as tmp:
 
         def run(workers: int):
@@ -166,7 +166,9 @@ def bench_paper_run(config, log) -> dict:
 
             return go
 
-        times = interleaved({"all cores": run(cores), "1 worker": run(1)}, config.slow_repeats, _warmup(config))
+        # No warm-up: each repeat is the command a user runs, imports and process start included; two
+        # minutes a repeat on one worker, so config.paper_repeats (2 in full mode).
+        times = interleaved({"all cores": run(cores), "1 worker": run(1)}, config.paper_repeats, warmup=False)
         same = (Path(tmp) / f"w{cores}" / "trajectory.csv").read_bytes() == (
             Path(tmp) / "w1" / "trajectory.csv"
         ).read_bytes()

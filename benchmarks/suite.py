@@ -70,6 +70,7 @@ class Config:
             (and, for SciPy's DE, a 10× tighter ``tol``).
         study_points: points of the whole paper study (231 = the paper).
         constrained_points: points of the constrained GA study (the first of the paper's line).
+        paper_repeats: timed repeats of the whole paper run (each: all cores, then one worker).
         replay_points: trajectory points of the quasi-static replay stretch.
         video_stride: trajectory points per video frame.
         path_resolution: lattice nodes per rail axis of the path optimiser (41 = the 41³ target).
@@ -97,6 +98,7 @@ class Config:
     escalations: int = 3
     study_points: int = 231
     constrained_points: int = 231
+    paper_repeats: int = 2
     replay_points: int = 5
     video_stride: int = 1
     path_resolution: int = 41
@@ -130,6 +132,7 @@ QUICK = Config(
     constrained_points=21,
     workspace_grid=21,
     workspace_sample=20,
+    paper_repeats=1,
 )
 
 Log = Callable[[str], None]

@@ -48,6 +48,7 @@ TINY = suite.Config(
     constrained_points=5,
     workspace_grid=9,
     workspace_sample=4,
+    paper_repeats=1,
 )
 
 
