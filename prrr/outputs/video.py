@@ -102,6 +102,11 @@ class Framing(NamedTuple):
         """Vertical extent of the orthographic view [m] (MuJoCo's ``fovy`` for orthographic cameras)."""
         return self.height / self.scale
 
+    @property
+    def scene_centre(self) -> np.ndarray:
+        """World point (x, y) at the centre of the scene area (the image left of the panel) [m]."""
+        return np.array([self.centre[0] - 0.5 * self.panel / self.scale, self.centre[1]])
+
     def to_pixels(self, xy: np.ndarray) -> np.ndarray:
         """Image coordinates (column, row from the top) [px] of world points ``xy``, shape (..., 2) [m]."""
         xy = np.asarray(xy, dtype=float)
@@ -357,13 +362,13 @@ def _render_model(manip: Manipulator, rho0: np.ndarray, pose0: np.ndarray, frame
     )
     world.add_camera(
         name="top",
-        pos=[frame.centre[0], frame.centre[1], 0.5],
+        pos=[*frame.scene_centre, 0.5],  # the view of the scene area alone: the panel covers the rest
         quat=[1.0, 0.0, 0.0, 0.0],
         fovy=frame.fovy,
         proj=mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC,
     )
     vis = spec.visual
-    vis.global_.offwidth = frame.width
+    vis.global_.offwidth = frame.width - frame.panel  # the scene area alone (see _Scene)
     vis.global_.offheight = frame.height
     vis.quality.offsamples = _OFFSAMPLES
     vis.headlight.ambient = [0.55, 0.55, 0.55]
@@ -395,7 +400,10 @@ class _Scene:
         except Exception as exc:  # noqa: BLE001 - mujoco.FatalError when the context is unusable
             raise _missing(gl_backend(), exc) from exc
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.ctx)
-        self.rect = mujoco.MjrRect(0, 0, frame.width, frame.height)
+        # Only the scene area is rendered (multisampled rasterisation is most of a frame's cost on a
+        # software GL); the side panel is drawn over the rest of the frame.
+        self.scene_width = frame.width - frame.panel
+        self.rect = mujoco.MjrRect(0, 0, self.scene_width, frame.height)
         self.scene = mujoco.MjvScene(model, maxgeom=200)
         for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX", "mjRND_FOG", "mjRND_HAZE"):
             self.scene.flags[getattr(mujoco.mjtRndFlag, flag)] = 0
@@ -405,7 +413,8 @@ class _Scene:
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self.camera.fixedcamid = model.camera("top").id
         self.perturb = mujoco.MjvPerturb()
-        self.rgb = np.empty((frame.height, frame.width, 3), dtype=np.uint8)
+        self.pixels = np.empty((frame.height, self.scene_width, 3), dtype=np.uint8)
+        self.rgb = np.full((frame.height, frame.width, 3), 255, dtype=np.uint8)
 
     def render(self, qpos: np.ndarray) -> np.ndarray:
         """The image at ``qpos``, shape (H, W, 3) uint8, top row first (a view into a reused buffer)."""
@@ -417,8 +426,9 @@ class _Scene:
             self.model, self.data, self.option, self.perturb, self.camera, mj.mjtCatBit.mjCAT_ALL.value, self.scene
         )
         mj.mjr_render(self.rect, self.scene, self.ctx)
-        mj.mjr_readPixels(self.rgb, None, self.rect, self.ctx)
-        return self.rgb[::-1]
+        mj.mjr_readPixels(self.pixels, None, self.rect, self.ctx)
+        self.rgb[:, : self.scene_width] = self.pixels[::-1]
+        return self.rgb
 
     def joints(self) -> np.ndarray:
         """(A, B, C) of the configuration last rendered, shape (3, 3, 2) [m]: the proximal and distal
@@ -555,8 +565,11 @@ def label_box(
     centres = centres[order]
     best, best_hits = centres[0], np.inf
     hw, hh = 0.5 * w + clearance, 0.5 * h + clearance
-    for start in range(0, len(centres), 512):
-        c = centres[start : start + 512]
+    # Candidates in growing batches (the preferred spot is usually clear): the same box as one batch.
+    start, size = 0, 32
+    while start < len(centres):
+        c = centres[start : start + size]
+        start, size = start + size, min(2 * size, 512)
         inside = (np.abs(pts[None, :, 0] - c[:, None, 0]) < hw) & (np.abs(pts[None, :, 1] - c[:, None, 1]) < hh)
         hits = inside.sum(axis=1)
         i = int(np.argmin(hits))
