@@ -28,7 +28,7 @@ from prrr.executor import Executor, make_executor
 from prrr.kinematics import inverse_kinematics
 from prrr.objective import objective_of
 from prrr.optim.base import OptimProgress, OptimResult
-from prrr.outputs.figures import write_figures, write_variant_figures
+from prrr.outputs.figures import figure_names, write_figure, write_figures, write_variant_figures
 from prrr.outputs.folders import Contents, atomic_folder
 from prrr.outputs.maps import load_map_summary, write_maps
 from prrr.outputs.report import REPORT_EXPERIMENTS, REPORT_SWEEP, WORKSPACE_EXPERIMENT, write_report
@@ -309,18 +309,21 @@ def run_experiment(
         else:
             try:
                 study = _study_with_outputs(exp, executor, tmp, mujoco, figures, want_video, tick, log)
+                _write_study(study, tmp, False)
+                if figures:  # the figures comparing the variants, one task each
+                    tasks = [(study, tmp, name) for name in figure_names(study, variants=False)]
+                    _gather(executor, write_figure, tasks, "figures", tick)
             finally:
                 bars.close()
-            _write_study(study, tmp, figures, variant_figures=False)
     return study
 
 
-def _write_study(study: StudyResult, folder: Path, figures: bool, variant_figures: bool = True) -> None:
-    """The study's tables, and its figures (``variant_figures``: each variant's own ones too)."""
+def _write_study(study: StudyResult, folder: Path, figures: bool) -> None:
+    """The study's tables, and (``figures``) every figure."""
     write_csv(folder / "trajectory.csv", study.variants)
     write_summary(folder / "summary.json", summary_dict(study))
     if figures:
-        write_figures(study, folder, variants=variant_figures)
+        write_figures(study, folder)
 
 
 def _study_with_outputs(

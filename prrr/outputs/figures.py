@@ -34,7 +34,16 @@ from prrr.outputs.style import LEG_COLOURS, SINGULAR, variant_colour
 from prrr.singularity import TYPE_II
 from prrr.workspace import workspace_grid
 
-__all__ = ["write_figures", "write_variant_figures", "draw_figures", "Drawn", "figure_tag", "COLORS"]
+__all__ = [
+    "write_figures",
+    "write_variant_figures",
+    "write_figure",
+    "figure_names",
+    "draw_figures",
+    "Drawn",
+    "figure_tag",
+    "COLORS",
+]
 
 #: Colour of each revolute torque τ_i (its leg's colour).
 COLORS = {f"tau{i + 1}": c for i, c in enumerate(LEG_COLOURS)}
@@ -600,13 +609,23 @@ def write_figures(study, folder: Path, variants: bool = True) -> list[Path]:
         variants: also each variant's own figures (False: those :func:`write_variant_figures` writes are
             left to it, e.g. by the worker that ran the variant).
     """
-    folder = Path(folder)
-    plan = _plan(study)
-    if not variants:
-        own = {entry[0] for res in study.variants for entry in _variant_plan(res)}
-        plan = [entry for entry in plan if entry[0] not in own]
-    out = [write(*args, folder / name) for name, write, _, args in plan]
+    out = [write_figure(study, folder, name) for name in figure_names(study, variants)]
     return [p for p in out if p is not None]
+
+
+def figure_names(study, variants: bool = True) -> list[str]:
+    """The file names :func:`write_figures` may write, in its order (a figure with nothing to show is
+    not written); ``variants=False`` leaves out each variant's own figures."""
+    own = set() if variants else {entry[0] for res in study.variants for entry in _variant_plan(res)}
+    return [name for name, *_ in _plan(study) if name not in own]
+
+
+def write_figure(study, folder: Path, name: str) -> Path | None:
+    """Write the figure ``name`` of :func:`figure_names` into ``folder`` (one task of a parallel run)."""
+    for entry_name, write, _, args in _plan(study):
+        if entry_name == name:
+            return write(*args, Path(folder) / name)
+    raise KeyError(f"no figure {name!r} in this study")
 
 
 def write_variant_figures(res, folder: Path) -> list[Path]:
