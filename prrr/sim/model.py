@@ -121,13 +121,18 @@ def qpos_from_ik(manip: Manipulator, legs: LegSolution, pose: np.ndarray, rho: n
 
 
 def platform_load(
-    model: mujoco.MjModel, data: mujoco.MjData, wrench: np.ndarray, body: int | None = None
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    wrench: np.ndarray,
+    body: int | None = None,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """``xfrc_applied`` of the platform for a wrench [F_x, F_y, M_z] applied about P, at the current state.
 
     MuJoCo applies ``xfrc_applied`` at the body's centre of mass G; the same load about G has the moment
     M_z + ((P − G) × F)_z. Call after the kinematics of ``data`` are current (e.g. after a step).
-    ``body``: the platform's body id when the caller has it (a replay calls this at every step).
+    ``body``: the platform's body id when the caller has it; ``out``: an array of shape (6,) to write
+    into (the platform's row of ``data.xfrc_applied``), as a replay does at every step.
 
     Returns:
         shape (6,): force (3,) [N] then torque (3,) [N·m], world frame.
@@ -136,7 +141,10 @@ def platform_load(
     p, g = data.xpos[body], data.xipos[body]
     fx, fy, mz = float(wrench[0]), float(wrench[1]), float(wrench[2])
     moment = mz + float(p[0] - g[0]) * fy - float(p[1] - g[1]) * fx  # arm P − G, world frame [m]
-    return np.array([fx, fy, 0.0, 0.0, 0.0, moment])
+    if out is None:
+        return np.array([fx, fy, 0.0, 0.0, 0.0, moment])
+    out[0], out[1], out[2], out[3], out[4], out[5] = fx, fy, 0.0, 0.0, 0.0, moment
+    return out
 
 
 def _shape(manip: Manipulator) -> str:

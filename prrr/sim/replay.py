@@ -142,16 +142,16 @@ def replay(
     frame_every = max(1, round(s.frame_interval / s.timestep))
 
     load = [wrench[0]]
+    xfrc = data.xfrc_applied[body]  # a view: the platform's row, where the load is written at every step
 
-    def check(state: bool = True) -> bool:
-        """False (and the reason kept) on a MuJoCo warning or (``state``) a non-finite state.
+    def check() -> bool:
+        """False (and the reason kept) on a MuJoCo warning or a non-finite state.
 
-        Run after every call of mj_step (~10⁵ per replay): the warning counts, read as one array. Each
-        mj_step starts by checking qpos and qvel itself (a non-finite or huge value raises its BADQPOS /
-        BADQVEL warning), so while the targets move the state is checked by the next step and by the
-        check at the end of the move (``state``), before any point is recorded.
+        Run after every call of mj_step at fixed targets and at every frame while the targets move, so
+        before any point is recorded (each mj_step also checks qpos and qvel itself: a non-finite or huge
+        value raises its BADQPOS / BADQVEL warning).
         """
-        if data.warning.number.any() or (state and not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())):
+        if data.warning.number.any() or not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
             warnings.extend(warning_text(data) or ["non-finite MuJoCo state"])
             return False
         return True
@@ -162,7 +162,7 @@ def replay(
         while done < nstep:
             chunk = min(nstep - done, frame_every - counter[0] % frame_every)
             # The load about P, moved to the centre of mass of the platform as it turns.
-            data.xfrc_applied[body] = platform_load(model, data, load[0], body)
+            platform_load(model, data, load[0], body, out=xfrc)
             mujoco.mj_step(model, data, nstep=chunk)
             done += chunk
             counter[0] += chunk
@@ -173,16 +173,20 @@ def replay(
         return True
 
     def move(ctrl: np.ndarray) -> bool:
-        """One step per row of ``ctrl`` (the targets at each step, shape (steps, nu)), as advance(1) each."""
+        """One step per row of ``ctrl`` (the targets at each step, shape (steps, nu)).
+
+        Checked (``check``) at every frame kept and at the end: a warning raised on the way stops the
+        replay there, the warnings of the steps since counted with it.
+        """
         for row in ctrl:
             data.ctrl[:] = row
-            data.xfrc_applied[body] = platform_load(model, data, load[0], body)
+            platform_load(model, data, load[0], body, out=xfrc)
             mujoco.mj_step(model, data)
             counter[0] += 1
             if counter[0] % frame_every == 0:
                 frames.append(data.qpos.copy())
-            if not check(state=False):
-                return False
+                if not check():
+                    return False
         return check()
 
     # The targets move along a smooth step 3a² − 2a³, a = j / steps_move (j = 1 … steps_move).
