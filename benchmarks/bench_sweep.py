@@ -15,7 +15,7 @@ from typing import Any
 from benchmarks.timing import interleaved, ratio_stats, stats
 from prrr.description.experiment import EXPERIMENTS_DIR, parse_experiment, read_document
 from prrr.description.sweep import parse_sweep
-from prrr.executor import DaskExecutor, LocalPool, Serial, default_workers
+from prrr.executor import DaskExecutor, LocalPool, Serial, default_workers, local_cluster
 from prrr.pipeline import run_sweep
 
 __all__ = ["bench_sweep_workers", "bench_dask_overhead", "bench_paper_run", "SECTIONS", "summary_rows", "TARGETS"]
@@ -94,14 +94,14 @@ def bench_sweep_workers(config, log) -> dict:
 def bench_dask_overhead(config, log) -> dict:
     """Per-design overhead of a Dask LocalCluster (2 workers, loopback) against the local pool (2 workers)."""
     try:
-        from distributed import Client, LocalCluster
+        from distributed import Client
     except ImportError:
         return {"title": "Dask overhead", "skipped": "dask[distributed] not installed (the cluster extra)"}
     tiny = parse_sweep(_sweep_doc(3, config.dask_designs, PAPER_VARIANTS[:2]), "bench")
     n = len(tiny.designs)
     log(f"dask: {n} tiny designs, LocalCluster(2) vs LocalPool(2), {config.repeats} repeats")
     with (
-        LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None) as lc,
+        local_cluster(2) as lc,
         Client(lc) as client,
     ):
         client.wait_for_workers(2)

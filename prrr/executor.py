@@ -22,7 +22,16 @@ from typing import Any, Protocol
 from prrr.description.schema import one_line
 from prrr.errors import PrrrError
 
-__all__ = ["Executor", "Serial", "LocalPool", "DaskExecutor", "make_executor", "default_workers", "Completed"]
+__all__ = [
+    "Executor",
+    "Serial",
+    "LocalPool",
+    "DaskExecutor",
+    "make_executor",
+    "local_cluster",
+    "default_workers",
+    "Completed",
+]
 
 Completed = tuple[int, Any, str | None]
 """(task index, result or None, executor error or None)."""
@@ -137,17 +146,11 @@ class DaskExecutor(_Context):
         """``local``: a new ``LocalCluster`` of ``workers`` single-threaded processes on loopback; otherwise
         the scheduler at ``address`` (``tcp://host:8786``)."""
         try:
-            from distributed import Client, LocalCluster
+            from distributed import Client
         except ImportError:
             raise PrrrError("--dask needs the cluster extra: pip install 'prrr[cluster]' (dask[distributed])") from None
         if address == "local":
-            cluster = LocalCluster(
-                n_workers=workers or default_workers(),
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-            )
+            cluster = local_cluster(workers or default_workers())
             return cls(Client(cluster), own=True, cluster=cluster)
         try:
             client = Client(address, timeout="10s")
@@ -178,6 +181,22 @@ class DaskExecutor(_Context):
             self.client.close()
             if self._cluster is not None:
                 self._cluster.close()
+
+
+def local_cluster(workers: int) -> Any:
+    """A ``distributed.LocalCluster`` of ``workers`` single-threaded processes, all on loopback: the
+    scheduler, the workers and the scheduler's HTTP server (on a free port, no dashboard: the default
+    port 8787 may be taken, and nothing here should listen beyond this machine)."""
+    from distributed import LocalCluster
+
+    return LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
+    )
 
 
 def make_executor(workers: int | None = None, dask: str | None = None, preload: Sequence[str] = ()) -> Executor:

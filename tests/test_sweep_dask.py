@@ -15,12 +15,12 @@ import sys
 from pathlib import Path
 
 import pytest
-from distributed import Client, LocalCluster
+from distributed import Client
 from test_sweep import BASE, files, sweep_doc, write
 
 from prrr.cli import EXIT_OK, main
 from prrr.description.sweep import parse_sweep
-from prrr.executor import DaskExecutor, LocalPool, Serial
+from prrr.executor import DaskExecutor, LocalPool, Serial, local_cluster
 from prrr.pipeline import run_sweep
 
 LIMIT = 240  # s, for a whole test on a loaded 2-core machine
@@ -36,9 +36,7 @@ def bounded():
 @pytest.fixture(scope="module")
 def cluster():
     with (
-        LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-        ) as local,
+        local_cluster(2) as local,
         Client(local, timeout="60s") as client,
     ):
         client.wait_for_workers(2, timeout=60)
