@@ -213,15 +213,10 @@ def run_study(
             finished variants, and the problems are noted as the variants come back); the results are
             the same as one after the other.
     """
+    if executor is not None and executor.workers > 1:
+        return _study_with_outputs(exp, executor, None, mujoco, False, False, progress, log or _stderr)
     t0 = time.perf_counter()
-    if executor is None or executor.workers == 1:
-        results = tuple(run_variant(exp, variant, progress, mujoco=mujoco, log=log) for variant in exp.variants)
-    else:
-        tasks = [(exp, i, mujoco) for i in range(len(exp.variants))]
-        results = _gather(executor, _study_variant, tasks, "variants", progress)
-        for res in results:
-            _note_optimiser(res, log or _stderr)
-            _note_problems(res, log or _stderr)
+    results = tuple(run_variant(exp, variant, progress, mujoco=mujoco, log=log) for variant in exp.variants)
     return StudyResult(exp, results, time.perf_counter() - t0)
 
 
@@ -329,15 +324,16 @@ def _write_study(study: StudyResult, folder: Path, figures: bool) -> None:
 def _study_with_outputs(
     exp: Experiment,
     executor: Executor,
-    folder: Path,
+    folder: Path | None,
     mujoco: bool,
     figures: bool,
     video: bool,
     progress: Progress | None,
     log: Callable[[str], None],
 ) -> StudyResult:
-    """:func:`run_study` on ``executor``, each worker also writing its variant's own figures and video
-    into ``folder`` as soon as the variant is done (the same files as one after the other).
+    """:func:`run_study` on ``executor``, each worker also writing its variant's own figures
+    (``figures``) and video (``video``) into ``folder`` as soon as the variant is done (the same files as
+    one after the other; ``folder`` None with neither).
 
     The variants are handed out dearest first (path optimisers, then more redundant rails), so that the
     slowest does not start last; the results are put back in the experiment's order.
@@ -347,10 +343,11 @@ def _study_with_outputs(
         range(len(exp.variants)),
         key=lambda i: (exp.variants[i].optimizer.method != "path", -exp.variants[i].manipulator.dokr, i),
     )
-    tasks = [
-        (exp, i, mujoco, folder if figures else None, folder / f"{slug(exp.variants[i].name)}.mp4" if video else None)
-        for i in order
-    ]
+
+    def video_path(i: int) -> Path | None:
+        return folder / f"{slug(exp.variants[i].name)}.mp4" if video and folder is not None else None
+
+    tasks = [(exp, i, mujoco, folder if figures else None, video_path(i)) for i in order]
     label = "variants, figures and videos" if video else "variants"
     done = _gather(executor, _variant_with_outputs, tasks, label, progress)
     results: list[Any] = [None] * len(order)
