@@ -23,18 +23,12 @@ from prrr.outputs.figures import DPI  # noqa: E402
 from prrr.outputs.style import variant_colour  # noqa: E402
 from prrr.outputs.sweep_report import HEADS  # noqa: E402
 from prrr.outputs.sweep_tables import SweepRow, SweepTable  # noqa: E402
+from prrr.sweep_results import METRICS  # noqa: E402
 
 __all__ = ["write_sweep_figures", "PLOTTED"]
 
-#: The metrics drawn against each parameter.
-PLOTTED = (
-    "peak_torque_norm",
-    "mean_torque_norm",
-    "max_abs_torque",
-    "max_rail_force",
-    "rail_travel",
-    "near_singular_points",
-)
+#: The metrics drawn against each parameter: every sweep metric but the count of infeasible points.
+PLOTTED = tuple(m for m in METRICS if m != "infeasible_points")
 
 
 def _save(fig, path: Path) -> Path:

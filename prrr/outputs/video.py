@@ -74,9 +74,9 @@ _LOAD = (200, 20, 30)
 _PANEL_FRACTION = 0.31  # share of the frame width taken by the side panel
 _MARGIN = 0.02  # [m] around the framed region
 # Multisampling of the offscreen buffer: off. On Mesa's software GL (llvmpipe, what a machine without a
-# GPU renders with) 4 samples cost 3.4x per frame (25 ms against 7 ms at 640x480): 28 of the paper run's
-# 140 CPU seconds, the difference between meeting and missing its 60 s on 2 cores. H.264 at this size
-# softens the stair-steps of thin lines; the figures (PNG) are anti-aliased as before.
+# GPU renders with) 4 samples cost several times the rendering of a frame, most of the paper run's video
+# time; without them the run meets its 60 s on 2 cores (BENCHMARKS.md, 5c). H.264 at this size softens
+# the stair-steps of thin lines; the figures (PNG) are anti-aliased as before.
 _OFFSAMPLES = 0
 
 
