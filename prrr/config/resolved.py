@@ -139,7 +139,7 @@ def resolved_settings(exp: Experiment) -> dict:
         if v.constraints != exp.constraints:
             item["constraints"] = _differences(_fields(v.constraints), _fields(exp.constraints))
         out["variants"].append(item)
-    if exp.constraints.any:  # a file without limits resolves as before
+    if exp.constraints.any:  # a file without limits has no constraints: section to resolve
         out["constraints"] = _fields(exp.constraints)
     out = {key: out[key] for key in TOP_KEYS if key in out}  # the file's order
     out["singularity"] = _fields(exp.thresholds)

@@ -34,7 +34,7 @@ MAX_GRID_POSES = 4_000_000
 
 #: Poses per optimisation chunk of a map (:func:`prrr.study.workspace.map_poses`). The chunks are fixed by
 #: the poses' order alone (never by the number of workers), and chunk c draws from its own generator
-#: (:func:`prrr.study.workspace.chunk_rng`), so a map is the same bit for bit whatever the workers. The
+#: (:func:`prrr.optim.warm.chunk_rng`), so a map is the same bit for bit whatever the workers. The
 #: memory check of an experiment file with a ``workspace:`` counts a chunk as this many trajectory points.
 CHUNK_POSES = 512
 

@@ -220,7 +220,7 @@ def _workspace_variants(study: StudyResult) -> list[VariantResult]:
 def workspace_figure(study: StudyResult) -> Figure | None:
     """Constant-orientation workspace with the Type II locus and the trajectory (paper's Fig. 2), per
     variant: the rails at ρ = 0 for the 3-RRR, at their median along the trajectory otherwise. The axes
-    cover every reachable point of :func:`prrr.study.workspace.workspace_grid`, the base and the trajectory."""
+    cover every reachable point of :func:`prrr.core.workspace.workspace_grid`, the base and the trajectory."""
     shown = _workspace_variants(study)
     if not shown:
         return None

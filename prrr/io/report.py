@@ -21,6 +21,7 @@ from prrr.core.singularity import ModeScan, SingularApproach, singular_approach,
 from prrr.io.sweep_report import reproduction_section
 from prrr.io.sweep_tables import SweepTable
 from prrr.io.tables import Results
+from prrr.optim import OPTIMISERS
 
 __all__ = [
     "write_report",
@@ -487,8 +488,9 @@ def dynamics_section(dyn: Results) -> list[str]:
 
 
 def path_section(paper: Results) -> list[str]:
-    """The path-continuous rail schedules and their trade-off; nothing when no variant uses ``path``."""
-    paths = [v for v in paper.summary["variants"] if v["method"] == "path"]
+    """The path-continuous rail schedules and their trade-off; nothing when no variant's method gives a
+    schedule along the path (a method that is not per pose, :attr:`prrr.optim.Optimiser.per_pose`)."""
+    paths = [v for v in paper.summary["variants"] if v["method"] in OPTIMISERS and not OPTIMISERS[v["method"]].per_pose]
     if not paths:
         return []
     lines = [
