@@ -83,7 +83,8 @@ def test_a_worker_killed_mid_sweep_changes_nothing(tmp_path, cluster, bounded):
     assert killed[0][2], "the killed worker held designs"
     assert result.count("lost") == 0 and result.count("done") == 12
     assert files(tmp_path / "dask") == files(tmp_path / "ref")
-    client.wait_for_workers(2, timeout=60)  # the nanny restarted it, for the next test
+    # The nanny restarts it, for the next test; on a loaded machine that takes more than a minute.
+    client.wait_for_workers(2, timeout=LIMIT // 2)
 
 
 def test_cli_dask_local_starts_and_closes_its_own_cluster(tmp_path, bounded):
