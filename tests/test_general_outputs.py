@@ -48,7 +48,7 @@ def arc_run(tmp_path_factory):
 
 def test_s_is_the_path_length_from_the_first_point(arc_run):
     _, _, header, rows, _ = arc_run
-    assert header[:5] == ["variant", "x", "y", "phi", "s"]
+    assert header[:7] == ["variant", "x", "y", "phi", "phi_deg", "s", "u"]
     for name in ("3-RRR", "2"):
         r = [row for row in rows if row["variant"] == name]
         x, y, s = (np.array([float(v[k]) for v in r]) for k in ("x", "y", "s"))
@@ -57,19 +57,21 @@ def test_s_is_the_path_length_from_the_first_point(arc_run):
         assert s[0] == 0.0 and s[-1] == pytest.approx(RADIUS * math.radians(180), rel=1e-12)
 
 
-def test_the_peak_is_placed_by_s_and_pose(arc_run):
+def test_the_peak_is_placed_by_s_u_and_pose(arc_run):
     study, _, _, rows, summary = arc_run
     for v in summary["variants"]:
         r = [row for row in rows if row["variant"] == v["name"]]
         tn = [math.hypot(*(float(row[f"tau{i}"]) for i in (1, 2, 3))) for row in r]
         k = int(np.argmax(tn))
         assert v["peak_at_s"] == float(r[k]["s"])
+        assert v["peak_at_u"] == float(r[k]["u"])
         assert v["peak_pose"] == [float(r[k][c]) for c in ("x", "y", "phi")]
         assert v["peak_torque_norm"] == pytest.approx(tn[k], rel=1e-12)
+    # The arc turns the platform (0° to -20°): the table places the peak by u, with φ.
     table = summary_table(study)
-    assert "at s [m]" in table and "at x [m]" not in table
-    peak = summary["variants"][0]["peak_at_s"]
-    assert f"{peak:.3f}" in table.splitlines()[3]
+    assert "at u [m]" in table and "φ [°]" in table and "at x [m]" not in table and "at s [m]" not in table
+    peak = summary["variants"][0]
+    assert f"{peak['peak_at_u']:.3f}{math.degrees(peak['peak_pose'][2]):>8.1f}" in table.splitlines()[3]
 
 
 def test_figures_are_drawn_along_s(arc_run):
@@ -79,7 +81,7 @@ def test_figures_are_drawn_along_s(arc_run):
     study = arc_run[0]
     res = study.variants[0]
     where, name = res.along
-    assert name == "s" and np.all(np.diff(where) > 0)
+    assert name == "u" and np.all(np.diff(where) > 0)  # the arc turns the platform
 
 
 def test_a_line_along_x_keeps_x():

@@ -97,7 +97,7 @@ def schema_run(tmp_path_factory):
 def test_columns_are_readmes_without_mujoco(schema_run):
     header, rows = schema_run
     base, _, _ = readme_columns()
-    assert base[:5] == ["variant", "x", "y", "phi", "s"] and base[-2:] == ["singular", "singularity"]
+    assert base[:7] == ["variant", "x", "y", "phi", "phi_deg", "s", "u"] and base[-2:] == ["singular", "singularity"]
     assert header == base
     assert [r["variant"] for r in rows] == [v["name"] for v in DOC["variants"] for _ in range(11)]
 

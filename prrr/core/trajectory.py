@@ -11,6 +11,16 @@ rotation) is valid.
 The direction of travel at a point (``tangents``) is that of the segment leaving it (the last point
 takes the segment reaching it): the unit tangent of the line, or of the circle in the arc's sense. A
 point whose segment does not translate has none.
+
+Places along the path. ``s`` [m] is the path length of P from the first point: it stands still where the
+platform only turns, so it cannot tell apart the points of a turn in place. ``u`` [m]
+(:meth:`Trajectory.places`) is the arc length of the curve of poses in (x, y, L·φ): a segment of length
+ℓ that turns by Δφ adds √(ℓ² + (L·Δφ)²), spread over its points as φ is (in proportion to the segment's
+parameter), so u grows strictly along any path, turn or not. L [m] is a characteristic length of the
+machine; prrr takes the platform's size R (:attr:`prrr.core.geometry.Manipulator.platform_radius`, the
+circumradius of an equilateral platform): for a platform whose joints lie at R about P with their
+centroid at P (the equilateral one), each small step of u is the root-mean-square of the steps its three
+joints make. Where the path does not turn, u is s bit for bit.
 """
 
 from __future__ import annotations
@@ -265,6 +275,11 @@ class Trajectory:
         return len(self.segments) == 1 and isinstance(seg, Line) and seg.length > 0 and seg.turn == 0
 
     @property
+    def turns(self) -> bool:
+        """Some segment turns the platform: places along the path are then u (:meth:`places`), with φ."""
+        return any(seg.turn > 0 for seg in self.segments)
+
+    @property
     def by_x(self) -> bool:
         """A straight line along which x changes: places on it are also given by x (the paper's line)."""
         seg = self.segments[0]
@@ -305,3 +320,35 @@ class Trajectory:
     def poses(self) -> np.ndarray:
         """Poses (x, y, φ), shape (P, 3) [m, m, rad] (a fresh copy)."""
         return self.samples.poses.copy()
+
+    def places(self, length: float) -> np.ndarray:
+        """u, the arc length of the poses in (x, y, L·φ) from the first point (module docstring), shape (P,) [m].
+
+        Args:
+            length: L [m] (> 0), the length that turns a rotation [rad] into a distance: prrr passes the
+                platform's size R (:attr:`prrr.core.geometry.Manipulator.platform_radius`).
+
+        Returns:
+            u, strictly increasing; ``samples.s`` bit for bit until the first segment that turns (all of
+            it where none does). A read-only array.
+        """
+        if not (isinstance(length, int | float) and 0.0 < length < math.inf):
+            raise ValueError(f"expected a length L > 0 [m], got {length!r}")
+        s = self.samples.s
+        u = s.copy()
+        extra = 0.0  # u − s where the current segment starts (0 until a segment turns)
+        start = 0
+        parts = self.parts()
+        for i, (seg, n) in enumerate(zip(self.segments, parts, strict=True)):
+            count = n + 1 if i == len(parts) - 1 else n
+            at = slice(start, start + count)
+            if seg.turn > 0:
+                combined = math.hypot(seg.length, length * seg.turn)
+                # φ, and u with it, advances by equal parts k/n of the segment (see _sample_line/_sample_arc).
+                u[at] = (s[start] + extra) + combined * (np.arange(count) / n)
+                extra += combined - seg.length
+            elif extra:
+                u[at] = s[at] + extra
+            start += count
+        u.flags.writeable = False
+        return u

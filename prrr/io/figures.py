@@ -6,6 +6,8 @@ otherwise), whatever variants an experiment has. A variant has the same colour i
 and experiment (:func:`prrr.io.style.variant_colour`), a leg's torque and rail its leg's colour
 (:data:`prrr.io.style.LEG_COLOURS`), and red marks near-singular points. Each legend explains every
 mark of its figure and lies outside the axes; log axes are labelled with plain numbers (1, 10, 100).
+Along the path the abscissa is x on a line along x (the paper's), u where the path turns (with φ at its
+ticks on a top axis: :meth:`prrr.core.trajectory.Trajectory.places`), else the path length s.
 
 Each figure has a builder (``*_figure(...) -> Figure | None``, None when the study has nothing to show)
 and a writer (``fig_*(..., path) -> Path | None``); :func:`draw_figures` gives the built figures with
@@ -29,7 +31,7 @@ from matplotlib.figure import Figure
 from matplotlib.legend_handler import HandlerTuple
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
-from matplotlib.ticker import LogFormatter
+from matplotlib.ticker import FuncFormatter, LogFormatter
 from matplotlib.typing import RcKeyType
 
 from prrr.core.singularity import TYPE_II
@@ -177,8 +179,28 @@ def _along(res: VariantResult) -> np.ndarray:
 
 
 def _xlabel(res: VariantResult) -> str:
-    """The abscissa of plots along the path: x on a line along x (the paper's), else the path length s."""
-    return "platform x [m]" if res.along[1] == "x" else "path length s from the first point [m]"
+    """The abscissa of plots along the path: x on a line along x (the paper's), u on a path that turns,
+    else the path length s (which is u there)."""
+    at = res.along[1]
+    if at == "x":
+        return "platform x [m]"
+    if at == "s":
+        return "path length s from the first point [m]"
+    radius = 1e3 * res.variant.manipulator.platform_radius
+    return f"place u along the path [m]: length in (x, y, R·φ), R = {radius:.3g} mm"
+
+
+def _xaxis(ax: Axes, res: VariantResult, label: bool = True, phi: bool = True) -> None:
+    """The abscissa of ``ax`` along the path: its label (``label``), and where the path turns (``phi``) a
+    top axis giving φ at the ticks of u, since u alone does not say how far the platform has turned."""
+    if label:
+        ax.set_xlabel(_xlabel(res))
+    if phi and res.along[1] == "u":
+        u, deg = res.along[0], np.degrees(res.poses[:, 2])
+        digits = int(np.clip(1 - np.floor(np.log10(np.ptp(deg))), 0, 3))  # 0 for a turn of 10° or more
+        top = ax.secondary_xaxis("top")
+        top.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{float(np.interp(v, u, deg)):.{digits}f}"))
+        top.set_xlabel("platform φ [°]")
 
 
 def _shade(ax: Axes, x: np.ndarray, mask: np.ndarray, color: str, label: str | None = None) -> None:
@@ -302,7 +324,7 @@ def _torques(ax: Axes, res: VariantResult, log: bool = False) -> None:
     _shade_singular(ax, res)
     if log:
         _log(ax)
-    ax.set_xlabel(_xlabel(res))
+    _xaxis(ax, res)
     ax.set_ylabel("|actuator torque| [N·m]" if log else "actuator torque [N·m]")
 
 
@@ -337,7 +359,8 @@ def rails_figure(study: StudyResult) -> Figure | None:
         ax.set_ylabel("rail position [m]")
         _title(ax, f"{res.variant.name} ({res.variant.optimizer.method})")
         _legend_right(ax, frameon=False)
-    axes[-1, 0].set_xlabel(_xlabel(red[-1]))
+    _xaxis(axes[0, 0], red[0], label=False)
+    _xaxis(axes[-1, 0], red[-1], phi=False)
     return fig
 
 
@@ -368,7 +391,7 @@ def optimised_figure(study: StudyResult, names: list[str]) -> Figure | None:
             )
         _shade_singular(ax, res)
         _log(ax)
-        ax.set_xlabel(_xlabel(res))
+        _xaxis(ax, res)
         ax.set_ylabel("|actuator torque| [N·m]")
         versus = f" vs {ref.variant.name}" if ref is not None else ""
         _title(ax, f"{res.variant.name}: optimised torques{versus}")
@@ -391,7 +414,7 @@ def comparison_figure(study: StudyResult) -> Figure:
             ax.plot(x[sing], tn[sing], "x", ms=3.5, color=color)
             marked = True
     _log(ax)
-    ax.set_xlabel(_xlabel(res))
+    _xaxis(ax, res)
     ax.set_ylabel("‖τ‖ over the revolute actuators [N·m]")
     _title(ax, "Torque norm along the trajectory")
     handles, labels = ax.get_legend_handles_labels()
@@ -422,7 +445,7 @@ def sim_figure(res: VariantResult) -> Figure | None:
             axes[0].plot(x, dyn.tau[:, i], "-.", color=c, lw=0.9, label=f"τ{i + 1} with inertia")
     if rp is not None:
         _shade(axes[0], x, rp.off_line, "#ff7f0e", "replay left the trajectory")
-    axes[0].set_xlabel(_xlabel(res))
+    _xaxis(axes[0], res)
     axes[0].set_ylabel("actuator torque [N·m]")
     _title(axes[0], f"{res.variant.name}: analytic vs MuJoCo")
     if st is not None:
@@ -437,7 +460,7 @@ def sim_figure(res: VariantResult) -> Figure | None:
         axes[1].plot(x, d, color="#2ca02c", lw=1.2, label="|τ with inertia − τ static| [N·m]")
     _log(axes[1])
     _shade_singular(axes[1], res)
-    axes[1].set_xlabel(_xlabel(res))
+    _xaxis(axes[1], res)
     axes[1].set_ylabel("difference")
     _title(axes[1], "MuJoCo vs analytic")
     _legend_below(fig, *_entries(axes))
@@ -484,8 +507,9 @@ def path_figure(study: StudyResult) -> Figure | None:
         _log(axes[row, 1])
         _legend_right(axes[row, 0], fontsize=7)
         _legend_right(axes[row, 1], fontsize=7)
-    for ax in axes[-1]:
-        ax.set_xlabel(_xlabel(res))
+    for top, bottom in zip(axes[0], axes[-1], strict=True):
+        _xaxis(top, res, label=False)
+        _xaxis(bottom, res, phi=False)
     _suptitle(fig, "Per-point optimum (dotted) vs path-continuous schedule (solid)")
     return fig
 

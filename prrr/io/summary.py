@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from prrr.config.experiment import resolved_settings
@@ -76,6 +77,7 @@ def variant_dict(summary: VariantSummary) -> dict[str, Any]:
         "peak_torque_norm": s.peak_torque_norm,
         "peak_at_x": s.peak_at_x,
         "peak_at_s": s.peak_at_s,
+        "peak_at_u": s.peak_at_u,
         "peak_pose": list(s.peak_pose),
         "mean_torque_norm": s.mean_torque_norm,
         "max_abs_torque": s.max_abs_torque,
@@ -90,12 +92,20 @@ def variant_dict(summary: VariantSummary) -> dict[str, Any]:
         "rail_jumps_at_x": list(s.rail_jumps_at_x),
         "type2_crossings_at_s": list(s.type2_crossings_at_s),
         "rail_jumps_at_s": list(s.rail_jumps_at_s),
+        "det_sign_changes_at_u": list(s.det_sign_changes_at_u),
+        "type2_crossings_at_u": list(s.type2_crossings_at_u),
+        "rail_jumps_at_u": list(s.rail_jumps_at_u),
+        "det_sign_changes_at_phi_deg": list(s.det_sign_changes_at_phi_deg),
+        "type2_crossings_at_phi_deg": list(s.type2_crossings_at_phi_deg),
+        "rail_jumps_at_phi_deg": list(s.rail_jumps_at_phi_deg),
         "min_abs_det": s.min_abs_det,
         "max_cond": s.max_cond,
     }
     if s.infeasible_points is not None:
         out["infeasible_points"] = s.infeasible_points
         out[f"infeasible_stretches_{s.along}"] = [list(r) for r in s.infeasible_stretches or ()]
+        if s.infeasible_stretches_phi_deg is not None:
+            out["infeasible_stretches_phi_deg"] = [list(r) for r in s.infeasible_stretches_phi_deg]
         out["binding_constraints"] = dict(s.binding_constraints or ())
     if s.rail_travel is not None:
         out["rail_travel"] = s.rail_travel
@@ -107,6 +117,8 @@ def variant_dict(summary: VariantSummary) -> dict[str, Any]:
     if s.sign_reported:
         out["sign_lost_at_x"] = s.sign_lost_at_x
         out["sign_lost_at_s"] = s.sign_lost_at_s
+        out["sign_lost_at_u"] = s.sign_lost_at_u
+        out["sign_lost_at_phi_deg"] = s.sign_lost_at_phi_deg
     return out
 
 
@@ -135,19 +147,31 @@ def summary_dict(study: StudyResult) -> dict:
     }
 
 
-def summary_table(study: StudyResult) -> str:
-    """One screen of text: per variant the peak and mean torque norm, where the peak is, singular points.
+def _binding_text(summary: VariantSummary) -> str:
+    """The limits that bind at a variant's infeasible points, the most often binding first, with their counts."""
+    binding = sorted(summary.binding_constraints or (), key=lambda item: (-item[1], item[0]))
+    return ", ".join(f"{name} ({n})" for name, n in binding) or "-"
 
-    Where the path is a line along x (the paper's), places are given by x; on any other path by the path
-    length s from the first point (and summary.json also gives the pose of the peak).
+
+def summary_table(study: StudyResult) -> str:
+    """One screen of text: per variant the peak and mean torque norm, where the peak is, singular points,
+    and under constraints the infeasible points and the limits that bind there.
+
+    Where the path is a line along x (the paper's), places are given by x; on a path that turns by u
+    with φ (:meth:`prrr.core.trajectory.Trajectory.places`); on any other by the path length s from the
+    first point (and summary.json also gives the pose of the peak).
     """
-    by_x = study.experiment.trajectory.by_x
-    at = "x" if by_x else "s"
-    head = f"{'variant':<16}{'method':<11}{'peak ‖τ‖ [N·m]':>16}{f'at {at} [m]':>10}{'mean ‖τ‖':>11}{'near-sing.':>11}"
+    exp = study.experiment
+    by_x, turns = exp.trajectory.by_x, exp.trajectory.turns
+    at = "x" if by_x else "u" if turns else "s"
+    limited = any(res.violations is not None for res in study.variants)
+    head = f"{'variant':<16}{'method':<11}{'peak ‖τ‖ [N·m]':>16}{f'at {at} [m]':>10}"
+    head += f"{'φ [°]':>8}" if turns else ""
+    head += f"{'mean ‖τ‖':>11}{'near-sing.':>11}" + (f"{'infeasible':>11}" if limited else "")
     head += f"{'max|f| [N]':>12}{'MJ static':>11}{'replay (at x)' if by_x else 'replay':>18}{'off line':>9}"
+    head += "  binding" if limited else ""
     lines = [
-        f"{study.experiment.name}: {len(study.experiment.poses())} points, "
-        f"load {study.experiment.load.force:g} N, objective {study.experiment.optimizer.objective}",
+        f"{exp.name}: {len(exp.poses())} points, load {exp.load.force:g} N, objective {exp.optimizer.objective}",
         head,
         "-" * len(head),
     ]
@@ -173,16 +197,28 @@ def summary_table(study: StudyResult) -> str:
                 f"  {s.name}: {rp.points_left_out} of {s.points} ({rp.unsettled_points} not settled, "
                 f"{rp.near_singular_points_not_compared} with cond(J_x) > {rp.cond_max:g})"
             )
-        lines.append(
-            f"{s.name:<16}{s.method:<11}{s.peak_torque_norm:>16.4g}{s.peak_at_x if by_x else s.peak_at_s:>10.3f}"
-            f"{s.mean_torque_norm:>11.4g}{s.near_singular_points:>11d}{f:>12}{mj:>11}{replay:>18}{off:>9}"
-        )
-    track_mm = 1e3 * study.experiment.mujoco.replay_settings.track_tol
+        place = {"x": s.peak_at_x, "u": s.peak_at_u, "s": s.peak_at_s}[at]
+        line = f"{s.name:<16}{s.method:<11}{s.peak_torque_norm:>16.4g}{place:>10.3f}"
+        line += f"{math.degrees(s.peak_pose[2]):>8.1f}" if turns else ""
+        line += f"{s.mean_torque_norm:>11.4g}{s.near_singular_points:>11d}"
+        line += f"{'-' if s.infeasible_points is None else s.infeasible_points:>11}" if limited else ""
+        line += f"{f:>12}{mj:>11}{replay:>18}{off:>9}"
+        lines.append(line + (f"  {_binding_text(s)}" if limited else ""))
+    track_mm = 1e3 * exp.mujoco.replay_settings.track_tol
     lines.append("MJ static: max |e_mj - e| / max(1, |e|) over the points.  replay: max relative error against the")
     lines.append(
         "analytic efforts of the configuration reached.  "
         f"off line: points the simulated platform missed by > {track_mm:g} mm."
     )
+    if turns:
+        radius = 1e3 * exp.manipulator.platform_radius
+        lines.append(f"at u: the place along the path, its length in (x, y, R·φ), R = {radius:.4g} mm the platform's")
+        lines.append("size (u advances where the platform turns, s does not).  φ: the platform's angle at the peak.")
+    if limited:
+        lines.append(
+            "infeasible: points where no rails keep every constraint (without rails: where the one configuration"
+        )
+        lines.append("breaks one).  binding: the limit exceeded most at those points (how many), most often first.")
     if left_out:
         lines.append("*: points left out of the replay comparison (a point can have both reasons):")
         lines += left_out

@@ -1,5 +1,9 @@
 """The results layout on disk: ``trajectory.csv`` and ``summary.json``, written and read back in one place.
 
+A row's place along the path: ``phi`` [rad] with ``phi_deg`` [deg] beside it (files give φ in degrees),
+``s`` the path length of P and ``u`` the place that also advances where the platform turns (s itself on
+a path that does not turn; :mod:`prrr.core.trajectory`), both [m] from the first point.
+
 Floats are written with ``repr`` (the shortest string that reads back to the same float64), so the
 same experiment gives byte-identical files. Nothing machine-time dependent (wall times) goes into
 these files; the CLI prints timings instead.
@@ -35,7 +39,7 @@ __all__ = [
 ]
 
 BASE_COLUMNS = (
-    "variant", "x", "y", "phi", "s",
+    "variant", "x", "y", "phi", "phi_deg", "s", "u",
     "rho1", "rho2", "rho3", "theta1", "theta2", "theta3",
     "tau1", "tau2", "tau3", "f1", "f2", "f3",
     "objective", "det_jx", "cond_jx", "singular", "singularity",
@@ -88,7 +92,8 @@ def trajectory_rows(result: VariantResult) -> tuple[list[str], list[list[Any]]]:
         header += SIM_COLUMNS[name]
     rows = []
     e, ind = result.efforts, result.indicators
-    path = result.path_length
+    path, places = result.path_length, result.places
+    phi_deg = np.degrees(result.poses[:, 2])
     n = len(result.poses)
     crossing, jump = result.crossings.rows(n), result.crossings.rows(n, jumps=True)
     for p in range(n):
@@ -99,7 +104,8 @@ def trajectory_rows(result: VariantResult) -> tuple[list[str], list[list[Any]]]:
         elif kind == REGULAR and jump[p]:
             label = RAIL_JUMP
         label = "exact type II" if e.singular[p] else label
-        row: list[Any] = [result.variant.name, *result.poses[p], path[p], *result.rho[p], *result.legs.theta[p]]
+        row: list[Any] = [result.variant.name, *result.poses[p], phi_deg[p], path[p], places[p]]
+        row += [*result.rho[p], *result.legs.theta[p]]
         row += [*e.tau[p]]
         row += [e.force[p, i] if mask[i] else None for i in range(3)]
         row += [result.objective[p], ind.det[p], ind.cond[p], bool(kind != 0 or crossing[p] or e.singular[p]), label]

@@ -8,6 +8,7 @@ from which ``summary.json`` and a sweep's rows are made.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -124,28 +125,31 @@ class TradeoffRow(NamedTuple):
 class VariantSummary(NamedTuple):
     """One variant's figures (SI units): ``summary.json``'s entry, the CLI's table row, a sweep's row.
 
-    Places along the path are given both by x and by the path length s ([m]; midpoints between samples
-    for sign changes). A field that is None is absent from ``summary.json``: ``infeasible_*`` and
-    ``binding_constraints`` without constraints, the rail figures without a redundant rail, ``evaluations``
-    and ``iterations`` without an optimiser; ``sign_lost_at_*`` are written where ``sign_reported``.
+    Places along the path are given by x, by the path length s and by u, the length that advances on
+    turns too (:meth:`prrr.core.trajectory.Trajectory.places`) [m], and by φ there [deg] (midpoints
+    between samples for sign changes). A field that is None is absent from ``summary.json``:
+    ``infeasible_*`` and ``binding_constraints`` without constraints (``infeasible_stretches_phi_deg`` also
+    on a path that does not turn), the rail figures without a redundant rail, ``evaluations`` and
+    ``iterations`` without an optimiser; ``sign_lost_at_*`` are written where ``sign_reported``.
 
     Attributes:
         name, redundant_legs, method: the variant (``method`` ``none`` without a redundant rail).
         points: P.
-        peak_torque_norm: max ‖τ‖ [N·m]; peak_at_x, peak_at_s, peak_pose: where.
+        peak_torque_norm: max ‖τ‖ [N·m]; peak_at_x, peak_at_s, peak_at_u, peak_pose: where.
         mean_torque_norm: mean ‖τ‖ [N·m]; max_abs_torque: max |τ_i| [N·m].
         peak_objective, mean_objective: of the experiment's objective.
         near_singular_points: flagged points (:attr:`VariantResult.singular`); type2_points: Type II ones;
             exactly_singular_points: where the statics are singular.
-        det_sign_changes_at_x/s, type2_crossings_at_x/s, rail_jumps_at_x/s: where det J_x changes sign.
+        det_sign_changes_at_x/s/u/phi_deg, type2_crossings_at_*, rail_jumps_at_*: where det J_x changes sign.
         min_abs_det, max_cond: of J_x.
-        along: ``x`` or ``s``: how ``infeasible_stretches`` are placed.
+        along: ``x``, ``s`` or ``u``: how ``infeasible_stretches`` are placed (:attr:`VariantResult.along`).
         infeasible_points, infeasible_stretches: points where no rails keep every limit, as (first, last)
-            runs; binding_constraints: (limit, points) where it binds, by name.
+            runs; infeasible_stretches_phi_deg: φ there, where the path turns; binding_constraints:
+            (limit, points) where it binds, by name.
         rail_travel, largest_rail_step: what the rail schedule does [m]; max_abs_force: max |f_i| [N].
         evaluations, iterations: the optimiser's.
-        sign_reported: the method says where it lost the sign of det J_x; sign_lost_at_x/s: there (None:
-            it kept the sign).
+        sign_reported: the method says where it lost the sign of det J_x; sign_lost_at_x/s/u/phi_deg:
+            there (None: it kept the sign).
     """
 
     name: str
@@ -155,6 +159,7 @@ class VariantSummary(NamedTuple):
     peak_torque_norm: float
     peak_at_x: float
     peak_at_s: float
+    peak_at_u: float
     peak_pose: tuple[float, ...]
     mean_torque_norm: float
     max_abs_torque: float
@@ -169,11 +174,18 @@ class VariantSummary(NamedTuple):
     rail_jumps_at_x: tuple[float, ...]
     type2_crossings_at_s: tuple[float, ...]
     rail_jumps_at_s: tuple[float, ...]
+    det_sign_changes_at_u: tuple[float, ...]
+    type2_crossings_at_u: tuple[float, ...]
+    rail_jumps_at_u: tuple[float, ...]
+    det_sign_changes_at_phi_deg: tuple[float, ...]
+    type2_crossings_at_phi_deg: tuple[float, ...]
+    rail_jumps_at_phi_deg: tuple[float, ...]
     min_abs_det: float
     max_cond: float
     along: str
     infeasible_points: int | None = None
     infeasible_stretches: tuple[tuple[float, float], ...] | None = None
+    infeasible_stretches_phi_deg: tuple[tuple[float, float], ...] | None = None
     binding_constraints: tuple[tuple[str, int], ...] | None = None
     rail_travel: float | None = None
     largest_rail_step: float | None = None
@@ -183,6 +195,8 @@ class VariantSummary(NamedTuple):
     sign_reported: bool = False
     sign_lost_at_x: float | None = None
     sign_lost_at_s: float | None = None
+    sign_lost_at_u: float | None = None
+    sign_lost_at_phi_deg: float | None = None
 
 
 class VariantResult(NamedTuple):
@@ -203,8 +217,10 @@ class VariantResult(NamedTuple):
         tradeoff: for a method with a trade-off sweep (``path``), one :class:`TradeoffRow` per rail-step bound
             of :data:`prrr.optim.path.TRADEOFF_STEPS` and the experiment's own; None otherwise.
         s: path length from the first point, shape (P,) [m] (:attr:`Trajectory.samples`).
+        u: the place that also advances on turns, shape (P,) [m] (:meth:`Trajectory.places`, L the
+            platform's size R): s itself where the path does not turn.
         by_x: the path is a straight line along which x grows or falls (the paper's kind): places along
-            it are also given by x; otherwise by s (and the pose).
+            it are also given by x; otherwise by s, or where the path turns by u, with φ.
         violations: the variant's ``constraints`` at its rails (:func:`prrr.core.constraints.violation`);
             None when it sets no limit. Where no rails in the box keep every limit the point is
             *infeasible* and the optimiser's rails are the least-violating ones it found.
@@ -223,6 +239,7 @@ class VariantResult(NamedTuple):
     sim: SimChecks = SimChecks()
     tradeoff: tuple[TradeoffRow, ...] | None = None
     s: np.ndarray | None = None
+    u: np.ndarray | None = None
     by_x: bool = True
     violations: Violations | None = None
 
@@ -232,10 +249,33 @@ class VariantResult(NamedTuple):
         return self.s if self.s is not None else np.hypot(*(self.poses[:, :2] - self.poses[0, :2]).T)
 
     @property
+    def places(self) -> np.ndarray:
+        """u, shape (P,) [m]; without one given, s (:attr:`path_length`)."""
+        return self.u if self.u is not None else self.path_length
+
+    @property
+    def turns(self) -> bool:
+        """The platform turns along the path (φ is not constant): a place is then u, stated with φ."""
+        return bool(len(self.poses)) and bool(np.ptp(self.poses[:, 2]) > 0)
+
+    @property
     def along(self) -> tuple[np.ndarray, str]:
         """Where each point is along the path, for plots and tables: (x, ``"x"``) where the path is a
-        line along x, else (s, ``"s"``); shape (P,) [m]."""
-        return (self.poses[:, 0], "x") if self.by_x else (self.path_length, "s")
+        line along x, (u, ``"u"``) where it turns, else (s, ``"s"``, which is u there); shape (P,) [m]."""
+        if self.by_x:
+            return self.poses[:, 0], "x"
+        return (self.places, "u") if self.u is not None and self.turns else (self.path_length, "s")
+
+    def place_text(self, first: int, last: int | None = None) -> str:
+        """Point ``first`` (or the points ``first`` … ``last``) in words: ``x = 0.4 m``, and where the path
+        turns with φ too, ``u = 0.2541..0.2584 m, φ 137..139°``."""
+        where, at = self.along
+        a, b = float(where[first]), float(where[first if last is None else last])
+        text = f"{at} = {a:.4g} m" if a == b else f"{at} = {a:.4g}..{b:.4g} m"
+        if not self.turns:
+            return text
+        pa, pb = (math.degrees(float(self.poses[k, 2])) for k in (first, first if last is None else last))
+        return text + (f", φ {pa:.4g}°" if pa == pb else f", φ {pa:.4g}..{pb:.4g}°")
 
     @property
     def torque_norm(self) -> np.ndarray:
@@ -247,29 +287,36 @@ class VariantResult(NamedTuple):
         """Points where every constraint holds, shape (P,) bool; None without constraints."""
         return None if self.violations is None else self.violations.feasible
 
-    def infeasible_stretches(self) -> list[tuple[float, float]]:
-        """The runs of consecutive infeasible points as (first, last) place along the path [m] (x on a line
-        along x, else s: :attr:`along`); empty without constraints."""
+    def infeasible_runs(self) -> list[tuple[int, int]]:
+        """The runs of consecutive infeasible points as (first, last) point index; empty without constraints."""
         if self.violations is None:
             return []
-        bad = ~self.violations.feasible
-        x = self.along[0]
-        edges = np.diff(np.concatenate([[0], bad.astype(int), [0]]))
+        edges = np.diff(np.concatenate([[0], (~self.violations.feasible).astype(int), [0]]))
         starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1
-        return [(float(x[a]), float(x[b])) for a, b in zip(starts, ends, strict=True)]
+        return [(int(a), int(b)) for a, b in zip(starts, ends, strict=True)]
+
+    def infeasible_stretches(self) -> list[tuple[float, float]]:
+        """The runs of consecutive infeasible points as (first, last) place along the path [m] (x on a line
+        along x, else s, or u where the path turns: :attr:`along`); empty without constraints."""
+        x = self.along[0]
+        return [(float(x[a]), float(x[b])) for a, b in self.infeasible_runs()]
 
     def infeasible_note(self) -> str:
-        """One line naming the infeasible points and the limits that bind there; '' when there are none."""
-        stretches = self.infeasible_stretches()
-        if not stretches or self.violations is None:
+        """One line naming the infeasible points, why there are no better rails, and the limits that bind
+        there; '' when there are none."""
+        runs = self.infeasible_runs()
+        if not runs or self.violations is None:
             return ""
         bad = ~self.violations.feasible
         binding = sorted(set(self.violations.binding()[bad]))
-        at = self.along[1]
-        where = ", ".join(f"{at} = {a:.4g} m" if a == b else f"{at} = {a:.4g}..{b:.4g} m" for a, b in stretches)
+        where = ", ".join(self.place_text(a, b) for a, b in runs)
+        why = (
+            "its optimiser found no rails keeping every constraint; the least-violating ones are reported"
+            if self.variant.manipulator.dokr
+            else "it has no rails to move: its one configuration breaks a limit there"
+        )
         return (
-            f"{self.variant.name}: {int(bad.sum())} of {len(bad)} points are infeasible (its optimiser found no "
-            f"rails keeping every constraint; the least-violating ones are reported) at {where}; "
+            f"{self.variant.name}: {int(bad.sum())} of {len(bad)} points are infeasible ({why}) at {where}; "
             f"binding: {', '.join(binding)}"
         )
 
@@ -296,12 +343,11 @@ class VariantResult(NamedTuple):
         p = self.sign_lost_at
         if p is None:
             return ""
-        x, at = self.along
         n = int(np.count_nonzero(~self.crossings.jump))
         return (
             f"{self.variant.name}: no rail schedule within the bounds (max_rail_step "
-            f"{self.variant.optimizer.rail_step:g} m) keeps the sign of det J_x: none reaches {at} = "
-            f"{x[p]:.4g} m (point {p}) without a Type II crossing; the schedule with the fewest is returned "
+            f"{self.variant.optimizer.rail_step:g} m) keeps the sign of det J_x: none reaches "
+            f"{self.place_text(p)} (point {p}) without a Type II crossing; the schedule with the fewest is returned "
             f"({n} crossing{'' if n == 1 else 's'}, flagged)"
         )
 
@@ -309,7 +355,7 @@ class VariantResult(NamedTuple):
         """The variant's figures (:class:`VariantSummary`)."""
         tn = self.torque_norm
         x = self.poses[:, 0]
-        path = self.path_length
+        path, u, phi = self.path_length, self.places, np.degrees(self.poses[:, 2])
         finite = np.isfinite(tn)
         peak_i = int(np.nanargmax(np.where(finite, tn, -np.inf))) if finite.any() else 0
         crossings = self.crossings
@@ -318,15 +364,17 @@ class VariantResult(NamedTuple):
         def midpoints(where: np.ndarray, at: np.ndarray) -> tuple[float, ...]:
             return tuple(float(0.5 * (where[i] + where[i + 1])) for i in at)
 
-        infeasible, stretches, binding = None, None, None
+        infeasible, stretches, stretches_phi, binding = None, None, None, None
         if self.violations is not None:
             bad = ~self.violations.feasible
             names = self.violations.binding()[bad]
             infeasible, stretches = int(bad.sum()), tuple(self.infeasible_stretches())
+            if self.turns:
+                stretches_phi = tuple((float(phi[a]), float(phi[b])) for a, b in self.infeasible_runs())
             binding = tuple((str(k), int(np.count_nonzero(names == k))) for k in sorted(set(names)))
         manip = self.variant.manipulator
         motion, force, evaluations, iterations = None, None, None, None
-        sign_reported, sign_x, sign_s = False, None, None
+        sign_reported, sign_x, sign_s, sign_u, sign_phi = False, None, None, None, None
         if manip.dokr:
             k = manip.redundant_index
             motion = rail_motion(self.rho[:, k])
@@ -338,6 +386,8 @@ class VariantResult(NamedTuple):
                 sign_reported = True
                 sign_x = None if p is None else float(x[p])
                 sign_s = None if p is None else float(path[p])
+                sign_u = None if p is None else float(u[p])
+                sign_phi = None if p is None else float(phi[p])
         return VariantSummary(
             name=self.variant.name,
             redundant_legs=tuple(manip.redundant_legs),
@@ -346,6 +396,7 @@ class VariantResult(NamedTuple):
             peak_torque_norm=float(tn[peak_i]),
             peak_at_x=float(x[peak_i]),
             peak_at_s=float(path[peak_i]),
+            peak_at_u=float(u[peak_i]),
             peak_pose=tuple(float(v) for v in self.poses[peak_i]),
             mean_torque_norm=float(np.nanmean(tn)),
             max_abs_torque=float(np.nanmax(np.abs(self.efforts.tau))),
@@ -360,11 +411,18 @@ class VariantResult(NamedTuple):
             rail_jumps_at_x=midpoints(x, flips[crossings.jump]),
             type2_crossings_at_s=midpoints(path, flips[~crossings.jump]),
             rail_jumps_at_s=midpoints(path, flips[crossings.jump]),
+            det_sign_changes_at_u=midpoints(u, flips),
+            type2_crossings_at_u=midpoints(u, flips[~crossings.jump]),
+            rail_jumps_at_u=midpoints(u, flips[crossings.jump]),
+            det_sign_changes_at_phi_deg=midpoints(phi, flips),
+            type2_crossings_at_phi_deg=midpoints(phi, flips[~crossings.jump]),
+            rail_jumps_at_phi_deg=midpoints(phi, flips[crossings.jump]),
             min_abs_det=float(np.nanmin(np.abs(self.indicators.det))),
             max_cond=float(np.nanmax(self.indicators.cond)),
             along=self.along[1],
             infeasible_points=infeasible,
             infeasible_stretches=stretches,
+            infeasible_stretches_phi_deg=stretches_phi,
             binding_constraints=binding,
             rail_travel=None if motion is None else motion.travel,
             largest_rail_step=None if motion is None else motion.largest_step,
@@ -374,6 +432,8 @@ class VariantResult(NamedTuple):
             sign_reported=sign_reported,
             sign_lost_at_x=sign_x,
             sign_lost_at_s=sign_s,
+            sign_lost_at_u=sign_u,
+            sign_lost_at_phi_deg=sign_phi,
         )
 
 

@@ -158,6 +158,7 @@ def run_variant(
         sim=sim,
         tradeoff=None if sweep is None else tradeoff_rows(manip, poses, wrench, sweep),
         s=exp.trajectory.samples.s,
+        u=exp.trajectory.places(manip.platform_radius),
         by_x=exp.trajectory.by_x,
         violations=analysis.violations,
     )

@@ -4,12 +4,12 @@
   colour; red where the pose is near-singular) and the planned line, faint;
 - an arrow for the load applied to the platform (``res.wrench``), its label placed clear of the mechanism
   (links, platform, rails, the line) in every frame (:func:`prrr.io.video.labels.label_box`);
-- the side panel (:mod:`prrr.io.video.panel`): x, the three revolute efforts [N·m] (statics, and MuJoCo's
-  where the replay ran), rail forces [N] and positions for redundant legs, ‖τ‖, cond(J_x) and det(J_x), a
-  ``NEAR-SINGULAR`` flag, and the current point on the plot of ‖τ‖ along the path. Where the replay's
-  mechanism is not the analysed one (it left the line, or changed working mode) the MuJoCo column is
-  starred and a note says so, with the statics of the configuration MuJoCo reached (what its efforts
-  compare with).
+- the side panel (:mod:`prrr.io.video.panel`): the place along the path (x, s, or u and φ where the
+  path turns), the three revolute efforts [N·m] (statics, and MuJoCo's where the replay ran), rail
+  forces [N] and positions for redundant legs, ‖τ‖, cond(J_x) and det(J_x), a ``NEAR-SINGULAR`` flag,
+  and the current point on the plot of ‖τ‖ along the path. Where the replay's mechanism is not the
+  analysed one (it left the line, or changed working mode) the MuJoCo column is starred and a note says
+  so, with the statics of the configuration MuJoCo reached (what its efforts compare with).
 """
 
 from __future__ import annotations
@@ -158,7 +158,7 @@ class Overlay:
         width = note_width(frame, self.fonts)
         self.notes = [wrap(self.note(k), self.fonts.small, width) for k in range(len(res.poses))]
         longest = max((len(lines) for lines in self.notes), default=0)
-        self.layout = panel_layout(frame, self.fonts, len(self.redundant), longest)
+        self.layout = panel_layout(frame, self.fonts, len(self.redundant), longest, turns=res.turns)
         mujoco = self.shown.mj_tau is not None
         name, s = res.variant.name, self.shown
         self.panel, d = draw_panel(frame, self.layout, self.fonts, name, self.colour, self.redundant, mujoco)
@@ -265,6 +265,8 @@ class Overlay:
         where, name = self.res.along
         text = f"{name} = {where[k]:.3f} m   {k + 1}/{len(self.res.poses)}"
         d.text((lay.x0, lay.y_x), text, font=self.fonts.text, fill=DARK)
+        if lay.y_phi is not None:
+            d.text((lay.x0, lay.y_phi), f"φ = {np.degrees(self.res.poses[k, 2]):.1f}°", font=self.fonts.text, fill=DARK)
         src, fill = ("pose: MuJoCo replay" if s.from_replay[k] else "pose: inverse kinematics"), GREY
         if s.from_replay[k] and s.off_line[k]:
             src, fill = f"replay {1000 * s.tracking[k]:.0f} mm off the line", ALERT_TEXT

@@ -89,7 +89,8 @@ class PanelLayout(NamedTuple):
     x is in image coordinates (the panel starts at ``offset``), except in ``plot_box``, which is in the
     panel's own (its axes are drawn on the panel, once). ``x0`` is the text's left edge, ``col_statics``
     and ``col_mujoco`` the right edges of the two columns of efforts; ``y_*`` the top of each row:
-    title, leg legend, place along the path, pose source, the column headers (efforts, then rail forces),
+    title, leg legend, place along the path, φ (None on a path that does not turn), pose source, the
+    column headers (efforts, then rail forces),
     τ_i, f_i of the redundant legs, the note (``note_line`` apart), ρ (None without a rail), ‖τ‖,
     cond(J_x), det(J_x); ``flag_box`` the singularity flag, ``plot_box`` the ‖τ‖ plot.
     """
@@ -102,6 +103,7 @@ class PanelLayout(NamedTuple):
     y_title: int
     y_legs: int
     y_x: int
+    y_phi: int | None
     y_source: int
     y_headers: tuple[int, ...]
     y_tau: tuple[int, ...]
@@ -121,8 +123,9 @@ def note_width(frame: Framing, fonts: Fonts) -> int:
     return frame.panel - 2 * panel_pad(fonts.size)
 
 
-def panel_layout(frame: Framing, fonts: Fonts, rails: int, note_lines: int) -> PanelLayout:
-    """The panel's layout for ``rails`` redundant legs and notes of at most ``note_lines`` lines."""
+def panel_layout(frame: Framing, fonts: Fonts, rails: int, note_lines: int, turns: bool = False) -> PanelLayout:
+    """The panel's layout for ``rails`` redundant legs and notes of at most ``note_lines`` lines; ``turns``:
+    a row for φ under the place along the path (where the platform turns)."""
     fs = fonts.size
     cw = fonts.text.getlength("0")
     line = round(1.3 * fs)
@@ -132,7 +135,8 @@ def panel_layout(frame: Framing, fonts: Fonts, rails: int, note_lines: int) -> P
     y_title = pad
     y_legs = y_title + round(1.6 * fs)
     y_x = y_legs + line
-    y_source = y_x + line
+    y_phi = y_x + line if turns else None
+    y_source = (y_phi or y_x) + line
     headers = [y_source + line]
     y_tau = tuple(headers[0] + line * (1 + i) for i in range(3))
     y = y_tau[-1] + line
@@ -155,7 +159,7 @@ def panel_layout(frame: Framing, fonts: Fonts, rails: int, note_lines: int) -> P
     h = frame.height
     plot_box = (pad, min(y, h - 5 * fs), frame.panel - pad, h - pad - fs)
     return PanelLayout(
-        offset, pad, x0, x0 + 13 * cw, x0 + 22 * cw, y_title, y_legs, y_x, y_source, tuple(headers),
+        offset, pad, x0, x0 + 13 * cw, x0 + 22 * cw, y_title, y_legs, y_x, y_phi, y_source, tuple(headers),
         y_tau, y_force, y_note, note_line, y_rho, y_norm, y_cond, y_det, flag_box, plot_box,
     )  # fmt: skip
 
