@@ -656,8 +656,9 @@ def constrained_section(constrained: Results, paper: Results, dyn: Results) -> l
         )
     w("")
     w("An infeasible point is one where the optimiser found no rails within the box (and, for a `path`")
-    w("schedule, within its rail-step bound) that keep every limit: its least-violating rails are reported,")
-    w("and `binding` names the limit exceeded most there (number of points).")
+    w("schedule, within its rail-step bound) that keep every limit: its least-violating rails are reported;")
+    w("for the 3-RRR, which has no rails to move, one where its one configuration breaks a limit. `binding`")
+    w("names the limit exceeded most there (number of points).")
     w("")
     dyns = [v for v in variants if "traversal_time" in v.get("mujoco_dynamics", {})]
     if dyns:

@@ -128,7 +128,7 @@ class VariantSummary(NamedTuple):
     Places along the path are given by x, by the path length s and by u, the length that advances on
     turns too (:meth:`prrr.core.trajectory.Trajectory.places`) [m], and by φ there [deg] (midpoints
     between samples for sign changes). A field that is None is absent from ``summary.json``:
-    ``infeasible_*`` and ``binding_constraints`` without constraints (``infeasible_stretches_phi_deg`` also
+    ``infeasible_*`` and ``binding_constraints`` without constraints (and ``infeasible_stretches_phi_deg``
     on a path that does not turn), the rail figures without a redundant rail, ``evaluations`` and
     ``iterations`` without an optimiser; ``sign_lost_at_*`` are written where ``sign_reported``.
 
