@@ -9,7 +9,7 @@ bytes for any number of workers.
 from __future__ import annotations
 
 import time
-from contextlib import closing
+from contextlib import AbstractContextManager, closing
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,12 +24,12 @@ from prrr.io.summary import summary_dict, summary_table
 from prrr.io.tables import write_csv, write_summary
 from prrr.io.video import render_variant
 from prrr.progress import Progress
-from prrr.study.executor import gather, make_executor
+from prrr.study.executor import Executor, Serial, gather, make_executor
 from prrr.study.results import StudyResult, VariantResult
 from prrr.study.study import run_study
-from prrr.study.variant import Log
+from prrr.study.variant import Log, to_stderr
 
-__all__ = ["VariantOutputs", "run_experiment", "run_command"]
+__all__ = ["VariantOutputs", "run_experiment", "write_study", "run_command"]
 
 
 @dataclass(frozen=True)
@@ -90,21 +90,49 @@ def run_experiment(
             cores; 1 runs them one after the other in this process. The files are the same bytes either way.
     """
     want_video = video if video is not None else exp.video.enabled
-    source = Path(exp.source)
-    keep = (source,) if source.is_file() else ()
     shown = _labelled(progress, label)
-    expected = _expected(exp, mujoco, figures, want_video)
     with (
-        atomic_folder(Path(out), force=force, keep=keep, expected=expected) as tmp,
+        _folder(exp, out, force, mujoco, figures, want_video) as tmp,
         closing(make_executor(workers, preload=[__name__])) as executor,
     ):
         finish = VariantOutputs(tmp, figures, exp.video if want_video else None)
         study = run_study(exp, shown, mujoco=mujoco, log=log, executor=executor, finish=finish)
-        _write_study(study, tmp)
-        if figures:  # the figures comparing the variants, one task each
-            tasks = [(study, tmp, name) for name in figure_names(study, variants=False)]
-            gather(executor, write_figure, tasks, "figures", shown)
+        _write_study(study, tmp, executor, figures, shown)
     return study
+
+
+def write_study(
+    study: StudyResult,
+    out: Path,
+    force: bool = False,
+    progress: Progress | None = None,
+    video: bool | None = None,
+    figures: bool = True,
+    log: Log | None = None,
+    workers: int | None = 1,
+) -> None:
+    """Write a study computed already into ``out``, atomically: the files :func:`run_experiment` writes for
+    it, byte for byte (the MuJoCo checks are those the study ran).
+
+    Args:
+        out, force, progress, video, figures, log: as :func:`run_experiment`'s.
+        workers: processes drawing the variants' figures and videos (None: all cores; 1: in this process).
+    """
+    exp = study.experiment
+    want_video = video if video is not None else exp.video.enabled
+    mujoco = any(res.sim.ran() for res in study.variants)
+    with (
+        _folder(exp, out, force, mujoco, figures, want_video) as tmp,
+        closing(make_executor(workers, preload=[__name__])) as executor,
+    ):
+        finish = VariantOutputs(tmp, figures, exp.video if want_video else None)
+        here = isinstance(executor, Serial)  # as in a study: a task in this process draws its own stages
+        tasks = [(res, progress if here else None) for res in study.variants]
+        finished = gather(executor, finish, tasks, finish.label, None if here else progress)
+        for message in dict.fromkeys(finished):
+            if message is not None:
+                (log or to_stderr)(f"prrr: {message}")
+        _write_study(study, tmp, executor, figures, progress)
 
 
 def _labelled(progress: Progress | None, label: str) -> Progress | None:
@@ -119,10 +147,24 @@ def _labelled(progress: Progress | None, label: str) -> Progress | None:
     return shown
 
 
-def _write_study(study: StudyResult, folder: Path) -> None:
-    """The study's tables."""
+def _write_study(
+    study: StudyResult, folder: Path, executor: Executor, figures: bool, progress: Progress | None
+) -> None:
+    """The study's tables and (``figures``) the figures comparing its variants, one task each."""
     write_csv(folder / "trajectory.csv", study.variants)
     write_summary(folder / "summary.json", summary_dict(study))
+    if figures:
+        tasks = [(study, folder, name) for name in figure_names(study, variants=False)]
+        gather(executor, write_figure, tasks, "figures", progress)
+
+
+def _folder(
+    exp: Experiment, out: Path, force: bool, mujoco: bool, figures: bool, video: bool
+) -> AbstractContextManager[Path]:
+    """The temporary folder that becomes ``out`` once a run of ``exp`` has written it (keeping its file)."""
+    source = Path(exp.source)
+    keep = (source,) if source.is_file() else ()
+    return atomic_folder(Path(out), force=force, keep=keep, expected=_expected(exp, mujoco, figures, video))
 
 
 def _expected(exp: Experiment, mujoco: bool, figures: bool, video: bool) -> Contents:

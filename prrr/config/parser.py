@@ -16,6 +16,7 @@ import functools
 import math
 import re
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -123,7 +124,7 @@ TRAJ_SAMPLING_KEYS = ("step", "step_deg")
 ARC_KEYS = ("center", "radius", "start_deg", "end_deg")
 
 
-def _trajectory(ctx: Context, data: Any, source: str = "<memory>") -> Trajectory:
+def _trajectory(ctx: Context, data: Any, source: str = "<memory>", base_dir: str | Path | None = None) -> Trajectory:
     keys = list(dict.fromkeys(k for form in TRAJ_FORM_KEYS.values() for k in form)) + list(TRAJ_SAMPLING_KEYS)
     data = check_keys(ctx, data, keys)
     named = [k for k in data if k in ("start", "end", "waypoints", "arc", "file")]
@@ -174,7 +175,7 @@ def _trajectory(ctx: Context, data: Any, source: str = "<memory>") -> Trajectory
         segments, where = _polyline(points), lambda i: c.at(i + 1)
     else:
         c = ctx.at("file")
-        points, lines, name = read_pose_file(c, data["file"], source)
+        points, lines, name = read_pose_file(c, data["file"], source, base_dir)
         segments = _polyline(points)
 
         def where(i: int) -> Context:
@@ -335,8 +336,15 @@ def _video(ctx: Context, data: Any) -> VideoSpec:
     return from_mapping(ctx, VideoSpec, data)
 
 
-def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
+def parse_experiment(data: Any, source: str = "<memory>", base_dir: str | Path | None = None) -> Experiment:
     """Check a parsed YAML document and build the :class:`Experiment`.
+
+    Args:
+        data: the document (a mapping of the file's keys).
+        source: the file it was read from (named in every error; a relative ``trajectory.file`` is read
+            from its folder), or a label such as ``<memory>``.
+        base_dir: the folder a relative ``trajectory.file`` is read from, instead of the folder of
+            ``source`` (or, when ``source`` is no file, the working directory).
 
     Raises:
         ConfigError: naming ``source``, the key path and what was expected.
@@ -349,7 +357,7 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
     if "description" in data:
         string(root.at("description"), data["description"])
     manipulator = _manipulator(root.at("manipulator"), data.get("manipulator"))
-    trajectory = _trajectory(root.at("trajectory"), data.get("trajectory"), source)
+    trajectory = _trajectory(root.at("trajectory"), data.get("trajectory"), source, base_dir)
     load, load_notes = _load(root.at("load"), data.get("load"))
     _check_direction_of_travel(root.at("load"), load, trajectory)
     optimizer = _optimizer(root.at("optimizer"), data.get("optimizer"), n_points=trajectory.count)

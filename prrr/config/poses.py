@@ -1,7 +1,8 @@
 """Pose files: the ``trajectory: {file: poses.csv}`` form of an experiment file.
 
 A CSV file whose header row names the columns ``x``, ``y`` [m] and ``phi_deg`` [deg] (others are ignored),
-one waypoint per row, blank lines skipped, at a path relative to the experiment file.
+one waypoint per row, blank lines skipped, at a path relative to the experiment file (for a document that is
+not read from a file, relative to the folder its caller names, else to the working directory).
 """
 
 from __future__ import annotations
@@ -20,15 +21,27 @@ __all__ = ["POSE_COLUMNS", "read_pose_file"]
 POSE_COLUMNS = ("x", "y", "phi_deg")
 
 
-def read_pose_file(ctx: Context, value: Any, source: str) -> tuple[list[tuple[float, float, float]], list[int], str]:
-    """Poses from a CSV file whose header row names x, y, phi_deg, at a path relative to the experiment file.
+def _base(source: str, base_dir: str | Path | None) -> Path:
+    """The folder a relative pose file is read from (see :func:`read_pose_file`)."""
+    if base_dir is not None:
+        return Path(base_dir)
+    return Path(source).parent if Path(source).is_file() else Path.cwd()
+
+
+def read_pose_file(
+    ctx: Context, value: Any, source: str, base_dir: str | Path | None = None
+) -> tuple[list[tuple[float, float, float]], list[int], str]:
+    """Poses from a CSV file whose header row names x, y, phi_deg.
+
+    Args:
+        value: the file's path; a relative one is taken from ``base_dir`` when given, else from the folder
+            of the experiment file ``source``, else (``source`` is no file) from the working directory.
 
     Returns:
         (the poses as (x, y, φ [rad]), the CSV line of each, the file name as given).
     """
     name = string(ctx, value)
-    base = Path(source).parent if Path(source).is_file() else Path.cwd()
-    path = base / name
+    path = _base(source, base_dir) / name
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:

@@ -26,6 +26,7 @@ __all__ = [
     "BASE_COLUMNS",
     "ANALYTIC_COLUMNS",
     "trajectory_rows",
+    "trajectory_csv",
     "write_csv",
     "write_summary",
     "versions",
@@ -125,6 +126,11 @@ def trajectory_rows(result: VariantResult) -> tuple[list[str], list[list[Any]]]:
 
 def write_csv(path: Path, results: Iterable[VariantResult]) -> None:
     """``trajectory.csv``: one row per variant and trajectory point; columns are the union over variants."""
+    path.write_text(trajectory_csv(results), encoding="utf-8")
+
+
+def trajectory_csv(results: Iterable[VariantResult]) -> str:
+    """The text of ``trajectory.csv`` (see :func:`write_csv`)."""
     header: list[str] = []
     blocks = []
     for res in results:
@@ -138,7 +144,7 @@ def write_csv(path: Path, results: Iterable[VariantResult]) -> None:
         index = {c: i for i, c in enumerate(h)}
         for row in rows:
             writer.writerow([fmt(row[index[c]]) if c in index else "" for c in header])
-    path.write_text(buf.getvalue(), encoding="utf-8")
+    return buf.getvalue()
 
 
 def _jsonable(obj: Any) -> Any:

@@ -378,8 +378,32 @@ class VariantResult(NamedTuple):
 
 
 class StudyResult(NamedTuple):
-    """All variants of one experiment."""
+    """All variants of one experiment.
+
+    Attributes:
+        experiment: the experiment that was run.
+        variants: one :class:`VariantResult` per variant, in the experiment's order.
+        seconds: wall time of the study [s].
+    """
 
     experiment: Experiment
     variants: tuple[VariantResult, ...]
     seconds: float
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The variants' names, in the experiment's order."""
+        return tuple(res.variant.name for res in self.variants)
+
+    def variant(self, name: str) -> VariantResult:
+        """The result of the variant called ``name``.
+
+        Raises:
+            KeyError: no variant has that name (the message lists those that exist).
+        """
+        for res in self.variants:
+            if res.variant.name == name:
+                return res
+        raise KeyError(
+            f"no variant {name!r} in the study {self.experiment.name!r}; its variants: {', '.join(self.names)}"
+        )
