@@ -5,11 +5,11 @@ Whole studies, as the ``prrr`` commands run them (:mod:`prrr.api`, imported when
 
 - ``prrr.load_experiment(path or mapping, base_dir=None)``: an experiment file, or a mapping of its keys,
   checked (a relative ``trajectory.file`` of a mapping is read from ``base_dir``, else the working directory);
-- ``prrr.run_study(experiment, mujoco=True, workers=None, progress=False)``: every variant (``prrr run``),
+- ``prrr.run_study(experiment, mujoco=True, workers=1, progress=False)``: every variant (``prrr run``),
   a :class:`prrr.api.Study`: ``.variant("2-DOKR")``, ``.to_frame()`` (pandas), ``.write(folder)`` (the files
   of ``prrr run``, byte for byte);
 - ``prrr.map_workspace(experiment, out=None, ...)``: the maps of ``prrr workspace``;
-- ``prrr.load_sweep(path or mapping)``, ``prrr.run_sweep(sweep, out, workers=None, dask=None, ...)``: the
+- ``prrr.load_sweep(path or mapping)``, ``prrr.run_sweep(sweep, out, workers=1, dask=None, ...)``: the
   designs of ``prrr sweep``.
 
 The analysis of one manipulator, batch first (poses of shape (..., 3): x [m], y [m], φ [rad]):

@@ -13,17 +13,22 @@
 - :func:`map_workspace`: the maps of ``prrr workspace``; :func:`load_sweep` and :func:`run_sweep`: the
   designs of ``prrr sweep``.
 
-The options are the command line's: ``mujoco`` (``--no-mujoco``), ``workers`` (``--workers``), ``progress``
-(bars on stderr, as without ``--quiet``; off by default here). The numbers are the command line's, bit for
-bit, whatever the number of workers.
+The options are the command line's: ``mujoco`` (``--no-mujoco``), ``workers`` (``--workers``; here 1 by
+default, this process, where the command line takes all cores), ``progress`` (bars on stderr, as without
+``--quiet``; off by default here). The numbers are the command line's, bit for bit, whatever the number of
+workers.
 """
 
 from __future__ import annotations
 
+import csv
+import io
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from prrr.app.progress import TqdmProgress
 from prrr.app.run import write_study
@@ -122,8 +127,10 @@ class Study(StudyResult):
     __slots__ = ()
 
     def to_frame(self) -> pandas.DataFrame:
-        """The ``trajectory.csv`` of the study as a pandas ``DataFrame``: its columns, and its values read back
-        as that file reads (SI units; an empty cell is NaN; flags are 0/1).
+        """The ``trajectory.csv`` of the study as a pandas ``DataFrame``: its columns, in its order, and its
+        values, each the float64 the CSV's text reads back to exactly (SI units; an empty cell is NaN; the
+        flags ``singular`` (and ``feasible``, where every variant has constraints) are integers 0/1, as
+        ``pandas.read_csv`` reads that file).
 
         Raises:
             ModuleNotFoundError: pandas is not installed (the ``frames`` extra).
@@ -132,9 +139,8 @@ class Study(StudyResult):
             import pandas
         except ModuleNotFoundError as exc:
             raise ModuleNotFoundError(_FRAMES_MISSING, name="pandas") from exc
-        from io import StringIO
-
-        return pandas.read_csv(StringIO(trajectory_csv(self.variants)), float_precision="round_trip")
+        header, *rows = csv.reader(io.StringIO(trajectory_csv(self.variants)))
+        return pandas.DataFrame({name: _column([row[j] for row in rows]) for j, name in enumerate(header)})
 
     def write(
         self,
@@ -169,16 +175,31 @@ class Study(StudyResult):
         return Path(folder)
 
 
+def _column(cells: list[str]) -> np.ndarray | list[str]:
+    """One CSV column as ``pandas.read_csv`` types it: whole numbers (the flags), else numbers (an empty cell
+    NaN; Python's ``float``, exact for the shortest round-trip text the CSV holds), else text."""
+    try:
+        return np.array([int(c) for c in cells], dtype=np.int64)
+    except ValueError:
+        pass
+    try:
+        return np.array([float(c) if c else np.nan for c in cells], dtype=np.float64)
+    except ValueError:
+        return cells
+
+
 def run_study(
-    experiment: ExperimentLike, mujoco: bool = True, workers: int | None = None, progress: ProgressLike = False
+    experiment: ExperimentLike, mujoco: bool = True, workers: int | None = 1, progress: ProgressLike = False
 ) -> Study:
     """Run every variant of an experiment, as ``prrr run`` does, and write nothing.
 
     Args:
         experiment: an :class:`~prrr.config.specs.Experiment`, or what :func:`load_experiment` reads.
         mujoco: run the MuJoCo checks the experiment's ``mujoco:`` section enables (``--no-mujoco``: False).
-        workers: processes running the variants (None: all cores, as the command line; 1: one after the
-            other in this process). The results are the same bit for bit either way.
+        workers: processes running the variants (1, the default: one after the other in this process; None:
+            all cores, the command line's default). The results are the same bit for bit either way.
+            Worker processes start by importing the caller's ``__main__``: a script that asks for more than
+            one puts its calls under ``if __name__ == "__main__":`` (a notebook needs nothing).
         progress: True draws the command line's progress bars on stderr; a callable gets
             ``progress(label, done, total)``; False nothing. Notes (``prrr: note: ...``) go to stderr.
 
@@ -194,7 +215,7 @@ def run_study(
 def map_workspace(
     experiment: ExperimentLike,
     out: str | Path | None = None,
-    workers: int | None = None,
+    workers: int | None = 1,
     progress: ProgressLike = False,
     figures: bool = True,
     force: bool = False,
@@ -205,9 +226,11 @@ def map_workspace(
         experiment: as :func:`run_study`'s; it must have a ``workspace:`` section.
         out: the results folder to write (``workspace.csv``, ``summary.json``, ``workspace.md``, the figures),
             with ``prrr workspace``'s rules; None writes nothing.
-        workers: processes for the optimisation (None: every usable CPU); the maps do not depend on it.
+        workers: processes for the optimisation (1, the default: this process; None: every usable CPU, as the
+            command line); the maps do not depend on it. More than one: see :func:`run_study`.
         progress: as :func:`run_study`'s.
-        figures, force: as ``--no-figures`` (False) and ``--force``, when ``out`` is given.
+        figures: write the PNG figures (``--no-figures``: False), when ``out`` is given.
+        force: replace a fuller earlier map folder (``--force``), when ``out`` is given.
 
     Returns:
         The maps (:class:`prrr.study.workspace.WorkspaceMaps`: one :class:`~prrr.study.workspace.PoseMap`
@@ -224,7 +247,7 @@ def map_workspace(
 def run_sweep(
     sweep: Sweep | str | Path | Mapping[str, Any],
     out: str | Path,
-    workers: int | None = None,
+    workers: int | None = 1,
     dask: str | None = None,
     resume: bool = False,
     progress: ProgressLike = False,
@@ -236,7 +259,8 @@ def run_sweep(
         sweep: a :class:`~prrr.config.sweep.Sweep`, or what :func:`load_sweep` reads.
         out: the sweep's folder (``sweep.csv``, ``sweep.json``, ``sweep.md``, the figures, and ``designs/``, the
             store of finished designs that ``resume`` reads).
-        workers: local worker processes (None: all cores); with ``dask="local"``, the LocalCluster's.
+        workers: local worker processes (1, the default: this process; None: all cores, as the command line);
+            with ``dask="local"``, the LocalCluster's. More than one: see :func:`run_study`.
         dask: None for the local pool, ``"local"`` for a new Dask LocalCluster, else a scheduler's address
             (``tcp://host:8786``); needs the ``cluster`` extra.
         resume: keep the designs an interrupted sweep stored, run the others.

@@ -158,9 +158,12 @@ def objective_values(
     ``manip.rail_limits`` are evaluated like any other (the optimisers keep to the limits themselves).
 
     Args:
-        pose: shape (..., 3) [m, m, rad]; rho: full rail vectors, shape (..., 3) [m];
-            wrench: applied wrench [F_x, F_y, M_z], shape (..., 3) [N, N, N·m]; all broadcasting.
-        kind, length: as :func:`objective_of`.
+        manip: the manipulator.
+        pose: shape (..., 3) [m, m, rad].
+        rho: full rail vectors, shape (..., 3) [m].
+        wrench: applied wrench [F_x, F_y, M_z], shape (..., 3) [N, N, N·m]; all three broadcasting.
+        kind: as :func:`objective_of`.
+        length: as :func:`objective_of`.
     """
     legs = inverse_kinematics(manip, pose, rho)
     value = objective_of(manip, efforts(manip, legs, wrench), kind, length)

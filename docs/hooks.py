@@ -1,0 +1,101 @@
+"""What the documentation generates from the package at build time (MkDocs hooks, see mkdocs.yml).
+
+- ``reference/commands.md``: each ``<!-- prrr:command NAME -->`` marker becomes the usage line and the table
+  of arguments of ``prrr NAME``, read from the command line's own argparse parser (:func:`command_markdown`).
+- ``reference/experiment-schema.md``: every key of the experiment, workspace and sweep files, from
+  ``prrr.config.schema.reference_markdown()``, added to the site and its navigation only where that module
+  imports (:func:`schema_markdown`).
+- ``images/geometry.png``: the conventions figure, drawn by :mod:`prrr.io.geometry_figure` from a
+  ``Manipulator``, in place of the committed copy (which README.md shows; tests/test_docs.py keeps it current).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import tempfile
+from pathlib import Path
+from typing import Any
+
+SCHEMA_PAGE = "reference/experiment-schema.md"
+FIGURE = "images/geometry.png"
+_MARKER = re.compile(r"<!-- prrr:command (\w+) -->")
+
+
+def _cell(text: str) -> str:
+    """Text for a Markdown table cell (``<name>`` shown as written, not taken for HTML)."""
+    return " ".join(text.split()).replace("|", r"\|").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def _subparsers() -> dict[str, argparse.ArgumentParser]:
+    from prrr.app.cli import _parser
+
+    action = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(action.choices)
+
+
+def command_markdown(name: str) -> str:
+    """The usage line and the table of arguments of ``prrr <name>``, from the argparse parser."""
+    sub = _subparsers()[name]
+    formatter = argparse.HelpFormatter(sub.prog, width=100)
+    formatter.add_usage(sub.usage, sub._actions, sub._mutually_exclusive_groups)
+    rows = []
+    for action in sub._actions:
+        if "-h" in action.option_strings:
+            continue
+        if action.option_strings:
+            metavar = "" if action.nargs == 0 else f" {action.metavar or action.dest.upper()}"
+            shown = ", ".join(f"`{o}{metavar}`" for o in action.option_strings)
+        else:
+            shown = f"`{action.metavar or action.dest.upper()}`"
+        rows.append(f"| {shown} | {_cell(action.help or '')} |")
+    usage = formatter.format_help().strip()
+    return "\n".join(["```text", usage, "```", "", "| argument | what |", "|---|---|", *rows])
+
+
+def render_commands(markdown: str) -> str:
+    """``markdown`` with every ``<!-- prrr:command NAME -->`` marker replaced by :func:`command_markdown`."""
+    return _MARKER.sub(lambda m: command_markdown(m.group(1)), markdown)
+
+
+def schema_markdown() -> str | None:
+    """The experiment-file reference of ``prrr.config.schema``, or None where that module does not exist."""
+    try:
+        from prrr.config.schema import reference_markdown
+    except ModuleNotFoundError as exc:
+        if exc.name != "prrr.config.schema":
+            raise
+        return None
+    return str(reference_markdown())
+
+
+def on_config(config: Any) -> Any:
+    """Add the generated experiment-file reference to the navigation, where it exists."""
+    if schema_markdown() is not None:
+        for section in config["nav"]:
+            if isinstance(section, dict) and "Reference" in section:
+                section["Reference"].insert(1, {"Every key of the files": SCHEMA_PAGE})
+    return config
+
+
+def on_files(files: Any, config: Any) -> Any:
+    """Add the generated pages and figure."""
+    from mkdocs.structure.files import File
+
+    text = schema_markdown()
+    if text is not None:
+        files.append(File.generated(config, SCHEMA_PAGE, content=text))
+    from prrr.io.geometry_figure import write_geometry_figure
+
+    with tempfile.TemporaryDirectory() as tmp:
+        png = write_geometry_figure(Path(tmp) / "geometry.png").read_bytes()
+    committed = files.get_file_from_path(FIGURE)
+    if committed is not None:
+        files.remove(committed)
+    files.append(File.generated(config, FIGURE, content=png))
+    return files
+
+
+def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:
+    """Fill the command reference's markers."""
+    return render_commands(markdown) if page.file.src_uri == "reference/commands.md" else markdown
