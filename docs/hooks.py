@@ -5,6 +5,8 @@
 - ``reference/experiment-schema.md``: every key of the experiment, workspace and sweep files, from
   ``prrr.config.schema.reference_markdown()``, added to the site and its navigation only where that module
   imports (:func:`schema_markdown`).
+- Docstrings' Sphinx roles (``:func:`prrr.x.y```, which the API reference shows as written), as code that
+  links to the object where the site documents it (:func:`sphinx_roles`).
 - ``images/geometry.png``: the conventions figure, drawn by :mod:`prrr.io.geometry_figure` from a
   ``Manipulator``, in place of the committed copy (which README.md shows; tests/test_docs.py keeps it current).
 """
@@ -20,6 +22,7 @@ from typing import Any
 SCHEMA_PAGE = "reference/experiment-schema.md"
 FIGURE = "images/geometry.png"
 _MARKER = re.compile(r"<!-- prrr:command (\w+) -->")
+_ROLE = re.compile(r":(?:func|class|meth|mod|data|attr|exc|obj):<code>(~?)([\w.]+)</code>")
 
 
 def _cell(text: str) -> str:
@@ -94,6 +97,23 @@ def on_files(files: Any, config: Any) -> Any:
         files.remove(committed)
     files.append(File.generated(config, FIGURE, content=png))
     return files
+
+
+def sphinx_roles(html: str) -> str:
+    """``:func:<code>~prrr.a.b</code>`` (a docstring's role, rendered) as ``<code>b</code>``, an optional
+    cross-reference to ``prrr.a.b`` (a link where the site documents it, plain code elsewhere)."""
+
+    def code(match: re.Match[str]) -> str:
+        short, target = match.group(1) == "~", match.group(2)
+        shown = f"<code>{target.rsplit('.', 1)[-1] if short else target}</code>"
+        return f'<autoref identifier="{target}" optional>{shown}</autoref>' if target.startswith("prrr.") else shown
+
+    return _ROLE.sub(code, html)
+
+
+def on_page_content(html: str, page: Any, config: Any, files: Any) -> str:
+    """The docstrings' Sphinx roles as code and cross-references (autorefs resolves them afterwards)."""
+    return sphinx_roles(html)
 
 
 def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:

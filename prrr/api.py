@@ -1,17 +1,15 @@
 """Whole studies from Python: what the ``prrr`` commands do, returning the typed results they write.
 
-    >>> import prrr
-    >>> exp = prrr.load_experiment("experiments/paper.yaml")            # doctest: +SKIP
-    >>> study = prrr.run_study(exp, mujoco=False)                        # doctest: +SKIP
-    >>> study.variant("2-DOKR").summary().peak_torque_norm               # doctest: +SKIP
+- :func:`~prrr.api.load_experiment`: an experiment file, or a mapping of its keys, checked (``prrr run``
+  reads files the same way);
+- :func:`~prrr.api.run_study`: every variant of an experiment (``prrr run``), as a :class:`~prrr.api.Study`,
+  which gives one variant by name (:meth:`~prrr.api.Study.variant`), the ``trajectory.csv`` table as a
+  pandas ``DataFrame`` (:meth:`~prrr.api.Study.to_frame`) and writes the files of ``prrr run``
+  (:meth:`~prrr.api.Study.write`);
+- :func:`~prrr.api.map_workspace`: the maps of ``prrr workspace``; :func:`~prrr.api.load_sweep` and
+  :func:`~prrr.api.run_sweep`: the designs of ``prrr sweep``.
 
-- :func:`load_experiment`: an experiment file, or a mapping of its keys, checked (``prrr run`` reads files
-  the same way);
-- :func:`run_study`: every variant of an experiment (``prrr run``), as a :class:`Study`, which gives one
-  variant by name (:meth:`Study.variant`), the ``trajectory.csv`` table as a pandas ``DataFrame``
-  (:meth:`Study.to_frame`) and writes the files of ``prrr run`` (:meth:`Study.write`);
-- :func:`map_workspace`: the maps of ``prrr workspace``; :func:`load_sweep` and :func:`run_sweep`: the
-  designs of ``prrr sweep``.
+A tutorial with examples: ``docs/tutorials/python.md``.
 
 The options are the command line's: ``mujoco`` (``--no-mujoco``), ``workers`` (``--workers``; here 1 by
 default, this process, where the command line takes all cores), ``progress`` (bars on stderr, as without
@@ -53,7 +51,7 @@ if TYPE_CHECKING:
 __all__ = ["Study", "load_experiment", "run_study", "map_workspace", "load_sweep", "run_sweep"]
 
 #: An experiment given to the API: an :class:`~prrr.config.specs.Experiment`, a file's path, or a mapping of
-#: its keys (read with :func:`load_experiment`).
+#: its keys (read with :func:`~prrr.api.load_experiment`).
 ExperimentLike = Experiment | str | Path | Mapping[str, Any]
 #: What a ``progress`` argument takes: True draws the command line's bars on stderr, False (or None) nothing,
 #: and a callable ``progress(label, done, total)`` (:data:`prrr.progress.Progress`) gets every stage.
@@ -118,10 +116,11 @@ class Study(StudyResult):
     """A study's result (:class:`prrr.study.results.StudyResult`: ``experiment``, ``variants``, ``seconds``),
     with what a notebook asks of it.
 
-    :meth:`variant` gives one :class:`~prrr.study.results.VariantResult` by name (its poses, path length ``s``,
-    rails ``rho``, joint angles ``legs.theta``, ``efforts``, ``objective``, ``indicators``, ``feasible``,
-    ``crossings``, MuJoCo checks ``sim``, and :meth:`~prrr.study.results.VariantResult.summary`);
-    :meth:`to_frame` the ``trajectory.csv`` table; :meth:`write` the results folder of ``prrr run``.
+    :meth:`~prrr.api.Study.variant` gives one :class:`~prrr.study.results.VariantResult` by name (its poses,
+    path length ``s``, rails ``rho``, joint angles ``legs.theta``, ``efforts``, ``objective``, ``indicators``,
+    ``feasible``, ``crossings``, MuJoCo checks ``sim``, and :meth:`~prrr.study.results.VariantResult.summary`);
+    :meth:`~prrr.api.Study.to_frame` the ``trajectory.csv`` table; :meth:`~prrr.api.Study.write` the results
+    folder of ``prrr run``.
     """
 
     __slots__ = ()
@@ -160,7 +159,7 @@ class Study(StudyResult):
             figures: write the PNG figures (``--no-figures``: False).
             video: write the MP4 videos (None: as the experiment's ``video.enabled`` says).
             workers: processes drawing the figures and videos (None: all cores; 1: in this process).
-            progress: see :func:`run_study`.
+            progress: see :func:`~prrr.api.run_study`.
 
         Returns:
             ``folder``, as a :class:`~pathlib.Path`.
@@ -194,7 +193,7 @@ def run_study(
     """Run every variant of an experiment, as ``prrr run`` does, and write nothing.
 
     Args:
-        experiment: an :class:`~prrr.config.specs.Experiment`, or what :func:`load_experiment` reads.
+        experiment: an :class:`~prrr.config.specs.Experiment`, or what :func:`~prrr.api.load_experiment` reads.
         mujoco: run the MuJoCo checks the experiment's ``mujoco:`` section enables (``--no-mujoco``: False).
         workers: processes running the variants (1, the default: one after the other in this process; None:
             all cores, the command line's default). The results are the same bit for bit either way.
@@ -204,7 +203,7 @@ def run_study(
             ``progress(label, done, total)``; False nothing. Notes (``prrr: note: ...``) go to stderr.
 
     Returns:
-        The :class:`Study`.
+        The :class:`~prrr.api.Study`.
     """
     exp = _experiment(experiment)
     with _progress(progress) as (shown, log), make_executor(workers, preload=["prrr.study.study"]) as executor:
@@ -223,12 +222,12 @@ def map_workspace(
     """Map every variant over the experiment's ``workspace:`` grid, as ``prrr workspace`` does.
 
     Args:
-        experiment: as :func:`run_study`'s; it must have a ``workspace:`` section.
+        experiment: as :func:`~prrr.api.run_study`'s; it must have a ``workspace:`` section.
         out: the results folder to write (``workspace.csv``, ``summary.json``, ``workspace.md``, the figures),
             with ``prrr workspace``'s rules; None writes nothing.
         workers: processes for the optimisation (1, the default: this process; None: every usable CPU, as the
-            command line); the maps do not depend on it. More than one: see :func:`run_study`.
-        progress: as :func:`run_study`'s.
+            command line); the maps do not depend on it. More than one: see :func:`~prrr.api.run_study`.
+        progress: as :func:`~prrr.api.run_study`'s.
         figures: write the PNG figures (``--no-figures``: False), when ``out`` is given.
         force: replace a fuller earlier map folder (``--force``), when ``out`` is given.
 
@@ -256,15 +255,15 @@ def run_sweep(
     """Run every design of a sweep into its folder, as ``prrr sweep`` does.
 
     Args:
-        sweep: a :class:`~prrr.config.sweep.Sweep`, or what :func:`load_sweep` reads.
+        sweep: a :class:`~prrr.config.sweep.Sweep`, or what :func:`~prrr.api.load_sweep` reads.
         out: the sweep's folder (``sweep.csv``, ``sweep.json``, ``sweep.md``, the figures, and ``designs/``, the
             store of finished designs that ``resume`` reads).
         workers: local worker processes (1, the default: this process; None: all cores, as the command line);
-            with ``dask="local"``, the LocalCluster's. More than one: see :func:`run_study`.
+            with ``dask="local"``, the LocalCluster's. More than one: see :func:`~prrr.api.run_study`.
         dask: None for the local pool, ``"local"`` for a new Dask LocalCluster, else a scheduler's address
             (``tcp://host:8786``); needs the ``cluster`` extra.
         resume: keep the designs an interrupted sweep stored, run the others.
-        progress: as :func:`run_study`'s (one stage, ``designs``).
+        progress: as :func:`~prrr.api.run_study`'s (one stage, ``designs``).
         figures: write the PNG figures.
 
     Returns:

@@ -105,3 +105,17 @@ def test_working_directory_experiments_come_first_and_models_go_there(installed,
         "3rrr.xml",
     ]
     assert not (installed / "models").exists() and not (installed / "prrr" / "models").exists()
+
+
+def test_the_distribution_is_prrr_sim_and_still_gives_import_prrr_and_the_prrr_command(installed):
+    """`prrr` on PyPI is another project: the distribution is `prrr-sim`; the package and command keep their name."""
+    from importlib import metadata
+
+    import prrr
+
+    (dist,) = metadata.distributions(path=[str(installed)])
+    assert dist.metadata["Name"] == "prrr-sim" and dist.version == prrr.__version__
+    (script,) = [e for e in dist.entry_points if e.group == "console_scripts"]
+    assert (script.name, script.value) == ("prrr", "prrr.app.cli:main")
+    assert {"cluster", "frames", "docs", "test"} <= set(dist.metadata.get_all("Provides-Extra") or [])
+    assert any(str(f) == "prrr/__init__.py" for f in dist.files or [])
