@@ -63,7 +63,7 @@ class Configs(NamedTuple):
 
 def own_columns(legs) -> list[tuple[str, int]]:
     """[(kind, leg index 0-based)] in the order ρ_i, θ_i for a redundant leg, θ_i otherwise (written from the
-    README's statement of the column order, independently of prrr.core.jacobians.joint_columns)."""
+    the docs' statement of the column order, independently of prrr.core.jacobians.joint_columns)."""
     cols = []
     for i in range(3):
         if i + 1 in legs:

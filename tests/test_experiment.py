@@ -128,7 +128,7 @@ def _leaves(value, path=""):
 
 
 def test_every_default_is_what_paper_yaml_says():
-    """README and paper.yaml say every key but name defaults to paper.yaml's value: a file with only
+    """The docs and paper.yaml say every key but name defaults to paper.yaml's value: a file with only
     ``name`` resolves, key by key, to what paper.yaml writes (video.enabled defaulted to false once).
     The one documented exception is ``variants``: the paper's four, paper.yaml's first four."""
     written = yaml.safe_load(PAPER.read_text())

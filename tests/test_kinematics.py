@@ -245,7 +245,7 @@ def test_rails_outside_the_limits_are_geometry_not_an_error():
         np.testing.assert_allclose(np.linalg.norm(sol.B - sol.A, axis=-1), m.l1, atol=1e-12)
         np.testing.assert_allclose(np.linalg.norm(sol.C - sol.B, axis=-1), m.l2, atol=1e-12)
         assert np.all(np.isfinite(efforts(m, sol, [-46.46, 0.0, 0.0]).tau)) and np.all(np.isfinite(jacobians(m, sol).J))
-    # Said where a user looks: the function's docstring and the README.
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    assert "rail_limits` bind only the optimisers" in readme
+    # Said where a user looks: the function's docstring and the docs' page on the analysis functions.
+    page = (Path(__file__).resolve().parent.parent / "docs" / "tutorials" / "python.md").read_text(encoding="utf-8")
+    assert "rail_limits` bind only the optimisers" in page
     assert "inside the manipulator's ``rail_limits`` or not" in inverse_kinematics.__doc__

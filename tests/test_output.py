@@ -1,5 +1,5 @@
-"""Results on disk: the CSV schema README.md documents, its numbers re-derived from the CSV alone, and
-atomic writing (a failed run leaves nothing, an unrelated folder is never overwritten).
+"""Results on disk: the CSV schema docs/reference/outputs.md documents, its numbers re-derived from the CSV
+alone, and atomic writing (a failed run leaves nothing, an unrelated folder is never overwritten).
 
 The CSV is read back with the csv module only (not prrr.study.results), and every number checked here is
 recomputed from other columns of the same file with formulas written in this file: τᵀτ from the τ
@@ -54,8 +54,8 @@ RAILS = {"3-RRR": (), "leg 2": (2,), "legs 1+3 all": (1, 3), "3-DOKR": (1, 2, 3)
 
 
 def readme_columns() -> tuple[list[str], list[str], list[str]]:
-    """The trajectory.csv columns as README.md's results table lists them: (base, static check, replay)."""
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    """The trajectory.csv columns as the docs' results table lists them: (base, static check, replay)."""
+    text = (ROOT / "docs" / "reference" / "outputs.md").read_text(encoding="utf-8")
     row = next(line for line in text.splitlines() if line.startswith("| `trajectory.csv`"))
     groups = re.findall(r"`([^`]*)`", row)[1:]  # drop the file name itself
 

@@ -470,7 +470,7 @@ def test_the_torque_area_is_a_direct_count_and_workspace_md_shows_it(tmp_path):
 
 def test_warm_started_map_of_a_grid_through_the_path_is_within_the_quality_tolerance_of_the_study():
     """On the path's row of a grid, the warm-started GA map is within 0.1 % of the study's per-point GA, or
-    better (its polish finds lower values than the GA's 16-bit strings): the tolerance README states."""
+    better (its polish finds lower values than the GA's 16-bit strings): the tolerance the docs state."""
     traj = {"start": [0.25, 0.144], "end": [0.48, 0.144], "step": 0.01}
     exp = experiment(
         trajectory=traj,

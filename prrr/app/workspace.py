@@ -35,7 +35,10 @@ def map_workspace(
         workers: processes for the optimisation (None: every CPU this process may use).
     """
     if exp.workspace is None:
-        raise ConfigError(f"{exp.source}: workspace: missing; prrr workspace needs a workspace: section (see README)")
+        raise ConfigError(
+            f"{exp.source}: workspace: missing; prrr workspace needs a workspace: section "
+            "(see docs/tutorials/workspace-maps.md)"
+        )
     source = Path(exp.source)
     keep = (source,) if source.is_file() else ()
     expected = Contents(frozenset(), frozenset(), figures, frozenset())

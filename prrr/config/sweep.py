@@ -287,7 +287,9 @@ def parse_sweep(data: Any, source: str = "<memory>") -> Sweep:
     if not isinstance(data, dict):
         raise root.error(f"expected a mapping of keys, got {data!r}")
     if "sweep" not in data:
-        raise root.at("sweep").error("missing required key (a sweep file has a 'sweep:' section; see the README)")
+        raise root.at("sweep").error(
+            "missing required key (a sweep file has a 'sweep:' section; see docs/tutorials/sweeps.md)"
+        )
     spec, steps = _spec(root.at("sweep"), data["sweep"])
     base = {k: copy.deepcopy(v) for k, v in data.items() if k != "sweep"}
     if spec.mode == "grid":

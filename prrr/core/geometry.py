@@ -1,6 +1,6 @@
 """The manipulator description: a frozen dataclass that checks itself.
 
-Conventions (see README.md), fixed frame, SI units:
+Conventions (see docs/conventions.md), fixed frame, SI units:
 
 - Base: the rail origins O_i, ``base_points`` of shape (3, 2) [m]. The equilateral shorthand
   ``base_side`` S builds O1 = (0, 0), O2 = (S, 0), O3 = (S/2, S·√3/2) (the paper's frame).

@@ -1,4 +1,4 @@
-"""Jacobians of the 3-RRR and 3-PRRR, Eqs. (6) and (10)–(12) of the paper, corrected (README.md, "Conventions").
+"""Jacobians of the 3-RRR and 3-PRRR, Eqs. (6) and (10)–(12) of the paper, corrected (docs/conventions.md).
 
 Differentiating the loop closures f_i = ½(|C_i − B_i|² − l2_i²) = 0 in time gives
 

@@ -1,6 +1,6 @@
 """The rail objective of the paper (Eq. 15), general and fused, side by side.
 
-Definition (Eq. 15, with the project's homogenisation choice, see README.md), from the efforts
+Definition (Eq. 15, with the project's homogenisation choice, see docs/conventions.md), from the efforts
 e = −JᵀF of :mod:`prrr.core.statics`:
 
 - ``revolute``: τᵀτ = Σ_i τ_i², the three revolute torques [N²·m²];

@@ -51,7 +51,7 @@ RAIL_ANGLES = (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
 #: (ρ_min, ρ_max) of every redundant rail [m].
 RAIL_LIMITS = (0.05, 0.10)
 #: The working mode (elbow sign per leg): the one that meets Type II singularities from x ≈ 0.405 m
-#: on the line, as the paper reports; see README.md ("Which working mode") and tests/test_working_mode.py.
+#: on the line, as the paper reports; see docs/conventions.md ("Which working mode") and tests/test_working_mode.py.
 WORKING_MODE = "+++"
 
 # -- The task ------------------------------------------------------------------------------------------
