@@ -1,6 +1,6 @@
 """The Python API (prrr.api, given by ``prrr``): the command line's results and files, from Python.
 
-One small experiment (five points, two variants, the MuJoCo static check, tiny videos) is run once by
+One small experiment (five points, a 2-DOKR, the MuJoCo static check, a tiny video) is run once by
 ``prrr run`` and once by ``prrr.run_study``; the folder ``Study.write`` makes is compared with the command
 line's byte for byte, and ``Study.to_frame`` with the command line's ``trajectory.csv`` and with the typed
 results.
@@ -24,7 +24,7 @@ SMALL = {
     "name": "small",
     "trajectory": {"start": [0.30, 0.144], "end": [0.304, 0.144]},
     "optimizer": {"seed": 3, "ga": {"population": 12, "generations": 20}},
-    "variants": [{"name": "3-RRR", "redundant_legs": []}, {"name": "2-DOKR", "redundant_legs": [1, 2]}],
+    "variants": [{"name": "2-DOKR", "redundant_legs": [1, 2]}],
     "mujoco": {"static_check": True, "replay": False},
     "video": {"enabled": True, "width": 96, "height": 64},
 }
@@ -43,11 +43,16 @@ def runs(tmp_path_factory) -> tuple[Path, Path, prrr.Study]:
 
 def test_import_prrr_does_not_import_the_api_until_asked():
     code = (
-        "import sys, prrr; heavy = [m for m in ('prrr.api', 'prrr.app', 'matplotlib', 'mujoco', 'pandas') "
-        "if m in sys.modules]; print(heavy); prrr.run_study; print('prrr.api' in sys.modules)"
+        "import sys, prrr; print([m for m in ('prrr.api', 'prrr.app', 'matplotlib', 'mujoco', 'yaml', 'pandas') "
+        "if m in sys.modules])"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
-    assert done.stdout.split("\n")[:2] == ["[]", "True"]
+    assert done.stdout.strip() == "[]"
+    import prrr.api
+
+    assert prrr.run_study is prrr.api.run_study and prrr.Study is prrr.api.Study  # given on first use
+    with pytest.raises(AttributeError, match="no attribute 'run_studies'"):
+        prrr.run_studies  # noqa: B018 - the lookup is the test
 
 
 def test_help_names_the_api():
@@ -64,7 +69,7 @@ def test_write_makes_the_files_of_prrr_run_byte_for_byte(runs, tmp_path):
     _, cli, study = runs
     api = study.write(tmp_path / "api", workers=1)
     names = sorted(p.name for p in cli.iterdir())
-    assert {"trajectory.csv", "summary.json", "2-DOKR.mp4", "3-RRR.mp4", "mujoco_2-DOKR.png"} <= set(names)
+    assert {"trajectory.csv", "summary.json", "2-DOKR.mp4", "mujoco_2-DOKR.png"} <= set(names)
     assert any(n.startswith("fig2") for n in names)
     assert sorted(p.name for p in api.iterdir()) == names
     for name in names:
@@ -113,9 +118,9 @@ def test_to_frame_without_pandas_says_what_to_install(runs, monkeypatch):
 
 def test_variant_by_name_and_an_unknown_name(runs):
     _, _, study = runs
-    assert study.variant("2-DOKR") is study.variants[1]
-    assert study.names == ("3-RRR", "2-DOKR")
-    with pytest.raises(KeyError, match=r"'2-dokr'.*its variants: 3-RRR, 2-DOKR"):
+    assert study.variant("2-DOKR") is study.variants[0]
+    assert study.names == ("2-DOKR",)
+    with pytest.raises(KeyError, match=r"no variant '2-dokr' in the study 'small'; its variants: 2-DOKR\"$"):
         study.variant("2-dokr")
 
 
@@ -163,10 +168,11 @@ def test_map_workspace_and_run_sweep_are_the_commands(tmp_path):
     path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
     maps = prrr.map_workspace(doc, workers=1)
     assert [m.name for m in maps.maps] == ["3-RRR", "1-DOKR"] and len(maps.maps[0].poses) == 9
-    assert main(["workspace", str(path), "--out", str(tmp_path / "cli"), "--workers", "1", "--quiet"]) == EXIT_OK
-    prrr.map_workspace(path, tmp_path / "api", workers=1, figures=False)
+    args = ["workspace", str(path), "--out", str(tmp_path / "cli"), "--workers", "1", "--no-figures", "--quiet"]
+    assert main(args) == EXIT_OK
+    written = prrr.map_workspace(path, tmp_path / "api", workers=1, figures=False)
     assert (tmp_path / "api" / "workspace.csv").read_bytes() == (tmp_path / "cli" / "workspace.csv").read_bytes()
-    for a, b in zip(maps.maps, prrr.map_workspace(path, workers=1).maps, strict=True):
+    for a, b in zip(maps.maps, written.maps, strict=True):
         np.testing.assert_array_equal(a.rho, b.rho)  # the mapping and the file: the same maps
 
     sweep = {

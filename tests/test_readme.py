@@ -27,7 +27,7 @@ def test_readme_python_example_runs(tmp_path, monkeypatch, capsys):
     assert study.names == ("3-RRR", "1-DOKR", "2-DOKR", "3-DOKR")
     assert all(len(res.poses) == 41 for res in study.variants)
     out = tmp_path / "results" / "short"
-    assert (out / "trajectory.csv").is_file() and not list(out.glob("*.mp4"))
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "trajectory.csv"]
     pandas.testing.assert_frame_equal(frame, pandas.read_csv(out / "trajectory.csv"), check_exact=True)
     printed = capsys.readouterr().out
     for res in study.variants:  # each printed peak is the largest torque norm along the line

@@ -7,4 +7,4 @@ for name in study.names:
     print(f"{name}: peak |tau| {s.peak_torque_norm:.1f} N·m at x = {s.peak_at_x:.3f} m")
 frame = study.to_frame()  # trajectory.csv as a pandas DataFrame (the frames extra)
 print(frame.groupby("variant", sort=False)["objective"].max())
-study.write("results/short", video=False)  # the files of `prrr run --no-video`, byte for byte
+study.write("results/short", figures=False, video=False)  # as `prrr run --no-figures --no-video` writes them

@@ -9,7 +9,7 @@ variants:
   - {name: 2-DOKR, redundant_legs: [1, 2]}
   - {name: 3-DOKR, redundant_legs: [1, 2, 3]}
 optimizer:
-  ga: {population: 30, generations: 30}
+  ga: {population: 20, generations: 20}
 workspace:
   x: [0.05, 0.45]           # m
   y: [0.0, 0.4]             # m
