@@ -361,7 +361,11 @@ def test_trajectory_not_whole_number_of_steps_keeps_both_ends_evenly_spaced():
         ({"name": "x", "manipulator": {"platform_side": 0}}, "manipulator.platform_side", "> 0.0, got 0.0"),
         ({"name": "x", "manipulator": {"base_side": 10**400}}, "manipulator.base_side", "finite number"),
         ({"name": "x", "manipulator": {"base_side": float("nan")}}, "manipulator.base_side", "finite number"),
-        ({"name": "x", "manipulator": {"proximal": "0.2"}}, "manipulator.proximal", "expected a number, got '0.2'"),
+        (
+            {"name": "x", "manipulator": {"proximal": "0.2"}},
+            "manipulator.proximal",
+            "expected a number or a list of 3 numbers [m], got '0.2'",
+        ),
         ({"name": "x", "trajectory": {"end": [0.25, 0.144]}}, "trajectory.end", "other than the start"),
         ({"name": "x", "trajectory": {"step": 1.0}}, "trajectory.step", "no longer than the path (0.23 m), got 1.0"),
         ({"name": "x", "trajectory": {"step": 1e-12}}, "trajectory.step", "at most 1000000 trajectory points"),

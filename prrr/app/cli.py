@@ -6,6 +6,7 @@
     prrr sweep [SWEEP.yaml] [--out DIR] [--workers N] [--dask ADDRESS|local] [--resume]
     prrr report [--results DIR] [--out REPRODUCTION.md]
     prrr models [EXPERIMENT.yaml] [--out DIR]
+    prrr schema [experiment|workspace|sweep]
 
 Exit status: 0 done; 2 an error the user can fix (a bad experiment file, a results folder that
 would be overwritten, a bad command line, a file that cannot be read or written), printed as one
@@ -22,6 +23,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from prrr.app.console import Interrupted, default_experiment
+from prrr.config.schema import KINDS
 from prrr.core.validate import one_line
 from prrr.errors import PrrrError
 
@@ -49,6 +51,7 @@ _HELP = {
     "sweep": "run a sweep of designs (default: experiments/sweep_rails.yaml) on all cores or a Dask cluster",
     "report": "regenerate REPRODUCTION.md from the results of the report's experiments, running those missing",
     "models": "regenerate the MJCF files of the paper's manipulators, or of an experiment's variants",
+    "schema": "print the JSON Schema of the experiment, workspace or sweep files (for editors)",
 }
 
 
@@ -145,6 +148,10 @@ def _parser() -> argparse.ArgumentParser:
         help="folder for the .xml files (default: models/, or models/<experiment name>/ for an experiment, here)",
     )
     models.add_argument("--debug", action="store_true", help=DEBUG_HELP)
+
+    schema = sub.add_parser("schema", help=_HELP["schema"], description=_HELP["schema"])
+    schema.add_argument("kind", nargs="?", default="experiment", choices=KINDS, help="kind of file")
+    schema.add_argument("--debug", action="store_true", help=DEBUG_HELP)
     return p
 
 
@@ -221,6 +228,13 @@ def _cmd_models(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_schema(args: argparse.Namespace) -> int:
+    from prrr.app.schema import schema_command
+
+    schema_command(args.kind)
+    return EXIT_OK
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``prrr`` console script; returns the exit status (see the module docstring)."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -237,6 +251,7 @@ def main(argv: list[str] | None = None) -> int:
         "sweep": _cmd_sweep,
         "report": _cmd_report,
         "models": _cmd_models,
+        "schema": _cmd_schema,
     }
     try:
         return commands[args.command](args)

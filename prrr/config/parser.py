@@ -77,6 +77,9 @@ MANIP_KEYS = (
     "rail_angles_deg",
     "rail_limits",
 )
+#: The keys of a ``load:`` section and of an entry of ``variants:``.
+LOAD_KEYS = ("force", "direction", "moment")
+VARIANT_KEYS = ("name", "redundant_legs", "optimizer", "constraints")
 #: The variants of a file without ``variants``: the paper's four manipulators.
 DEFAULT_VARIANTS = [{"name": name, "redundant_legs": list(legs)} for name, legs in paper.VARIANTS.items()]
 
@@ -156,7 +159,10 @@ def _trajectory(ctx: Context, data: Any, source: str = "<memory>") -> Trajectory
         arc = check_keys(c, data["arc"], ARC_KEYS, required=ARC_KEYS)
         phi = plain(data.get("phi_deg", math.degrees(paper.LINE_PHI)))
         p = ctx.at("phi_deg")
-        phi0, phi1 = number_list(p, phi, 2) if isinstance(phi, list | tuple) else (number(p, phi),) * 2
+        if isinstance(phi, list | tuple):
+            phi0, phi1 = number_list(p, phi, 2)
+        else:
+            phi0 = phi1 = number(p, phi, or_else="a list [start, end] of numbers [deg]")
         segment = build(
             c,
             Arc,
@@ -225,7 +231,7 @@ _UNIT_TOL = 1e-9
 
 def _load(ctx: Context, data: Any) -> tuple[Load, tuple[str, ...]]:
     """The load, and a note when its direction was not a unit vector (it is normalised)."""
-    load = build(ctx, Load, **check_keys(ctx, data, ("force", "direction", "moment")))
+    load = build(ctx, Load, **check_keys(ctx, data, LOAD_KEYS))
     given = data.get("direction") if isinstance(data, dict) else None
     if (
         isinstance(given, list | tuple)
@@ -303,7 +309,7 @@ def _variants(
     out, names = [], set()
     for i, item in enumerate(data):
         c = ctx.at(i)
-        item = check_keys(c, item, ("name", "redundant_legs", "optimizer", "constraints"), required=("name",))
+        item = check_keys(c, item, VARIANT_KEYS, required=("name",))
         name = _file_name(c.at("name"), item["name"])
         if name in names:
             raise c.at("name").error(f"variant name {name!r} is used twice")
@@ -381,7 +387,23 @@ def parse_experiment(data: Any, source: str = "<memory>") -> Experiment:
         raw=copy.deepcopy(data),
         workspace=workspace,
     )
-    return dataclasses.replace(exp, notes=(*load_notes, *check_feasible(exp)))
+    notes = (*load_notes, *_arc_notes(root, data.get("trajectory")), *check_feasible(exp))
+    return dataclasses.replace(exp, notes=notes)
+
+
+def _arc_notes(root: Context, data: Any) -> tuple[str, ...]:
+    """A note on an arc of more than one turn (3600 deg is ten turns: perhaps not what was meant)."""
+    arc = data.get("arc") if isinstance(data, dict) else None
+    if not isinstance(arc, dict):
+        return ()
+    span = abs(plain(arc["end_deg"]) - plain(arc["start_deg"]))
+    if span <= 360:
+        return ()
+    where = root.at("trajectory").at("arc")
+    return (
+        f"{where.file}: {where.path}: the arc runs {span:.6g} deg from start_deg to end_deg, "
+        f"{span / 360:.6g} turns about its centre",
+    )
 
 
 def _check_workspace_use(root: Context, load: Load, variants: tuple[Variant, ...], raw_variants: Any) -> None:

@@ -30,7 +30,8 @@ def read_pose_file(ctx: Context, value: Any, source: str) -> tuple[list[tuple[fl
     base = Path(source).parent if Path(source).is_file() else Path.cwd()
     path = base / name
     try:
-        text = path.read_text(encoding="utf-8")
+        # A byte-order mark (Excel's "CSV UTF-8") is dropped; decoding as plain UTF-8 keeps the byte offsets.
+        text = path.read_text(encoding="utf-8").removeprefix("\ufeff")
     except FileNotFoundError:
         raise ctx.error(f"no such pose file {name} (looked for {path})") from None
     except UnicodeDecodeError as exc:

@@ -23,14 +23,16 @@ from prrr.core.geometry import Manipulator
 from prrr.core.objective import OBJECTIVES
 from prrr.core.singularity import Thresholds
 from prrr.core.trajectory import Trajectory
-from prrr.core.validate import Context, boolean, choice, integer, number, number_list, plain
+from prrr.core.validate import Context, boolean, choice, integer, number, number_list, plain, show
 from prrr.optim import OPTIMISERS, Optimiser
 from prrr.sim.settings import DynamicsSettings, ReplaySettings
 
-__all__ = ["Load", "OptimizerSpec", "Variant", "MujocoSpec", "VideoSpec", "Experiment", "METHODS"]
+__all__ = ["Load", "OptimizerSpec", "Variant", "MujocoSpec", "VideoSpec", "Experiment", "METHODS", "CAMERAS"]
 
 #: The optimisation methods: the keys of :data:`prrr.optim.OPTIMISERS`.
 METHODS = tuple(OPTIMISERS)
+#: The cameras of a video (:attr:`VideoSpec.camera`).
+CAMERAS = ("top",)
 #: Relative key paths of the dataclasses' own fields (see :class:`prrr.core.validate.Context`).
 _FIELD = Context()
 
@@ -52,12 +54,19 @@ class Load:
     moment: float = paper.MOMENT
 
     def __post_init__(self) -> None:
+        if isinstance(plain(self.force), list | tuple):  # a force vector: its direction has a key of its own
+            raise _FIELD.at("force").error(
+                f"expected a number, the force's magnitude [N] (its direction is load.direction: "
+                f"{paper.LOAD_DIRECTION!r} or a vector [ux, uy]), got {show(plain(self.force))}"
+            )
         force = number(_FIELD.at("force"), self.force, low=0.0)
         moment = number(_FIELD.at("moment"), self.moment)
         direction = plain(self.direction)
         where = _FIELD.at("direction")
         if isinstance(direction, str):
-            direction = choice(where, direction, [paper.LOAD_DIRECTION])
+            direction = choice(where, direction, [paper.LOAD_DIRECTION], or_else="a vector [ux, uy]")
+        elif not isinstance(direction, list | tuple):
+            raise where.error(f"expected {paper.LOAD_DIRECTION!r} or a vector [ux, uy], got {show(direction)}")
         else:
             ux, uy = number_list(where, direction, 2)
             length = math.hypot(ux, uy)
@@ -194,7 +203,7 @@ class VideoSpec:
         boolean(_FIELD.at("enabled"), self.enabled)
         for name, low, high in (("width", 16, 4096), ("height", 16, 4096), ("fps", 1, 240), ("stride", 1, None)):
             object.__setattr__(self, name, integer(_FIELD.at(name), getattr(self, name), low=low, high=high))
-        choice(_FIELD.at("camera"), self.camera, ["top"])
+        choice(_FIELD.at("camera"), self.camera, CAMERAS)
 
 
 @dataclass(frozen=True)

@@ -198,8 +198,9 @@ def _set(ctx: Context, data: dict, steps: list[str | int], value: Any) -> None:
 
 def _spec(ctx: Context, data: Any) -> tuple[SweepSpec, list[list[str | int]]]:
     data = check_keys(ctx, data, ("parameters", "mode", "on_unreachable"), required=("parameters",))
-    mode = choice(ctx.at("mode"), data.get("mode", "grid"), MODES)
-    on_unreachable = choice(ctx.at("on_unreachable"), data.get("on_unreachable", "error"), ON_UNREACHABLE)
+    mode = choice(ctx.at("mode"), data.get("mode", SweepSpec.mode), MODES)
+    given = data.get("on_unreachable", SweepSpec.on_unreachable)
+    on_unreachable = choice(ctx.at("on_unreachable"), given, ON_UNREACHABLE)
     params = data["parameters"]
     pc = ctx.at("parameters")
     if not isinstance(params, dict) or not params:

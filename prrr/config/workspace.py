@@ -27,7 +27,21 @@ import numpy as np
 
 from prrr.core.validate import Context, boolean, check_keys, number, number_list, plain, show
 
-__all__ = ["WorkspaceSpec", "parse_workspace", "MAX_GRID_POSES", "CHUNK_POSES"]
+__all__ = [
+    "WorkspaceSpec",
+    "parse_workspace",
+    "WORKSPACE_KEYS",
+    "WORKSPACE_REQUIRED",
+    "DEFAULT_PHI_DEG",
+    "MAX_GRID_POSES",
+    "CHUNK_POSES",
+]
+
+#: The keys of the ``workspace:`` section, and those it must have.
+WORKSPACE_KEYS = ("x", "y", "step", "phi_deg", "warm_start")
+WORKSPACE_REQUIRED = ("x", "y", "step")
+#: The orientation of a map without ``phi_deg`` [deg].
+DEFAULT_PHI_DEG = 0.0
 
 #: The most grid poses (all orientations together) one map may have: 4 million (a 2001 × 2001 grid).
 MAX_GRID_POSES = 4_000_000
@@ -88,7 +102,7 @@ def _interval(ctx: Context, value: Any) -> tuple[float, float]:
 
 def parse_workspace(ctx: Context, data: Any) -> WorkspaceSpec:
     """Check the ``workspace:`` mapping and build the :class:`WorkspaceSpec` (ConfigError at its key path)."""
-    data = check_keys(ctx, data, ("x", "y", "step", "phi_deg", "warm_start"), required=("x", "y", "step"))
+    data = check_keys(ctx, data, WORKSPACE_KEYS, required=WORKSPACE_REQUIRED)
     x = _interval(ctx.at("x"), data["x"])
     y = _interval(ctx.at("y"), data["y"])
     step = number(ctx.at("step"), data["step"], low=0.0, strict_low=True)
@@ -96,7 +110,7 @@ def parse_workspace(ctx: Context, data: Any) -> WorkspaceSpec:
         raise ctx.at("step").error(
             f"expected a step no longer than the grid's sides ({min(x[1] - x[0], y[1] - y[0]):g} m), got {step}"
         )
-    raw = plain(data.get("phi_deg", 0.0))
+    raw = plain(data.get("phi_deg", DEFAULT_PHI_DEG))
     where = ctx.at("phi_deg")
     if isinstance(raw, list | tuple):
         if not raw:
@@ -105,8 +119,8 @@ def parse_workspace(ctx: Context, data: Any) -> WorkspaceSpec:
         if len(set(degrees)) != len(degrees):
             raise where.error(f"expected distinct orientations, got {show(raw)}")
     else:
-        degrees = [number(where, raw)]
-    warm = boolean(ctx.at("warm_start"), data.get("warm_start", True))
+        degrees = [number(where, raw, or_else="a list of numbers [deg]")]
+    warm = boolean(ctx.at("warm_start"), data.get("warm_start", WorkspaceSpec.warm_start))
     spec = WorkspaceSpec(x, y, step, tuple(math.radians(d) for d in degrees), warm)
     n = math.prod(spec.shape)
     if n > MAX_GRID_POSES:

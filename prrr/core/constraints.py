@@ -56,7 +56,7 @@ def _per_leg(field: Context, value: object) -> tuple[float, float, float] | None
             raise field.error(f"expected one number or a list of three (one per leg), got {show(list(value))}")
         a, b, c = number_list(field, list(value), 3, low=0.0, strict_low=True)
         return a, b, c
-    v = number(field, value, low=0.0, strict_low=True)
+    v = number(field, value, low=0.0, strict_low=True, or_else="a list of 3 numbers (one per leg)")
     return (v, v, v)
 
 

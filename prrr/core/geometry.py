@@ -79,7 +79,7 @@ def _lengths(ctx: Context, value: Any) -> tuple[float, float, float]:
             raise ctx.error(f"expected a number or a list of 3 numbers [m], got {show(value)}")
         a, b, c = number_list(ctx, value, 3, low=0.0, strict_low=True)
         return a, b, c
-    return (number(ctx, value, low=0.0, strict_low=True),) * 3
+    return (number(ctx, value, low=0.0, strict_low=True, or_else="a list of 3 numbers [m]"),) * 3
 
 
 def _rail_limits(ctx: Context, value: Any) -> tuple[tuple[float, float], ...]:

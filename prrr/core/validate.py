@@ -136,11 +136,16 @@ def number(
     high: float | None = None,
     strict_low: bool = False,
     allow_inf: bool = False,
+    or_else: str = "",
 ) -> float:
-    """A real number, optionally bounded (``low < value`` when ``strict_low``)."""
+    """A real number, optionally bounded (``low < value`` when ``strict_low``).
+
+    ``or_else`` names what else the key takes (``"a list of 3 numbers [m]"``), so that a value of another
+    type is refused as ``expected a number or a list of 3 numbers [m], got ...``.
+    """
     value = plain(value)
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ctx.error(f"expected a number, got {show(value)}")
+        raise ctx.error(f"expected a number{' or ' + or_else if or_else else ''}, got {show(value)}")
     try:
         value = float(value)
     except OverflowError:
@@ -180,12 +185,14 @@ def string(ctx: Context, value: Any) -> str:
     return value
 
 
-def choice(ctx: Context, value: Any, choices: typing.Sequence[str]) -> str:
-    """One of a fixed set of strings."""
+def choice(ctx: Context, value: Any, choices: typing.Sequence[str], or_else: str = "") -> str:
+    """One of a fixed set of strings (``or_else``: what else the key takes, named in the refusal)."""
     if not isinstance(value, str) or value not in choices:
         near = difflib.get_close_matches(str(value), list(choices), n=1, cutoff=0.5)
         hint = f" (did you mean {near[0]!r}?)" if near else ""
-        raise ctx.error(f"expected one of {', '.join(map(repr, choices))}, got {show(value)}{hint}")
+        listed = repr(choices[0]) if len(choices) == 1 else f"one of {', '.join(map(repr, choices))}"
+        other = f" or {or_else}" if or_else else ""
+        raise ctx.error(f"expected {listed}{other}, got {show(value)}{hint}")
     return value
 
 

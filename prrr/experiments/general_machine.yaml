@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/experiment.schema.json
 # A general 3-PRRR on a curved task: a base that is not equilateral, rails that do not run along its
 # sides (and extend on both sides of their origins: negative limits), a platform that is not equilateral
 # (its centre of mass is off the reference point P), and an arc along which the platform turns by 35 deg.

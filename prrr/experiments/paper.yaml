@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/experiment.schema.json
 # The paper's study (Section 5): a 3-RRR and its 1-, 2- and 3-DOKR 3-PRRR redundant versions follow a
 # straight line under a constant 46.46 N load; the redundant rails are chosen per point by the paper's
 # binary-coded GA, and, beyond the paper, by the path-continuous optimiser (a schedule a rail can follow).

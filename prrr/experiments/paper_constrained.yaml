@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/experiment.schema.json
 # The paper's study under a real machine's limits (issue "Optimise under a real machine's limits"): the
 # same line, load and GA as paper.yaml, with constraints every optimiser must keep. The per-point optimum
 # without them folds leg 2 of the 2-DOKR (|A2C2| under 1 mm around x = 0.35 m) and asks about 1200 N of

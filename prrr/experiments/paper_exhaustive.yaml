@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/experiment.schema.json
 # The paper's problem solved per point by the exhaustive reference (lattice over the rail box, refined
 # locally): the optimum the GA of experiments/paper.yaml is judged against.
 name: paper-exhaustive

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/experiment.schema.json
 # The paper's study with the `all` objective: tau^T tau plus (L f)^2 for each actuated rail force f, with
 # the characteristic length L = 0.2 m (the link length): how much does counting the rails change the answer?
 name: paper-objective-all

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/experiment.schema.json
 # The paper's study with rails from 0 to 0.10 m instead of 0.05 to 0.10 m. With rho = 0 allowed, each
 # redundant manipulator can take the 3-RRR's configuration, and the 2-DOKR's set is inside the 3-DOKR's:
 # this is what the paper's claims 2 and 3 need to hold at every point (see REPRODUCTION.md).

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/sweep.schema.json
 # A design sweep on the paper's task (its line, its 46.46 N load, its GA): which legs to make redundant,
 # and how long their rails. Each design is this file with the values below put in at the key paths; the
 # 3-RRR is the reference of every design (its rails do not move, so it is the same in all of them).

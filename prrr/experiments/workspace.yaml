@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/workspace.schema.json
 # Workspace maps of the paper's machine (`prrr workspace`): the 3-RRR and its 1-, 2- and 3-DOKR 3-PRRR
 # versions at phi = 0 over a 101 x 97 grid covering the base triangle and every reachable pose, the
 # redundant rails chosen at every pose by the paper's GA (the experiment's optimizer), under the paper's
