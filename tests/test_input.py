@@ -119,3 +119,32 @@ def test_a_list_where_a_list_is_allowed_is_read():
     assert exp.workspace.phi == (0.0, math.radians(20)) and exp.load.direction == (0.0, -1.0)
     np.testing.assert_array_equal(exp.wrench(), [0.0, -30.0, 0.0])
     assert exp.constraints.torque_max == (4.0, 5.0, 6.0)
+
+
+def test_prrr_run_prints_the_note_of_a_ten_turn_arc(tmp_path, capsys):
+    from prrr.app.cli import main
+
+    path = tmp_path / "arc.yaml"
+    path.write_text(
+        "name: arc\ntrajectory:\n  arc: {center: [0.3, 0.144], radius: 0.005, start_deg: 0, end_deg: 3600}\n"
+        "  step: 0.004\nvariants: [{name: 3-RRR, redundant_legs: []}]\n",
+        encoding="utf-8",
+    )
+    args = [
+        "run",
+        str(path),
+        "--out",
+        str(tmp_path / "out"),
+        "--no-mujoco",
+        "--no-video",
+        "--no-figures",
+        "--quiet",
+        "--workers",
+        "1",
+    ]
+    assert main(args) == 0
+    notes = [line for line in capsys.readouterr().err.splitlines() if "trajectory.arc" in line]
+    assert notes == [
+        f"prrr: note: {path}: trajectory.arc: the arc runs 3600 deg from start_deg to end_deg, "
+        "10 turns about its centre"
+    ]

@@ -59,6 +59,11 @@ def test_installed_copy_is_the_one_imported_and_ships_the_experiments(installed,
     # The shipped files are the repository's, byte for byte.
     for path in (ROOT / "experiments").glob("*.yaml"):
         assert (installed / "prrr" / "experiments" / path.name).read_bytes() == path.read_bytes()
+    # And the JSON Schemas their first lines point at (../schemas/<kind>.schema.json).
+    schemas = sorted((ROOT / "prrr" / "schemas").glob("*.schema.json"))
+    assert len(schemas) == 3
+    for path in schemas:
+        assert (installed / "prrr" / "schemas" / path.name).read_bytes() == path.read_bytes()
 
 
 def test_prrr_run_without_arguments_from_an_installed_wheel(installed, tmp_path):

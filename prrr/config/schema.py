@@ -31,15 +31,34 @@ from dataclasses import dataclass
 from typing import Any
 
 from prrr.config import parser, specs, sweep, workspace
-from prrr.config.types import Bool, Choice, Free, Int, Legs, ListOf, Name, Num, Ref, Text, Type, Union, Vec
+from prrr.config.settings_keys import FIELDS, RULES
+from prrr.config.types import (
+    POSITIVE,
+    UNSET,
+    Bool,
+    Choice,
+    Free,
+    Int,
+    Key,
+    Legs,
+    ListOf,
+    Name,
+    Num,
+    Ref,
+    Section,
+    Text,
+    Type,
+    Union,
+    Vec,
+    desc,
+)
 from prrr.core import paper
 from prrr.core.constraints import Constraints
 from prrr.core.geometry import WORKING_MODES, Manipulator
 from prrr.core.objective import OBJECTIVES
 from prrr.core.singularity import Thresholds
 from prrr.core.trajectory import DEFAULT_STEP_DEG, Trajectory
-from prrr.optim import OPTIMISERS, exhaustive, ga, path
-from prrr.sim.settings import DynamicsSettings, Inertia, ReplaySettings
+from prrr.optim import OPTIMISERS
 
 __all__ = ["KINDS", "LOADER_ONLY", "Key", "Section", "sections", "json_schema", "schema_text", "reference_markdown"]
 
@@ -65,173 +84,7 @@ LOADER_ONLY = {
 }
 
 
-class _Unset:
-    def __repr__(self) -> str:
-        return "UNSET"
-
-
-#: A key without a default (a required key, or one whose default :attr:`Key.shown` says in words).
-UNSET: Any = _Unset()
-
-
-@dataclass(frozen=True)
-class Key:
-    """One key of a section.
-
-    Attributes:
-        name: the key.
-        type: its values (:mod:`prrr.config.types`).
-        meaning: one line.
-        unit: of its numbers (``m``, ``deg``, ``N·m``), or ``""``.
-        default: the value a file without the key gets (:data:`UNSET`: none, or one said by ``shown``).
-        shown: the default in words, where it is not one value (``along the base sides``).
-        required: a file must give it.
-        nullable: ``null`` is accepted (it means the default).
-        form: the form of its section that it belongs to (``""``: every form).
-    """
-
-    name: str
-    type: Type
-    meaning: str
-    unit: str = ""
-    default: Any = UNSET
-    shown: str = ""
-    required: bool = False
-    nullable: bool = False
-    form: str = ""
-
-
-@dataclass(frozen=True)
-class Section:
-    """A mapping of keys: a ``$defs`` entry of the JSON Schema and a table of the reference.
-
-    Attributes:
-        name: its key path (``optimizer.ga``), also where else it is used (``variants[i].optimizer``).
-        meaning: one or two sentences.
-        keys: in the file's order.
-        forms: alternative sets of keys (the trajectory's ``line``, ``waypoints``, ...); the first is the
-            form of a section that names none.
-        exclusive: pairs of keys a file may not give together.
-        together: keys a file gives all or none of.
-        nullable: ``null`` (an empty section) is accepted.
-    """
-
-    name: str
-    meaning: str
-    keys: tuple[Key, ...]
-    forms: tuple[str, ...] = ()
-    exclusive: tuple[tuple[str, str], ...] = ()
-    together: tuple[str, ...] = ()
-    nullable: bool = True
-
-
-def _k(name: str, type_: Type, meaning: str, unit: str = "", **kw: Any) -> Key:
-    return Key(name, type_, meaning, unit, **kw)
-
-
-_POS = Num(0.0, strict_low=True)
 _POINT = Vec(("x", "y"))
-_PER_LEG = Vec(("leg 1", "leg 2", "leg 3"), _POS)
-
-# The settings dataclasses' fields: types with their bounds and choices, units, meanings (the defaults are
-# the dataclasses' own). A field not described here is read from its annotation and docstring.
-_FIELDS: dict[type, tuple[Key, ...]] = {
-    ga.GASettings: (
-        _k("bits", Int(1, 52), "bits per rail of the binary coding"),
-        _k("population", Int(2), "individuals per trajectory point"),
-        _k("generations", Int(0), "generation cap"),
-        _k("crossover_rate", Num(0.0, 1.0), "probability that a parent pair is crossed"),
-        _k("mutation_rate", Num(0.0, 1.0), "probability of flipping each bit; null: 1/(k·bits) for k rails"),
-        _k("elite", Int(0), "best strings copied unchanged each generation (fewer than population)"),
-        _k("tolerance", Num(0.0), "relative improvement at or below which a generation counts as stalled"),
-        _k("stall_generations", Int(1), "stalled generations in a row after which a point stops"),
-        _k("selection", Choice(ga.SELECTIONS), "how parents are selected"),
-        _k("tournament_size", Int(1), "contestants per tournament (at most population)"),
-        _k("crossover", Choice(ga.CROSSOVERS), "how two parents are crossed"),
-        _k("gray", Bool(), "Gray-code the strings (one bit flip moves one step)"),
-    ),
-    exhaustive.ExhaustiveSettings: (
-        _k(
-            "resolution",
-            Int(2),
-            "lattice points per rail axis; null: "
-            + ", ".join(f"{n} for {k} rail{'s' * (k > 1)}" for k, n in exhaustive.DEFAULT_RESOLUTION.items()),
-        ),
-        _k("refine_rounds", Int(0), "pattern-search rounds after the lattice"),
-        _k("starts", Int(1), "lattice local minima refined independently"),
-        _k("stencil", Int(3, odd=True), "stencil points per axis of a refinement round"),
-        _k("chunk", Int(1), "most candidates in one objective call (bounds the memory)"),
-        _k("expand", Num(1.0, 4.0), "factor on the stencil's half-width after a round that improves"),
-    ),
-    path.PathSettings: (
-        _k("max_rail_step", Num(0.0, inf=True), "largest step of every rail between two points; .inf: free", "m"),
-        _k("resolution", Int(2), "lattice nodes per rail axis"),
-        _k("criterion", Choice(path.CRITERIA), "sum: least sum of the objective along the path; max: least maximum"),
-        _k("refine", Bool(), "refine the lattice schedule in continuous rail positions, keeping the step bound"),
-        _k("chunk", Int(1), "trajectory points per objective call (bounds the memory)"),
-        _k("rail_speed", Num(0.0, inf=True), "largest rail speed, with traversal_time instead of max_rail_step", "m/s"),
-        _k("traversal_time", _POS, "time to travel the trajectory, its points equally spaced in time", "s"),
-    ),
-    Constraints: (
-        _k("cond_max", Num(1.0, strict_low=True), "largest cond of the dimensionless J_x; null: no limit"),
-        _k("type1_min", Num(0.0, 1.0, True, True), "least Type I indicator of every leg; null: no limit"),
-        _k("elbow_min_deg", Num(0.0, 90.0, True, True), "least angle between a leg's two links; null: no limit", "deg"),
-        _k("torque_max", Union((_POS, _PER_LEG)), "largest |τ_i|: one for all legs or one per leg; null: none", "N·m"),
-        _k("rail_force_max", Union((_POS, _PER_LEG)), "largest rail force |f_i|, likewise; null: no limit", "N"),
-    ),
-    Thresholds: (
-        _k("cond_max", Num(1.0, strict_low=True), "a pose is flagged Type II where cond(dimensionless J_x) is above"),
-        _k("type1_min", Num(0.0, 1.0, True, True), "a pose is flagged Type I where a leg's indicator is below"),
-    ),
-    specs.MujocoSpec: (
-        _k("static_check", Bool(), "check every point's efforts in MuJoCo's statics"),
-        _k("replay", Bool(), "replay the rail schedule quasi-statically in MuJoCo"),
-        _k("dynamics", Bool(), "efforts with inertia along the timed motion, checked against MuJoCo's"),
-        _k("replay_settings", Ref("mujoco.replay_settings"), "the replay's integration, servos and tolerances"),
-        _k("dynamics_settings", Ref("mujoco.dynamics_settings"), "the timed motion of the dynamics check"),
-    ),
-    ReplaySettings: (
-        _k("timestep", _POS, "integration step", "s"),
-        _k("kp", _POS, "revolute servo stiffness", "N·m/rad"),
-        _k("kv", Num(0.0), "revolute servo damping", "N·m·s/rad"),
-        _k("kp_rail", _POS, "rail servo stiffness", "N/m"),
-        _k("kv_rail", Num(0.0), "rail servo damping", "N·s/m"),
-        _k("settle_time", _POS, "shortest hold at each point before recording (at least one timestep)", "s"),
-        _k("max_settle_time", Num(), "longest hold at a point (at least settle_time); longer is flagged", "s"),
-        _k("initial_settle_time", _POS, "hold at the first point, where the load is first applied", "s"),
-        _k("move_time", _POS, "time to move the targets to the next point (at least one timestep)", "s"),
-        _k("settle_tol", _POS, "largest joint speed at recording for a point to count as settled", "rad/s, m/s"),
-        _k("frame_interval", _POS, "simulated time between two frames kept for the video", "s"),
-        _k("track_tol", _POS, "largest tracking error |Δx, Δy| + R·|Δφ| of a point on the path", "m"),
-        _k("inertia", Ref("inertia"), "masses and inertias of the moving parts"),
-    ),
-    DynamicsSettings: (
-        _k("traversal_time", _POS, "time to run through the whole trajectory", "s"),
-        _k("inertia", Ref("inertia"), "masses and inertias of the moving parts"),
-    ),
-    Inertia: (
-        _k("density", _POS, "material density of the links and the platform", "kg/m³"),
-        _k("link_width", _POS, "in-plane width of the links", "m"),
-        _k("link_thickness", _POS, "out-of-plane thickness of the links", "m"),
-        _k("platform_thickness", _POS, "thickness of the platform plate", "m"),
-        _k("slider_mass", _POS, "mass of each rail carriage", "kg"),
-        _k("slider_size", _POS, "edge of the cubic carriage", "m"),
-        _k("armature", Num(0.0), "reflected rotor inertia added to every actuated joint", "kg·m², kg"),
-    ),
-    specs.VideoSpec: (
-        _k("enabled", Bool(), "write the videos during prrr run"),
-        _k("width", Int(16, 4096), "frame width", "px"),
-        _k("height", Int(16, 4096), "frame height", "px"),
-        _k("fps", Int(1, 240), "frames per second of the MP4"),
-        _k("stride", Int(1), "trajectory points per frame (1: every point)"),
-        _k("camera", Choice(specs.CAMERAS), "top: an orthographic top view framing the base"),
-    ),
-}
-
-# Rules between the keys of a settings section: (exclusive pairs, keys given together).
-_RULES: dict[type, tuple[tuple[tuple[str, str], ...], tuple[str, ...]]] = {
-    path.PathSettings: ((("max_rail_step", "rail_speed"), ("max_rail_step", "traversal_time")), path.SPEED_KEYS),
-}
 
 
 def _field_default(cls: type, name: str) -> Any:
@@ -284,7 +137,7 @@ class _Sections:
         self, name: str, cls: type, default: Any, meaning: str, extra: Sequence[str] = (), nullable: bool = True
     ) -> Section:
         """The section of a settings dataclass: its fields (defaults from ``default``) and ``extra`` keys."""
-        described = {k.name: k for k in _FIELDS.get(cls, ())}
+        described = {k.name: k for k in FIELDS.get(cls, ())}
         docs = _doc_meanings(cls)
         hints = typing.get_type_hints(cls)
         keys = []
@@ -304,7 +157,7 @@ class _Sections:
         unknown = set(described) - {k.name for k in keys}
         if unknown:
             raise TypeError(f"{cls.__name__} has no field {sorted(unknown)} that the schema describes")
-        exclusive, together = _RULES.get(cls, ((), ()))
+        exclusive, together = RULES.get(cls, ((), ()))
         return Section(name, meaning, tuple(keys), exclusive=exclusive, together=together, nullable=nullable)
 
     def _top(self) -> Section:
@@ -343,11 +196,11 @@ class _Sections:
     def _optimizer(self) -> Section:
         d = specs.OptimizerSpec()
         keys = (
-            _k("method", Choice(tuple(OPTIMISERS)), "the optimiser of the redundant rails", default=d.method),
-            _k("objective", Choice(OBJECTIVES), _OBJECTIVE, default=d.objective),
-            _k("characteristic_length", _POS, "L of the objective all", "m", default=d.characteristic_length),
-            _k("seed", Int(0), "seed of the GA's random numbers", default=d.seed),
-            *(_k(n, Ref(f"optimizer.{n}"), f"settings of the {n} method") for n in OPTIMISERS),
+            desc("method", Choice(tuple(OPTIMISERS)), "the optimiser of the redundant rails", default=d.method),
+            desc("objective", Choice(OBJECTIVES), _OBJECTIVE, default=d.objective),
+            desc("characteristic_length", POSITIVE, "L of the objective all", "m", default=d.characteristic_length),
+            desc("seed", Int(0), "seed of the GA's random numbers", default=d.seed),
+            *(desc(n, Ref(f"optimizer.{n}"), f"settings of the {n} method") for n in OPTIMISERS),
         )
         return Section("optimizer", _OPTIMIZER, keys)
 
@@ -370,12 +223,12 @@ _OBJECTIVE = "revolute: Σ τ_i²; all: adds L²·Σ f_i²; peak: max |τ_i|"
 _OPTIMIZER = "How the redundant rails are chosen; a variant's own section is merged over the file's."
 
 _TOP = (
-    _k("name", Name(parser.MAX_NAME), "the experiment's name; its results go to results/<name>/", required=True),
-    _k("description", Text(), "free text, kept in the results' settings"),
-    _k("manipulator", Ref("manipulator"), "the machine"),
-    _k("trajectory", Ref("trajectory"), "the platform's path"),
-    _k("load", Ref("load"), "the load on the platform"),
-    _k(
+    desc("name", Name(parser.MAX_NAME), "the experiment's name; its results go to results/<name>/", required=True),
+    desc("description", Text(), "free text, kept in the results' settings"),
+    desc("manipulator", Ref("manipulator"), "the machine"),
+    desc("trajectory", Ref("trajectory"), "the platform's path"),
+    desc("load", Ref("load"), "the load on the platform"),
+    desc(
         "variants",
         ListOf(Ref("variant"), least=1),
         "the machines compared: which legs have an actuated rail, and their own settings",
@@ -383,19 +236,21 @@ _TOP = (
         shown="the paper's four: " + ", ".join(f"{n} {list(legs)}" for n, legs in paper.VARIANTS.items()),
         nullable=True,
     ),
-    _k("optimizer", Ref("optimizer"), "how the redundant rails are chosen"),
-    _k("constraints", Ref("constraints"), "limits every optimiser keeps"),
-    _k("singularity", Ref("singularity"), "where a pose is flagged as near a singularity"),
-    _k("mujoco", Ref("mujoco"), "the MuJoCo checks"),
-    _k("video", Ref("video"), "the videos of the replays"),
-    _k("workspace", Ref("workspace"), "the grid of poses that prrr workspace maps"),
+    desc("optimizer", Ref("optimizer"), "how the redundant rails are chosen"),
+    desc("constraints", Ref("constraints"), "limits every optimiser keeps"),
+    desc("singularity", Ref("singularity"), "where a pose is flagged as near a singularity"),
+    desc("mujoco", Ref("mujoco"), "the MuJoCo checks"),
+    desc("video", Ref("video"), "the videos of the replays"),
+    desc("workspace", Ref("workspace"), "the grid of poses that prrr workspace maps"),
 )
 
 _MANIPULATOR = (
-    _k("base_side", _POS, "side S of the equilateral base O1 O2 O3", "m", default=paper.BASE_SIDE, nullable=True),
-    _k("base_points", Vec(("O1", "O2", "O3"), _POINT), "the rail origins", "m", shown="from base_side", nullable=True),
-    _k("platform_side", _POS, "side s of the equilateral platform", "m", default=paper.PLATFORM_SIDE, nullable=True),
-    _k(
+    desc("base_side", POSITIVE, "side S of the equilateral base O1 O2 O3", "m", default=paper.BASE_SIDE, nullable=True),
+    desc("base_points", Vec(("O1", "O2", "O3"), _POINT), "rail origins", "m", shown="from base_side", nullable=True),
+    desc(
+        "platform_side", POSITIVE, "side s of the equilateral platform", "m", default=paper.PLATFORM_SIDE, nullable=True
+    ),
+    desc(
         "platform_points",
         Vec(("C1", "C2", "C3"), _POINT),
         "the platform joints C_i about P, at φ = 0",
@@ -403,16 +258,24 @@ _MANIPULATOR = (
         shown="from platform_side",
         nullable=True,
     ),
-    _k("proximal", Union((_POS, Vec(("l1", "l2", "l3"), _POS))), "proximal link lengths", "m", default=paper.PROXIMAL),
-    _k("distal", Union((_POS, Vec(("l1", "l2", "l3"), _POS))), "distal link lengths", "m", default=paper.DISTAL),
-    _k(
+    desc(
+        "proximal",
+        Union((POSITIVE, Vec(("l1", "l2", "l3"), POSITIVE))),
+        "proximal link lengths",
+        "m",
+        default=paper.PROXIMAL,
+    ),
+    desc(
+        "distal", Union((POSITIVE, Vec(("l1", "l2", "l3"), POSITIVE))), "distal link lengths", "m", default=paper.DISTAL
+    ),
+    desc(
         "working_mode",
         Choice(WORKING_MODES),
         "elbow of each leg on the left (+) or right (-) of A_i → C_i",
         default=_field_default(Manipulator, "working_mode"),
     ),
-    _k("rail_angles_deg", Vec(("α1", "α2", "α3")), "rail directions", "deg", shown="along O1→O2, O2→O3, O3→O1"),
-    _k(
+    desc("rail_angles_deg", Vec(("α1", "α2", "α3")), "rail directions", "deg", shown="along O1→O2, O2→O3, O3→O1"),
+    desc(
         "rail_limits",
         Union((Vec(("rho_min", "rho_max")), Vec(("leg 1", "leg 2", "leg 3"), Vec(("rho_min", "rho_max"))))),
         "travel of each rail from its origin: one pair for all legs, or one per leg",
@@ -423,10 +286,10 @@ _MANIPULATOR = (
 
 _PHI = math.degrees(paper.LINE_PHI)
 _TRAJECTORY = (
-    _k("start", _POINT, "line: the first point", "m", default=paper.LINE_START, form="line"),
-    _k("end", _POINT, "line: the last point", "m", default=paper.LINE_END, form="line"),
-    _k("phi_deg", Num(), "line: the platform's orientation φ", "deg", default=_PHI, form="line"),
-    _k(
+    desc("start", _POINT, "line: the first point", "m", default=paper.LINE_START, form="line"),
+    desc("end", _POINT, "line: the last point", "m", default=paper.LINE_END, form="line"),
+    desc("phi_deg", Num(), "line: the platform's orientation φ", "deg", default=_PHI, form="line"),
+    desc(
         "waypoints",
         ListOf(Vec(("x", "y", "phi_deg")), least=2),
         "waypoints: poses joined by straight segments",
@@ -434,32 +297,32 @@ _TRAJECTORY = (
         required=False,
         form="waypoints",
     ),
-    _k("arc", Ref("trajectory.arc"), "arc: a circular arc", form="arc"),
-    _k("phi_deg", Union((Num(), Vec(("start", "end")))), "arc: φ, or φ at its ends", "deg", default=_PHI, form="arc"),
-    _k("file", Text(), "file: a CSV of poses with columns x, y, phi_deg, relative to this file", form="file"),
-    _k("step", _POS, "largest distance between two points", "m", default=_field_default(Trajectory, "step")),
-    _k("step_deg", _POS, "largest turn between two points", "deg", default=DEFAULT_STEP_DEG),
+    desc("arc", Ref("trajectory.arc"), "arc: a circular arc", form="arc"),
+    desc("phi_deg", Union((Num(), Vec(("start", "end")))), "arc: φ, or φ at its ends", "deg", default=_PHI, form="arc"),
+    desc("file", Text(), "file: a CSV of poses with columns x, y, phi_deg, relative to this file", form="file"),
+    desc("step", POSITIVE, "largest distance between two points", "m", default=_field_default(Trajectory, "step")),
+    desc("step_deg", POSITIVE, "largest turn between two points", "deg", default=DEFAULT_STEP_DEG),
 )
 
 _ARC = (
-    _k("center", _POINT, "the centre", "m", required=True),
-    _k("radius", _POS, "the radius", "m", required=True),
-    _k("start_deg", Num(), "polar angle of the first point about the centre", "deg", required=True),
-    _k("end_deg", Num(), "polar angle of the last point", "deg", required=True),
+    desc("center", _POINT, "the centre", "m", required=True),
+    desc("radius", POSITIVE, "the radius", "m", required=True),
+    desc("start_deg", Num(), "polar angle of the first point about the centre", "deg", required=True),
+    desc("end_deg", Num(), "polar angle of the last point", "deg", required=True),
 )
 
 
 def _load() -> Section:
     d = specs.Load()
     described = {
-        "force": _k("force", Num(0.0), "magnitude of the force on the platform", "N", default=d.force),
-        "direction": _k(
+        "force": desc("force", Num(0.0), "magnitude of the force on the platform", "N", default=d.force),
+        "direction": desc(
             "direction",
             Union((Choice((paper.LOAD_DIRECTION,)), Vec(("ux", "uy"), nonzero=True))),
             "against the direction of travel, or a fixed vector (normalised)",
             default=d.direction,
         ),
-        "moment": _k("moment", Num(), "moment about z, counter-clockwise positive", "N·m", default=d.moment),
+        "moment": desc("moment", Num(), "moment about z, counter-clockwise positive", "N·m", default=d.moment),
     }
     keys = tuple(described[n] for n in parser.LOAD_KEYS)
     return Section("load", "The load on the platform: a force and a moment.", keys)
@@ -467,10 +330,10 @@ def _load() -> Section:
 
 def _variant() -> Section:
     described = {
-        "name": _k("name", Name(parser.MAX_NAME), "the variant's name, used in file names", required=True),
-        "redundant_legs": _k("redundant_legs", Legs(), "the legs with an actuated rail ([]: the 3-RRR)", default=[]),
-        "optimizer": _k("optimizer", Ref("optimizer"), "its own optimiser settings, merged over the file's"),
-        "constraints": _k("constraints", Ref("constraints"), "its own limits, merged over the file's"),
+        "name": desc("name", Name(parser.MAX_NAME), "the variant's name, used in file names", required=True),
+        "redundant_legs": desc("redundant_legs", Legs(), "the legs with an actuated rail ([]: the 3-RRR)", default=[]),
+        "optimizer": desc("optimizer", Ref("optimizer"), "its own optimiser settings, merged over the file's"),
+        "constraints": desc("constraints", Ref("constraints"), "its own limits, merged over the file's"),
     }
     keys = tuple(described[n] for n in parser.VARIANT_KEYS)
     return Section("variant", "One machine of the comparison (an entry of `variants`).", keys, nullable=False)
@@ -478,17 +341,17 @@ def _variant() -> Section:
 
 def _workspace() -> Section:
     described = {
-        "x": _k("x", Vec(("min", "max")), "the grid's extent along x", "m"),
-        "y": _k("y", Vec(("min", "max")), "the grid's extent along y", "m"),
-        "step": _k("step", _POS, "grid spacing along x and y", "m"),
-        "phi_deg": _k(
+        "x": desc("x", Vec(("min", "max")), "the grid's extent along x", "m"),
+        "y": desc("y", Vec(("min", "max")), "the grid's extent along y", "m"),
+        "step": desc("step", POSITIVE, "grid spacing along x and y", "m"),
+        "phi_deg": desc(
             "phi_deg",
             Union((Num(), ListOf(Num(), least=1, unique=True))),
             "the platform orientations, one map each",
             "deg",
             default=workspace.DEFAULT_PHI_DEG,
         ),
-        "warm_start": _k(
+        "warm_start": desc(
             "warm_start",
             Bool(),
             "neighbouring poses seed each other (false: every pose on its own)",
@@ -562,14 +425,14 @@ def _sweep(secs: dict[str, Section]) -> Section:
         "additionalProperties": _values({}),
     }
     described = {
-        "parameters": _k(
+        "parameters": desc(
             "parameters",
             _Parameters(parameters),
             "the swept keys of the file and their values: one design per value, or per combination",
             required=True,
         ),
-        "mode": _k("mode", Choice(sweep.MODES), "grid: every combination; zip: the i-th values together"),
-        "on_unreachable": _k(
+        "mode": desc("mode", Choice(sweep.MODES), "grid: every combination; zip: the i-th values together"),
+        "on_unreachable": desc(
             "on_unreachable",
             Choice(sweep.ON_UNREACHABLE),
             "error: refuse a design whose path is out of reach; skip: list it as skipped",

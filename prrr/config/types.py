@@ -1,6 +1,6 @@
-"""The value types of the file schema (:mod:`prrr.config.schema`): each one as JSON Schema and as words.
+"""The words of the file schema (:mod:`prrr.config.schema`): a :class:`Key` of a :class:`Section`, of a value type.
 
-A type knows three things: its JSON Schema 2020-12 fragment (:meth:`json`), the kind of value a reader
+A value type knows three things: its JSON Schema 2020-12 fragment (:meth:`json`), the kind of value a reader
 writes (:meth:`kind`: ``number``, ``list``, ...) and the values it allows (:meth:`allowed`: ``> 0``,
 ``[x, y]``, ...), the last two for the reference tables of the documentation.
 """
@@ -10,7 +10,26 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-__all__ = ["Type", "Num", "Int", "Bool", "Text", "Name", "Choice", "Vec", "ListOf", "Union", "Ref", "Free", "Legs"]
+__all__ = [
+    "Type",
+    "Num",
+    "Int",
+    "Bool",
+    "Text",
+    "Name",
+    "Choice",
+    "Vec",
+    "ListOf",
+    "Union",
+    "Ref",
+    "Free",
+    "Legs",
+    "POSITIVE",
+    "UNSET",
+    "Key",
+    "Section",
+    "desc",
+]
 
 
 class Type(Protocol):
@@ -269,3 +288,72 @@ class Legs:
 
     def allowed(self) -> str:
         return "distinct leg numbers from 1, 2, 3"
+
+
+#: A number > 0.
+POSITIVE = Num(0.0, strict_low=True)
+
+
+class _Unset:
+    def __repr__(self) -> str:
+        return "UNSET"
+
+
+#: A key without a default (a required key, or one whose default :attr:`Key.shown` says in words).
+UNSET: Any = _Unset()
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key of a section.
+
+    Attributes:
+        name: the key.
+        type: its values.
+        meaning: one line.
+        unit: of its numbers (``m``, ``deg``, ``N·m``), or ``""``.
+        default: the value a file without the key gets (:data:`UNSET`: none, or one said by ``shown``).
+        shown: the default in words, where it is not one value (``along the base sides``).
+        required: a file must give it.
+        nullable: ``null`` is accepted (it means the default).
+        form: the form of its section that it belongs to (``""``: every form).
+    """
+
+    name: str
+    type: Type
+    meaning: str
+    unit: str = ""
+    default: Any = UNSET
+    shown: str = ""
+    required: bool = False
+    nullable: bool = False
+    form: str = ""
+
+
+@dataclass(frozen=True)
+class Section:
+    """A mapping of keys: a ``$defs`` entry of the JSON Schema and a table of the reference.
+
+    Attributes:
+        name: its key path (``optimizer.ga``), also where else it is used (``variants[i].optimizer``).
+        meaning: one or two sentences.
+        keys: in the file's order.
+        forms: alternative sets of keys (the trajectory's ``line``, ``waypoints``, ...); the first is the
+            form of a section that names none.
+        exclusive: pairs of keys a file may not give together.
+        together: keys a file gives all or none of.
+        nullable: ``null`` (an empty section) is accepted.
+    """
+
+    name: str
+    meaning: str
+    keys: tuple[Key, ...]
+    forms: tuple[str, ...] = ()
+    exclusive: tuple[tuple[str, str], ...] = ()
+    together: tuple[str, ...] = ()
+    nullable: bool = True
+
+
+def desc(name: str, type_: Type, meaning: str, unit: str = "", **kw: Any) -> Key:
+    """A :class:`Key` (``kw``: its other fields)."""
+    return Key(name, type_, meaning, unit, **kw)
