@@ -28,6 +28,7 @@ from hypothesis import strategies as st
 
 from prrr.app.cli import main
 from prrr.config.experiment import EXPERIMENTS_DIR, load_experiment, parse_experiment, resolved_settings
+from prrr.config.parser import TRAJ_FORM_KEYS
 from prrr.config.schema import KINDS, LOADER_ONLY, UNSET, json_schema, reference_markdown, schema_text, sections
 from prrr.config.sweep import load_sweep, parse_sweep
 from prrr.config.types import Bool, Choice, Int, ListOf, Name, Num, Ref, Text, Union, Vec
@@ -209,6 +210,13 @@ def probes(t: Any) -> list[tuple[str, Any]]:
 def generated() -> list[tuple[str, Any]]:
     """(case id, document): every key of the schema set to its default, and to each of its :func:`probes`."""
     out = [(f"trajectory as {form}", {**BASE, "trajectory": doc}) for form, doc in FORMS.items()]
+    # Every key of one form in a trajectory of another, and a list of orientations along a line.
+    given = {"start": [0.3, 0.144], "end": [0.31, 0.144], "phi_deg": 0, "file": str(POSES)}
+    given.update(waypoints=FORMS["waypoints"]["waypoints"], arc=FORMS["arc"]["arc"])
+    for form, doc in FORMS.items():
+        for other in (k for k in given if k not in TRAJ_FORM_KEYS[form]):
+            out.append((f"trajectory as {form} = with {other}", {**BASE, "trajectory": {**doc, other: given[other]}}))
+    out.append(("trajectory as line = phi_deg a list", {**BASE, "trajectory": {**FORMS["line"], "phi_deg": [0, 10]}}))
     for name, section in sections().items():
         if name == "trajectory":
             places = {form: (("trajectory",), {**BASE, "trajectory": FORMS[form]}) for form in section.forms}
