@@ -331,7 +331,12 @@ def _load() -> Section:
 def _variant() -> Section:
     described = {
         "name": desc("name", Name(parser.MAX_NAME), "the variant's name, used in file names", required=True),
-        "redundant_legs": desc("redundant_legs", Legs(), "the legs with an actuated rail ([]: the 3-RRR)", default=[]),
+        "redundant_legs": desc(
+            "redundant_legs",
+            Legs(),
+            "the legs with an actuated rail ([]: the 3-RRR)",
+            default=_field_default(Manipulator, "redundant_legs"),
+        ),
         "optimizer": desc("optimizer", Ref("optimizer"), "its own optimiser settings, merged over the file's"),
         "constraints": desc("constraints", Ref("constraints"), "its own limits, merged over the file's"),
     }

@@ -76,8 +76,12 @@ FIELDS: dict[type, tuple[Key, ...]] = {
         desc("rail_force_max", Union((POSITIVE, _PER_LEG)), "largest rail force |f_i|, likewise; null: no limit", "N"),
     ),
     Thresholds: (
-        desc("cond_max", Num(1.0, strict_low=True), "a pose is flagged Type II where cond(dimensionless J_x) is above"),
-        desc("type1_min", Num(0.0, 1.0, True, True), "a pose is flagged Type I where a leg's indicator is below"),
+        desc(
+            "cond_max",
+            Num(1.0, strict_low=True),
+            "a pose is flagged Type II where cond(dimensionless J_x) is above this",
+        ),
+        desc("type1_min", Num(0.0, 1.0, True, True), "a pose is flagged Type I where a leg's indicator is below this"),
     ),
     specs.MujocoSpec: (
         desc("static_check", Bool(), "check every point's efforts in MuJoCo's statics"),

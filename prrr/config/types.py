@@ -243,7 +243,7 @@ class Union:
         return " or ".join(dict.fromkeys(t.kind() for t in self.options))
 
     def allowed(self) -> str:
-        return "; or ".join(t.allowed() for t in self.options if t.allowed())
+        return "; or ".join(t.allowed() or f"any {t.kind()}" for t in self.options)
 
 
 @dataclass(frozen=True)
@@ -335,7 +335,7 @@ class Section:
     """A mapping of keys: a ``$defs`` entry of the JSON Schema and a table of the reference.
 
     Attributes:
-        name: its key path (``optimizer.ga``), also where else it is used (``variants[i].optimizer``).
+        name: the key path where a file first has it (``optimizer.ga``; also ``variants[i].optimizer.ga``).
         meaning: one or two sentences.
         keys: in the file's order.
         forms: alternative sets of keys (the trajectory's ``line``, ``waypoints``, ...); the first is the
