@@ -3,8 +3,7 @@
 - ``reference/commands.md``: each ``<!-- prrr:command NAME -->`` marker becomes the usage line and the table
   of arguments of ``prrr NAME``, read from the command line's own argparse parser (:func:`command_markdown`).
 - ``reference/experiment-schema.md``: every key of the experiment, workspace and sweep files, from
-  ``prrr.config.schema.reference_markdown()``, added to the site and its navigation only where that module
-  imports (:func:`schema_markdown`).
+  ``prrr.config.schema.reference_markdown()``, the one schema the loader's JSON Schemas come from.
 - Docstrings' Sphinx roles (``:func:`prrr.x.y```, which the API reference shows as written), as code that
   links to the object where the site documents it (:func:`sphinx_roles`).
 - ``images/geometry.png``: the conventions figure, drawn by :mod:`prrr.io.geometry_figure` from a
@@ -61,23 +60,11 @@ def render_commands(markdown: str) -> str:
     return _MARKER.sub(lambda m: command_markdown(m.group(1)), markdown)
 
 
-def schema_markdown() -> str | None:
-    """The experiment-file reference of ``prrr.config.schema``, or None where that module does not exist."""
-    try:
-        from prrr.config.schema import reference_markdown
-    except ModuleNotFoundError as exc:
-        if exc.name != "prrr.config.schema":
-            raise
-        return None
-    return str(reference_markdown())
-
-
 def on_config(config: Any) -> Any:
-    """Add the generated experiment-file reference to the navigation, where it exists."""
-    if schema_markdown() is not None:
-        for section in config["nav"]:
-            if isinstance(section, dict) and "Reference" in section:
-                section["Reference"].insert(1, {"Every key of the files": SCHEMA_PAGE})
+    """Add the generated experiment-file reference to the navigation."""
+    for section in config["nav"]:
+        if isinstance(section, dict) and "Reference" in section:
+            section["Reference"].insert(1, {"Every key of the files": SCHEMA_PAGE})
     return config
 
 
@@ -85,9 +72,9 @@ def on_files(files: Any, config: Any) -> Any:
     """Add the generated pages and figure."""
     from mkdocs.structure.files import File
 
-    text = schema_markdown()
-    if text is not None:
-        files.append(File.generated(config, SCHEMA_PAGE, content=text))
+    from prrr.config.schema import reference_markdown
+
+    files.append(File.generated(config, SCHEMA_PAGE, content=reference_markdown()))
     from prrr.io.geometry_figure import write_geometry_figure
 
     with tempfile.TemporaryDirectory() as tmp:

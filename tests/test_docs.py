@@ -181,18 +181,15 @@ def test_every_command_line_argument_is_in_the_command_reference():
                 assert hooks._cell(action.help or "") in sections[name]
 
 
-def test_the_schema_page_is_added_only_where_the_schema_module_exists(monkeypatch):
+def test_the_schema_page_is_the_schemas_reference_and_in_the_navigation():
     hooks = _hooks()
-    nav = [{"Home": "index.md"}, {"Reference": [{"Experiment files": "reference/experiment-files.md"}]}]
-    if importlib.util.find_spec("prrr.config.schema") is None:
-        assert hooks.schema_markdown() is None
-        assert hooks.on_config({"nav": [dict(n) for n in nav]})["nav"] == nav
-    fake = types.ModuleType("prrr.config.schema")
-    fake.reference_markdown = lambda: "# Every key\n"  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "prrr.config.schema", fake)
-    assert hooks.schema_markdown() == "# Every key\n"
     config = hooks.on_config({"nav": [{"Home": "index.md"}, {"Reference": [{"Experiment files": "x.md"}]}]})
     assert config["nav"][1]["Reference"][1] == {"Every key of the files": hooks.SCHEMA_PAGE}
+    from prrr.config.schema import reference_markdown
+
+    page = reference_markdown()
+    for key in ("rail_limits", "redundant_legs", "torque_max", "population", "phi_deg"):
+        assert f"`{key}`" in page, key
 
 
 def test_the_readme_has_no_pointer_outside_the_repository():
