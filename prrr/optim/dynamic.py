@@ -1,0 +1,326 @@
+"""The dynamic optimiser: rail schedules smooth in time that need the least effort with inertia.
+
+The problem (:class:`~prrr.optim.dynamic_terms.DynamicProblem`): a timed path of P samples, the k redundant
+rails free within their box, the objective computed on the efforts with inertia (time mean, or the peak)
+and every limit kept (:mod:`prrr.optim.dynamic_terms`). The schedules are clamped B-splines of the rails
+over the samples' times (:mod:`prrr.core.splines`: continuous rate and acceleration, at rest at both ends
+when the problem says so), so the unknowns are their free coefficients z (m, k), and
+
+- the rails' box holds at every instant as bounds on z, the rate and acceleration limits as linear rows
+  on the hulls' coefficients (D1 E z, D2 E z), also at every instant;
+- the objective's gradient is exact: ∂J/∂z_j = Σ_p w_p (Vᵀ ∂g_p/∂ρ_j + Rᵀ ∂g_p/∂ρ̇_j + Aᵀ ∂g_p/∂ρ̈_j) with
+  the spline's sample matrices V, R, A and the analytic derivatives of the efforts
+  (:mod:`prrr.core.schedule_jacobian`); the limits' rows likewise;
+- ``peak`` is solved in its epigraph form: minimise s subject to s ∓ τ_i(p) ≥ 0 at every sample;
+- the solver is SciPy's SLSQP (a sequential quadratic program on the exact gradients: tens of variables,
+  dense rows), in scaled variables (z in [0, 1] per rail, the objective divided by its start's).
+
+:func:`dynamic_minimize` starts from given quasi-static schedules (the path DP's, the GA's), each smoothed
+into the spline space by least squares (:func:`prrr.core.splines.fit_coefficients`), and from
+``settings.restarts`` seeded perturbations of the best of them; it returns the best schedule by
+:func:`~prrr.optim.dynamic_terms.score`'s rank among the starts and the solver's results, so it is never
+worse than its starts evaluated with inertia. Deterministic for a given ``rng`` seed.
+
+SciPy and threadpoolctl are imported when :func:`dynamic_minimize` runs (the ``dynamic`` extra of the package).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from prrr.core.splines import SplineBasis, fit_coefficients, spline_basis
+from prrr.core.validate import Context, integer, number
+from prrr.optim.base import OptimProgress
+from prrr.optim.dynamic_terms import DynamicProblem, PointTerms, ScheduleScore, point_terms, score
+
+__all__ = ["DynamicSettings", "DynamicResult", "dynamic_minimize", "progress_total", "schedule_of"]
+
+_FIELD = Context()
+#: The scaled objective of a schedule that passes through an undefined sample (unreachable or singular):
+#: far above the start's 1, so that the solver's line search steps back.
+_UNDEFINED = 1e6
+
+
+@dataclass(frozen=True)
+class DynamicSettings:
+    """Settings of :func:`dynamic_minimize`.
+
+    Attributes:
+        coefficients: B-splines per rail n (≥ 6): the schedule's freedom (n − 4 free at rest).
+        degree: of the splines, 3 (cubic: continuous ρ̇, ρ̈) or 5 (quintic: a continuous jerk too).
+        iterations: SLSQP iterations per start (≥ 1).
+        tolerance: SLSQP's ``ftol`` on the objective divided by its start's (> 0).
+        restarts: seeded starts added around the best given start (≥ 0).
+        spread: their perturbation, a share of each rail's range (> 0).
+    """
+
+    coefficients: int = 12
+    degree: int = 3
+    iterations: int = 200
+    tolerance: float = 1e-9
+    restarts: int = 0
+    spread: float = 0.2
+
+    def __post_init__(self) -> None:
+        def put(name: str, value: object) -> None:
+            object.__setattr__(self, name, value)
+
+        put("coefficients", integer(_FIELD.at("coefficients"), self.coefficients, low=6))
+        degree = integer(_FIELD.at("degree"), self.degree, low=3, high=5)
+        if degree == 4:
+            raise _FIELD.at("degree").error("expected 3 (cubic) or 5 (quintic), got 4")
+        if self.coefficients < degree + 1:
+            raise _FIELD.at("coefficients").error(f"expected an integer >= degree + 1 = {degree + 1}")
+        put("degree", degree)
+        put("iterations", integer(_FIELD.at("iterations"), self.iterations, low=1))
+        put("tolerance", number(_FIELD.at("tolerance"), self.tolerance, low=0.0, strict_low=True))
+        put("restarts", integer(_FIELD.at("restarts"), self.restarts, low=0))
+        put("spread", number(_FIELD.at("spread"), self.spread, low=0.0, strict_low=True))
+
+
+class DynamicResult(NamedTuple):
+    """The best timed schedule found.
+
+    Attributes:
+        rho, rho_dot, rho_ddot: the redundant rails at the samples, shape (P, k) [m, m/s, m/s²].
+        coefficients: the spline's full coefficients c, shape (n, k) [m]; knots (n + degree + 1,) [s] and
+            degree: ρ(t) = Σ c_j N_j(t) between the samples too.
+        score: its :class:`~prrr.optim.dynamic_terms.ScheduleScore` (objective, violation, efforts).
+        start: which start it came from (the given starts in order, then the restarts).
+        improved: the solver improved on that start (False: the smoothed start itself was best).
+        start_scores: the smoothed starts' scores, in the same order.
+        evaluations: schedules evaluated with their derivatives; iterations: SLSQP iterations in all.
+    """
+
+    rho: np.ndarray
+    rho_dot: np.ndarray
+    rho_ddot: np.ndarray
+    coefficients: np.ndarray
+    knots: np.ndarray
+    degree: int
+    score: ScheduleScore
+    start: int
+    improved: bool
+    start_scores: tuple[ScheduleScore, ...]
+    evaluations: int
+    iterations: int
+
+
+def progress_total(settings: DynamicSettings, starts: int) -> int:
+    """What :func:`dynamic_minimize` counts its progress to: one unit per start."""
+    return int(starts) + settings.restarts
+
+
+def schedule_of(basis: SplineBasis, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """ρ, ρ̇, ρ̈ at the samples, shape (P, k) each, of the free coefficients z (m, k)."""
+    return basis.value @ z, basis.rate @ z, basis.accel @ z
+
+
+class _Program:
+    """One SLSQP problem in scaled variables x = (z − lower)/(upper − lower) (flattened (m, k), then s for
+    ``peak``): its memoised evaluation, objective, rows and their exact Jacobians."""
+
+    def __init__(self, problem: DynamicProblem, basis: SplineBasis, start: np.ndarray) -> None:
+        self.problem, self.basis = problem, basis
+        self.m, self.k = basis.size, problem.manip.dokr
+        self.lo, self.span = problem.lower, problem.upper - problem.lower
+        self.stack = np.stack([basis.value, basis.rate, basis.accel])  # (3, P, m)
+        self.peak = problem.kind == "peak"
+        self.evaluations = 0
+        self._x: np.ndarray | None = None
+        self._terms: PointTerms | None = None
+        first = self._at(self.x_of(start))
+        value = np.nanmax(first.value) if self.peak else float(np.dot(problem.weights, first.value))
+        self.scale = float(value) if np.isfinite(value) and value > 0 else 1.0
+        self.linear = self._hulls()
+
+    def x_of(self, z: np.ndarray, s: float = 1.0) -> np.ndarray:
+        x = ((z - self.lo) / self.span).ravel()
+        return np.append(x, s) if self.peak else x
+
+    def z_of(self, x: np.ndarray) -> np.ndarray:
+        return self.lo + self.span * x[: self.m * self.k].reshape(self.m, self.k)
+
+    def _at(self, x: np.ndarray) -> PointTerms:
+        if self._x is None or not np.array_equal(x, self._x):
+            self._terms = point_terms(self.problem, *schedule_of(self.basis, self.z_of(x)))
+            self._x = x.copy()
+            self.evaluations += 1
+        assert self._terms is not None
+        return self._terms
+
+    def _chain(self, d: np.ndarray) -> np.ndarray:
+        """Derivatives in q (P, r, k, 3) → in x (P·r, m·k)."""
+        out = np.einsum("dpm,prjd->prmj", self.stack, d) * self.span
+        return out.reshape(d.shape[0] * d.shape[1], self.m * self.k)
+
+    def _defined(self, t: PointTerms) -> bool:
+        return bool(np.all(np.isfinite(t.jacobian.efforts.tau)))
+
+    def objective(self, x: np.ndarray) -> float:
+        if self.peak:
+            return float(x[-1])
+        t = self._at(x)
+        return float(np.dot(self.problem.weights, t.value)) / self.scale if self._defined(t) else _UNDEFINED
+
+    def gradient(self, x: np.ndarray) -> np.ndarray:
+        if self.peak:
+            return np.append(np.zeros(self.m * self.k), 1.0)
+        t = self._at(x)
+        if not self._defined(t):
+            return np.zeros(x.shape)
+        weighted = self.problem.weights[:, None, None] * t.value_q
+        return (np.einsum("dpm,pjd->mj", self.stack, weighted) * self.span).ravel() / self.scale
+
+    def _rows(self, t: PointTerms) -> tuple[np.ndarray, np.ndarray]:
+        """Every nonlinear row (the limits', and the epigraph's for ``peak``) and its Jacobian in x."""
+        values, jac = [t.rows], [t.rows_q]
+        if self.peak:
+            tau = t.jacobian.efforts.tau / self.scale
+            values = [np.concatenate([-tau, tau], 1)] + values  # + s, below
+            jac = [np.concatenate([-t.jacobian.tau, t.jacobian.tau], 1) / self.scale] + jac
+        rows, rows_q = np.concatenate(values, 1), np.concatenate(jac, 1)
+        dx = self._chain(rows_q)
+        if self.peak:
+            epigraph = np.zeros(rows.shape, dtype=bool)
+            epigraph[:, :6] = True
+            dx = np.concatenate([dx, epigraph.reshape(-1, 1).astype(float)], 1)
+        return rows, dx
+
+    def rows(self, x: np.ndarray) -> np.ndarray:
+        t = self._at(x)
+        if not self._defined(t):
+            return -np.ones(self._count(t))
+        rows, _ = self._rows(t)
+        if self.peak:
+            rows[:, :6] += x[-1]
+        return rows.ravel()
+
+    def rows_jacobian(self, x: np.ndarray) -> np.ndarray:
+        t = self._at(x)
+        if not self._defined(t):
+            return np.zeros((self._count(t), x.size))
+        return self._rows(t)[1]
+
+    def _count(self, t: PointTerms) -> int:
+        return t.rows.size + (6 * t.rows.shape[0] if self.peak else 0)
+
+    def _hulls(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The rate and acceleration limits on the hulls as L x + l ≥ 0 (rows scaled by the limit), or None."""
+        blocks, offsets = [], []
+        for hull, bound in ((self.basis.rate_hull, self.problem.speed), (self.basis.accel_hull, self.problem.accel)):
+            if bound is None:
+                continue
+            for j in range(self.k):
+                h = hull / bound[j]
+                g = np.zeros((h.shape[0], self.m, self.k))
+                g[:, :, j] = h * self.span[j]
+                base = h @ np.full(self.m, self.lo[j])
+                for sign in (1.0, -1.0):
+                    blocks.append(-sign * g.reshape(h.shape[0], -1))
+                    offsets.append(1.0 - sign * base)
+        if not blocks:
+            return None
+        mat = np.concatenate(blocks)
+        if self.peak:
+            mat = np.concatenate([mat, np.zeros((mat.shape[0], 1))], 1)
+        return mat, np.concatenate(offsets)
+
+
+def _solve(
+    problem: DynamicProblem, basis: SplineBasis, z0: np.ndarray, settings: DynamicSettings
+) -> tuple[np.ndarray, int, int]:
+    """One SLSQP run from z0: the coefficients it ends at, its evaluations and iterations."""
+    from scipy.optimize import minimize  # the `dynamic` extra
+
+    prog = _Program(problem, basis, z0)
+    x0 = prog.x_of(z0)
+    bounds = [(0.0, 1.0)] * (prog.m * prog.k) + ([(0.0, None)] if prog.peak else [])
+    constraints: list[dict[str, Any]] = []
+    if prog.linear is not None:
+        mat, off = prog.linear
+        constraints.append({"type": "ineq", "fun": lambda x: mat @ x + off, "jac": lambda x: mat})
+    if prog.peak or (problem.limits is not None and problem.limits.any):
+        constraints.append({"type": "ineq", "fun": prog.rows, "jac": prog.rows_jacobian})
+    res = minimize(
+        prog.objective, x0, jac=prog.gradient, method="SLSQP", bounds=bounds, constraints=constraints,
+        options={"maxiter": settings.iterations, "ftol": settings.tolerance},
+    )  # fmt: skip
+    x = np.clip(np.asarray(res.x, dtype=float), 0.0, 1.0)
+    return prog.z_of(x), prog.evaluations, int(res.nit)
+
+
+def _judge(problem: DynamicProblem, basis: SplineBasis, z: np.ndarray) -> ScheduleScore:
+    return score(problem, *schedule_of(basis, z))
+
+
+def dynamic_minimize(
+    problem: DynamicProblem,
+    starts: Sequence[np.ndarray],
+    settings: DynamicSettings,
+    rng: np.random.Generator,
+    progress: OptimProgress | None = None,
+) -> DynamicResult:
+    """The best smooth timed schedule of the redundant rails from quasi-static starts (module docstring).
+
+    Args:
+        problem: the timed path, the objective and the limits.
+        starts: schedules to start from, shape (P, k) each [m] (at least one): the path DP's and the GA's,
+            say; each is smoothed into the spline space first.
+        settings: :class:`DynamicSettings`.
+        rng: draws the restarts' perturbations (``settings.restarts``).
+        progress: ``progress(done, total)`` after each start, total :func:`progress_total`.
+
+    Returns:
+        :class:`DynamicResult`: never worse (by rank) than the smoothed starts, evaluated with inertia.
+    """
+    if not starts:
+        raise ValueError("dynamic_minimize needs at least one start schedule of shape (P, k) [m]")
+    import scipy.optimize  # noqa: F401 - loaded before the limit below, which covers only loaded libraries
+    from threadpoolctl import threadpool_limits  # the `dynamic` extra
+
+    # One BLAS thread: the solver's arrays are tiny, and BLAS threads on a busy machine made SLSQP 20-50x
+    # slower (they spin waiting for cores); a fixed count also fixes the rounding, whatever the machine.
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _minimize(problem, starts, settings, rng, progress)
+
+
+def _minimize(
+    problem: DynamicProblem,
+    starts: Sequence[np.ndarray],
+    settings: DynamicSettings,
+    rng: np.random.Generator,
+    progress: OptimProgress | None,
+) -> DynamicResult:
+    basis = spline_basis(problem.times, settings.coefficients, settings.degree, problem.rest)
+    lo, hi = problem.lower, problem.upper
+    zs = [fit_coefficients(basis, np.asarray(s, dtype=float), lo, hi) for s in starts]
+    scores = [_judge(problem, basis, z) for z in zs]
+    best = int(np.argmin([s.rank for s in scores]))
+    for _ in range(settings.restarts):
+        noise = rng.normal(0.0, settings.spread, zs[best].shape) * (hi - lo)
+        zs.append(np.clip(zs[best] + noise, lo, hi))
+    total = progress_total(settings, len(starts))
+    found: tuple[float, int, bool, np.ndarray, ScheduleScore] | None = None
+    evaluations = iterations = 0
+    for i, z0 in enumerate(zs):
+        first = scores[i] if i < len(scores) else _judge(problem, basis, z0)
+        z, ev, it = _solve(problem, basis, z0, settings)
+        evaluations, iterations = evaluations + ev, iterations + it
+        end = _judge(problem, basis, z)
+        for cand, sc, improved in ((z0, first, False), (z, end, True)):
+            if found is None or sc.rank < found[0]:
+                found = (sc.rank, i, improved, cand, sc)
+        if progress is not None:
+            progress(i + 1, total)
+    assert found is not None
+    _, start, improved, z, best_score = found
+    coef = basis.tie @ z
+    return DynamicResult(
+        *schedule_of(basis, z), coef, basis.knots, basis.degree, best_score, start, improved, tuple(scores),
+        evaluations, iterations,
+    )  # fmt: skip
