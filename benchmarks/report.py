@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from benchmarks import bench_constraints, bench_dynamics, bench_sweep, bench_workspace
+from benchmarks import bench_constraints, bench_dynamic_optim, bench_dynamics, bench_sweep, bench_workspace
 
 __all__ = ["markdown"]
 
@@ -158,6 +158,7 @@ SECTIONS = {
     **bench_constraints.SECTIONS,
     **bench_workspace.SECTIONS,
     **bench_dynamics.SECTIONS,
+    **bench_dynamic_optim.SECTIONS,
 }
 
 
@@ -249,6 +250,7 @@ def summary_rows(figures: dict[str, Any]) -> list[dict[str, str]]:
     bench_constraints.summary_rows(figures, add)
     bench_workspace.summary_rows(figures, add)
     bench_dynamics.summary_rows(figures, add)
+    bench_dynamic_optim.summary_rows(figures, add)
     for name, fig in figures.items():
         if "error" in fig:
             add(name, f"failed: {fig['error']}", "-", False)

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks import bench_constraints, bench_dynamics, bench_sweep, bench_workspace
+from benchmarks import bench_constraints, bench_dynamic_optim, bench_dynamics, bench_sweep, bench_workspace
 from benchmarks.peers import PEERS, PeerMissing, PeerSettings, available, run_peer
 from benchmarks.scalar import scalar_objective
 from benchmarks.timing import interleaved, profile_top, ratio_stats, stats
@@ -694,4 +694,5 @@ def run_suite(config: Config, log: Log = print) -> dict:
     guarded("constrained", lambda: bench_constraints.bench_constrained(config, log))
     guarded("workspace", lambda: bench_workspace.bench_workspace_map(config, log))
     guarded("dynamics", lambda: bench_dynamics.bench_dynamics(config, log))
+    guarded("dynamic_optim", lambda: bench_dynamic_optim.bench_dynamic_optim(config, log))
     return figures

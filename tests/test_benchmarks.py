@@ -152,6 +152,12 @@ def test_harness_tiny_run_writes_a_complete_report(tmp_path, monkeypatch):
     _check_stats(con["seconds"])
     assert set(con["quality"]) == {"1-DOKR", "2-DOKR", "3-DOKR"} and con["points"] == 5
     assert all(0 <= q["within"] <= q["feasible"] <= 5 for q in con["quality"].values())
+    dyn = figs["dynamic_optim"]
+    assert [r["variant"] for r in dyn["runs"]] == ["1-DOKR", "2-DOKR", "3-DOKR"]
+    for r in dyn["runs"]:  # never worse than the quasi-static schedules with inertia, as they are or smoothed
+        assert r["value"] <= min(*r["quasi_static_as_is"].values(), *r["quasi_static_smoothed"].values())
+    assert all(q["found"] <= q["reference"] * 1.005 for q in dyn["quality"])
+    assert "## 9. Dynamic rail optimiser" in md
     sections = ("## Targets", "## 1.", "## 2-3.", "## 4a.", "## 4e.", "## 5a.", "## 5c.", "## 6.", "Load average")
     for section in (*sections, "CPU:"):
         assert section in md

@@ -14,6 +14,10 @@ column per rail:
   c_{n−3} = c_{n−2} = c_{n−1} (the first derivatives of a clamped spline at an end involve only its first
   coefficients), written as c = E z with z the m = n − 4 free coefficients and E (n, m) copying them.
 
+A quasi-static schedule as it is (:func:`interpolant`): the C² cubic through every sample, with knots at the
+samples, at rest (ρ̇ = ρ̈ = 0 at both ends: two more knots, in the first and the last interval) or with
+ρ̈ = 0 at both ends (the natural spline) — the rates and accelerations that such a schedule asks.
+
 The basis is Cox–de Boor's recursion on arrays, and its derivatives the B-spline derivative formula
 d/dt Σ c_j N_{j,p} = Σ p (c_{j+1} − c_j)/(t_{j+p+1} − t_{j+1}) N_{j+1,p−1}; tests/test_splines.py checks them
 against SciPy's ``BSpline`` and finite differences.
@@ -25,7 +29,16 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["SplineBasis", "clamped_knots", "bspline_basis", "derivative_matrix", "spline_basis", "fit_coefficients"]
+__all__ = [
+    "SplineBasis",
+    "clamped_knots",
+    "bspline_basis",
+    "derivative_matrix",
+    "spline_basis",
+    "fit_coefficients",
+    "evaluate",
+    "interpolant",
+]
 
 
 class SplineBasis(NamedTuple):
@@ -151,3 +164,41 @@ def fit_coefficients(basis: SplineBasis, samples: np.ndarray, lower: np.ndarray,
         raise ValueError(f"samples must have shape ({basis.value.shape[0]}, k) [m], got {samples.shape}")
     z, *_ = np.linalg.lstsq(basis.value, samples, rcond=None)
     return np.clip(z, lower, upper)
+
+
+def evaluate(
+    knots: np.ndarray, degree: int, coefficients: np.ndarray, t: np.ndarray, derivative: int = 0
+) -> np.ndarray:
+    """The spline Σ c_j N_j and its ``derivative``-th derivative at times ``t`` (T,): shape (T, k) for
+    coefficients (n, k)."""
+    knots, c = np.asarray(knots, dtype=float), np.asarray(coefficients, dtype=float)
+    for _ in range(derivative):
+        c = derivative_matrix(knots, degree) @ c
+        knots, degree = knots[1:-1], degree - 1
+    return bspline_basis(knots, degree, t) @ c
+
+
+def interpolant(times: np.ndarray, samples: np.ndarray, rest: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The C² cubic through every sample (module docstring): its knots (n + 4,) [s] and coefficients (n, k).
+
+    Args:
+        times: the samples' times, shape (P,) [s], increasing (P ≥ 2).
+        samples: the schedule, shape (P, k) [m].
+        rest: ρ̇ = ρ̈ = 0 at both ends (n = P + 4); else ρ̈ = 0 there (n = P + 2, the natural spline).
+    """
+    times, samples = np.asarray(times, dtype=float), np.asarray(samples, dtype=float)
+    if times.ndim != 1 or times.size < 2 or not np.all(np.diff(times) > 0):
+        raise ValueError(f"times must be increasing, shape (P,) with P >= 2 [s], got shape {times.shape}")
+    if samples.ndim != 2 or samples.shape[0] != times.size:
+        raise ValueError(f"samples must have shape ({times.size}, k) [m], got {samples.shape}")
+    inner = times[1:-1]
+    if rest:
+        inner = np.concatenate([[0.5 * (times[0] + times[1])], inner, [0.5 * (times[-2] + times[-1])]])
+    knots = np.concatenate([np.full(4, times[0]), inner, np.full(4, times[-1])])
+    ends = times[[0, -1]]
+    unit = np.eye(len(knots) - 4)
+    rows = [evaluate(knots, 3, unit, times)]
+    rows += [evaluate(knots, 3, unit, ends, 1)] if rest else []
+    rows.append(evaluate(knots, 3, unit, ends, 2))
+    zeros = np.zeros((2 * (len(rows) - 1), samples.shape[1]))
+    return knots, np.linalg.solve(np.concatenate(rows), np.concatenate([samples, zeros]))

@@ -17,9 +17,10 @@ when the problem says so), so the unknowns are their free coefficients z (m, k),
 
 :func:`dynamic_minimize` starts from given quasi-static schedules (the path DP's, the GA's), each smoothed
 into the spline space by least squares (:func:`prrr.core.splines.fit_coefficients`), and from
-``settings.restarts`` seeded perturbations of the best of them; it returns the best schedule by
-:func:`~prrr.optim.dynamic_terms.score`'s rank among the starts and the solver's results, so it is never
-worse than its starts evaluated with inertia. Deterministic for a given ``rng`` seed.
+``settings.restarts`` seeded random smooth schedules screened among ``settings.screen``; it returns the best
+schedule by :func:`~prrr.optim.dynamic_terms.score`'s rank among the solver's results, the smoothed starts
+and the given schedules as they are (their C² interpolant, :func:`prrr.core.splines.interpolant`), so it is
+never worse than any of them evaluated with inertia. Deterministic for a given ``rng`` seed.
 
 SciPy and threadpoolctl are imported when :func:`dynamic_minimize` runs (the ``dynamic`` extra of the package).
 """
@@ -32,14 +33,19 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from prrr.core.splines import SplineBasis, fit_coefficients, spline_basis
+from prrr.core.splines import SplineBasis, evaluate, fit_coefficients, interpolant, spline_basis
 from prrr.core.validate import Context, integer, number
 from prrr.optim.base import OptimProgress
-from prrr.optim.dynamic_terms import DynamicProblem, PointTerms, ScheduleScore, point_terms, score
+from prrr.optim.dynamic_terms import DynamicProblem, PointTerms, ScheduleScore, point_terms, ranks, score
 
 __all__ = ["DynamicSettings", "DynamicResult", "dynamic_minimize", "progress_total", "schedule_of"]
 
 _FIELD = Context()
+#: Random values per rail of a screened schedule (:attr:`DynamicSettings.screen`).
+NODES = 4
+#: Screened schedules closer than this to a better one (RMS of their coefficients' difference, a share of
+#: each rail's range) are not restarted from.
+APART = 0.25
 #: The scaled objective of a schedule that passes through an undefined sample (unreachable or singular):
 #: far above the start's 1, so that the solver's line search steps back.
 _UNDEFINED = 1e6
@@ -54,16 +60,19 @@ class DynamicSettings:
         degree: of the splines, 3 (cubic: continuous ρ̇, ρ̈) or 5 (quintic: a continuous jerk too).
         iterations: SLSQP iterations per start (≥ 1).
         tolerance: SLSQP's ``ftol`` on the objective divided by its start's (> 0).
-        restarts: seeded starts added around the best given start (≥ 0).
-        spread: their perturbation, a share of each rail's range (> 0).
+        screen: seeded random smooth schedules judged at once (≥ 0): each rail through ``NODES`` random
+            values in its box, spread evenly over the coefficients.
+        restarts: how many of them the solver also starts from (0 ≤ restarts ≤ screen): the best, then
+            the best of those unlike every one chosen (:data:`APART`): the objective with inertia has several
+            basins, and a quasi-static schedule need not lie in the best.
     """
 
     coefficients: int = 12
     degree: int = 3
     iterations: int = 200
     tolerance: float = 1e-9
-    restarts: int = 0
-    spread: float = 0.2
+    screen: int = 64
+    restarts: int = 2
 
     def __post_init__(self) -> None:
         def put(name: str, value: object) -> None:
@@ -73,13 +82,11 @@ class DynamicSettings:
         degree = integer(_FIELD.at("degree"), self.degree, low=3, high=5)
         if degree == 4:
             raise _FIELD.at("degree").error("expected 3 (cubic) or 5 (quintic), got 4")
-        if self.coefficients < degree + 1:
-            raise _FIELD.at("coefficients").error(f"expected an integer >= degree + 1 = {degree + 1}")
         put("degree", degree)
         put("iterations", integer(_FIELD.at("iterations"), self.iterations, low=1))
         put("tolerance", number(_FIELD.at("tolerance"), self.tolerance, low=0.0, strict_low=True))
-        put("restarts", integer(_FIELD.at("restarts"), self.restarts, low=0))
-        put("spread", number(_FIELD.at("spread"), self.spread, low=0.0, strict_low=True))
+        put("screen", integer(_FIELD.at("screen"), self.screen, low=0))
+        put("restarts", integer(_FIELD.at("restarts"), self.restarts, low=0, high=self.screen))
 
 
 class DynamicResult(NamedTuple):
@@ -88,11 +95,12 @@ class DynamicResult(NamedTuple):
     Attributes:
         rho, rho_dot, rho_ddot: the redundant rails at the samples, shape (P, k) [m, m/s, m/s²].
         coefficients: the spline's full coefficients c, shape (n, k) [m]; knots (n + degree + 1,) [s] and
-            degree: ρ(t) = Σ c_j N_j(t) between the samples too.
+            degree: ρ(t) = Σ c_j N_j(t) between the samples too (:func:`prrr.core.splines.evaluate`).
         score: its :class:`~prrr.optim.dynamic_terms.ScheduleScore` (objective, violation, efforts).
         start: which start it came from (the given starts in order, then the restarts).
-        improved: the solver improved on that start (False: the smoothed start itself was best).
-        start_scores: the smoothed starts' scores, in the same order.
+        source: ``optimised`` (the solver's end), ``smoothed`` (a start smoothed into the spline space) or
+            ``as_is`` (a given schedule itself, :func:`prrr.core.splines.interpolant`: no better was found).
+        start_scores: the smoothed starts' scores, in the given order; as_is_scores: the given schedules'.
         evaluations: schedules evaluated with their derivatives; iterations: SLSQP iterations in all.
     """
 
@@ -104,10 +112,23 @@ class DynamicResult(NamedTuple):
     degree: int
     score: ScheduleScore
     start: int
-    improved: bool
+    source: str
     start_scores: tuple[ScheduleScore, ...]
+    as_is_scores: tuple[ScheduleScore, ...]
     evaluations: int
     iterations: int
+
+
+class _Candidate(NamedTuple):
+    """A schedule the result may be: its samples, spline, score and where it came from."""
+
+    schedule: tuple[np.ndarray, np.ndarray, np.ndarray]
+    knots: np.ndarray
+    coefficients: np.ndarray
+    degree: int
+    score: ScheduleScore
+    start: int
+    source: str
 
 
 def progress_total(settings: DynamicSettings, starts: int) -> int:
@@ -254,8 +275,29 @@ def _solve(
     return prog.z_of(x), prog.evaluations, int(res.nit)
 
 
-def _judge(problem: DynamicProblem, basis: SplineBasis, z: np.ndarray) -> ScheduleScore:
-    return score(problem, *schedule_of(basis, z))
+def _screened(
+    problem: DynamicProblem, basis: SplineBasis, settings: DynamicSettings, rng: np.random.Generator
+) -> list[np.ndarray]:
+    """The ``restarts`` best of ``screen`` seeded random smooth schedules' coefficients (m, k), best first."""
+    if settings.restarts == 0:
+        return []
+    m, k = basis.size, problem.manip.dokr
+    lo, hi = problem.lower, problem.upper
+    nodes = lo + (hi - lo) * rng.random((settings.screen, NODES, k))
+    at = np.linspace(0.0, NODES - 1.0, m)
+    left = np.minimum(np.floor(at).astype(int), NODES - 2)
+    w = (at - left)[None, :, None]
+    z = (1.0 - w) * nodes[:, left] + w * nodes[:, left + 1]  # (screen, m, k)
+    rho, rd, rdd = (np.einsum("pm,nmk->npk", mat, z) for mat in (basis.value, basis.rate, basis.accel))
+    order = np.argsort(ranks(problem, rho, rd, rdd), kind="stable")
+    unit = (z - lo) / (hi - lo)
+    chosen: list[int] = []
+    for i in order:  # the best first, then the best of those unlike every one chosen (other basins, likely)
+        if all(np.sqrt(np.mean((unit[i] - unit[j]) ** 2)) >= APART for j in chosen):
+            chosen.append(int(i))
+        if len(chosen) == settings.restarts:
+            break
+    return [z[i] for i in chosen]
 
 
 def dynamic_minimize(
@@ -298,29 +340,36 @@ def _minimize(
 ) -> DynamicResult:
     basis = spline_basis(problem.times, settings.coefficients, settings.degree, problem.rest)
     lo, hi = problem.lower, problem.upper
+    given = [_as_is(problem, np.asarray(s, dtype=float), i) for i, s in enumerate(starts)]
     zs = [fit_coefficients(basis, np.asarray(s, dtype=float), lo, hi) for s in starts]
-    scores = [_judge(problem, basis, z) for z in zs]
-    best = int(np.argmin([s.rank for s in scores]))
-    for _ in range(settings.restarts):
-        noise = rng.normal(0.0, settings.spread, zs[best].shape) * (hi - lo)
-        zs.append(np.clip(zs[best] + noise, lo, hi))
+    smoothed = [_in_basis(problem, basis, z, i, "smoothed") for i, z in enumerate(zs)]
+    zs += _screened(problem, basis, settings, rng)
     total = progress_total(settings, len(starts))
-    found: tuple[float, int, bool, np.ndarray, ScheduleScore] | None = None
+    best = min(given + smoothed, key=lambda c: c.score.rank)  # the first of equals
     evaluations = iterations = 0
     for i, z0 in enumerate(zs):
-        first = scores[i] if i < len(scores) else _judge(problem, basis, z0)
         z, ev, it = _solve(problem, basis, z0, settings)
         evaluations, iterations = evaluations + ev, iterations + it
-        end = _judge(problem, basis, z)
-        for cand, sc, improved in ((z0, first, False), (z, end, True)):
-            if found is None or sc.rank < found[0]:
-                found = (sc.rank, i, improved, cand, sc)
+        end = _in_basis(problem, basis, z, i, "optimised")
+        if end.score.rank < best.score.rank:
+            best = end
         if progress is not None:
             progress(i + 1, total)
-    assert found is not None
-    _, start, improved, z, best_score = found
-    coef = basis.tie @ z
     return DynamicResult(
-        *schedule_of(basis, z), coef, basis.knots, basis.degree, best_score, start, improved, tuple(scores),
-        evaluations, iterations,
+        *best.schedule, best.coefficients, best.knots, best.degree, best.score, best.start, best.source,
+        tuple(c.score for c in smoothed), tuple(c.score for c in given), evaluations, iterations,
     )  # fmt: skip
+
+
+def _in_basis(problem: DynamicProblem, basis: SplineBasis, z: np.ndarray, start: int, source: str) -> _Candidate:
+    schedule = schedule_of(basis, z)
+    return _Candidate(schedule, basis.knots, basis.tie @ z, basis.degree, score(problem, *schedule), start, source)
+
+
+def _as_is(problem: DynamicProblem, rho: np.ndarray, start: int) -> _Candidate:
+    """A given schedule as it is: the C² cubic through its samples (at rest where the problem is)."""
+    knots, coef = interpolant(problem.times, rho, problem.rest)
+    schedule = tuple(evaluate(knots, 3, coef, problem.times, d) for d in range(3))
+    return _Candidate(
+        (rho, schedule[1], schedule[2]), knots, coef, 3, score(problem, rho, *schedule[1:]), start, "as_is"
+    )

@@ -35,7 +35,7 @@ from prrr.core.objective import check_objective
 from prrr.core.schedule_jacobian import ScheduleJacobian, schedule_jacobian
 from prrr.core.schedules import ScheduleEfforts, TimedPath
 
-__all__ = ["DynamicProblem", "ScheduleScore", "PointTerms", "time_weights", "score", "point_terms"]
+__all__ = ["DynamicProblem", "ScheduleScore", "PointTerms", "time_weights", "score", "ranks", "point_terms"]
 
 
 def _per_rail(name: str, value: float | tuple[float, ...] | None, legs: np.ndarray) -> np.ndarray | None:
@@ -152,17 +152,17 @@ def _cond(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndar
 
 
 def _indicators(problem: DynamicProblem, jac: ScheduleJacobian) -> tuple[np.ndarray, np.ndarray]:
-    """|sin ψ_i| of every leg and the Type I indicator (max with |n·u| on the redundant legs), (P, 3) each."""
+    """|sin ψ_i| of every leg and the Type I indicator (max with |n·u| on the redundant legs), (..., P, 3) each."""
     sine = np.abs(jac.link_sine)
     type1 = sine.copy()
     red = problem.manip.redundant_index
-    type1[:, red] = np.maximum(sine[:, red], np.abs(jac.along_rail))
+    type1[..., red] = np.maximum(sine[..., red], np.abs(jac.along_rail))
     return sine, type1
 
 
 def _violation(problem: DynamicProblem, jac: ScheduleJacobian, rd: np.ndarray, rdd: np.ndarray) -> np.ndarray:
-    """The normalised excess at each sample, shape (P,) (:func:`prrr.core.constraints.violation`'s formulas)."""
-    total = np.zeros(rd.shape[0])
+    """The normalised excess at each sample, shape (..., P) (:func:`prrr.core.constraints.violation`'s formulas)."""
+    total = np.zeros(rd.shape[:-1])
     lim, red = problem.limits, problem.manip.redundant_index
     with np.errstate(invalid="ignore"):
         if lim is not None and lim.any:
@@ -177,7 +177,7 @@ def _violation(problem: DynamicProblem, jac: ScheduleJacobian, rd: np.ndarray, r
                 excess = np.abs(jac.efforts.tau) / np.array(lim.torque_max) - 1.0
                 total = total + np.sum(np.maximum(0.0, excess), axis=-1)
             if lim.rail_force_max is not None:
-                excess = np.abs(jac.efforts.force[:, red]) / np.array(lim.rail_force_max)[red] - 1.0
+                excess = np.abs(jac.efforts.force[..., red]) / np.array(lim.rail_force_max)[red] - 1.0
                 total = total + np.sum(np.maximum(0.0, excess), axis=-1)
         for rate, bound in ((rd, problem.speed), (rdd, problem.accel)):
             if bound is not None:
@@ -187,21 +187,37 @@ def _violation(problem: DynamicProblem, jac: ScheduleJacobian, rd: np.ndarray, r
     return np.where(bad | ~np.isfinite(total), np.inf, total)
 
 
+class _Judged(NamedTuple):
+    point: np.ndarray  # (..., P)
+    excess: np.ndarray  # (..., P)
+    value: np.ndarray  # (...)
+    violation: np.ndarray  # (...)
+    rank: np.ndarray  # (...)
+    efforts: ScheduleEfforts
+
+
+def _judge(problem: DynamicProblem, rho: np.ndarray, rho_dot: np.ndarray, rho_ddot: np.ndarray) -> _Judged:
+    rd, rdd = np.asarray(rho_dot, dtype=float), np.asarray(rho_ddot, dtype=float)
+    jac = schedule_jacobian(problem.manip, problem.path, rho, rd, rdd)
+    point = _point_objective(problem, jac.efforts.tau, jac.efforts.force)
+    excess = _violation(problem, jac, rd, rdd)
+    defined = np.all(np.isfinite(point), axis=-1)
+    with np.errstate(invalid="ignore"):
+        value = np.max(point, axis=-1) if problem.kind == "peak" else point @ problem.weights
+        violation = np.sum(excess, axis=-1)
+    value, violation = np.where(defined, value, np.inf), np.where(defined, violation, np.inf)
+    return _Judged(point, excess, value, violation, ranked(value, violation), jac.efforts)
+
+
+def ranks(problem: DynamicProblem, rho: np.ndarray, rho_dot: np.ndarray, rho_ddot: np.ndarray) -> np.ndarray:
+    """The rank (:attr:`ScheduleScore.rank`) of candidate schedules at once, rails (..., P, k) each -> (...)."""
+    return _judge(problem, rho, rho_dot, rho_ddot).rank
+
+
 def score(problem: DynamicProblem, rho: np.ndarray, rho_dot: np.ndarray, rho_ddot: np.ndarray) -> ScheduleScore:
     """The objective, violation and rank of one timed schedule, rails (P, k) each [m, m/s, m/s²]."""
-    jac = schedule_jacobian(problem.manip, problem.path, rho, rho_dot, rho_ddot)
-    point = _point_objective(problem, jac.efforts.tau, jac.efforts.force)
-    excess = _violation(problem, jac, np.asarray(rho_dot, dtype=float), np.asarray(rho_ddot, dtype=float))
-    defined = bool(np.all(np.isfinite(point)))
-    if not defined:
-        value = np.inf
-    elif problem.kind == "peak":
-        value = float(np.max(point))
-    else:
-        value = float(np.dot(problem.weights, point))
-    violation = float(np.sum(excess)) if defined else np.inf
-    rank = float(ranked(np.asarray(value), np.asarray(violation)))
-    return ScheduleScore(value, violation, rank, point, excess, jac.efforts)
+    j = _judge(problem, rho, rho_dot, rho_ddot)
+    return ScheduleScore(float(j.value), float(j.violation), float(j.rank), j.point, j.excess, j.efforts)
 
 
 class PointTerms(NamedTuple):
