@@ -195,10 +195,18 @@ def quality(kind: str, lattice: int = 21, zooms: int = 4, points: int = 31, coef
     return {"kind": kind, "reference": ref, "found": found, "gap": found / ref - 1.0, "brute_force_seconds": seconds}
 
 
-def figure(points: int, resolution: int, repeats: int, lattice: int = 21, zooms: int = 4) -> dict[str, Any]:
-    """Every redundant variant of the paper on the timed line, the quality cases (the brute force's
-    ``lattice`` and ``zooms``), and the targets."""
-    runs = [bench_variant(n, legs, points, resolution, repeats) for n, legs in paper.VARIANTS.items() if legs]
+def figure(
+    points: int,
+    resolution: int,
+    repeats: int,
+    lattice: int = 21,
+    zooms: int = 4,
+    variants: tuple[str, ...] | None = None,
+) -> dict[str, Any]:
+    """The redundant ``variants`` of the paper (None: all) on the timed line, the quality cases (the brute
+    force's ``lattice`` and ``zooms``), and the targets."""
+    names = [n for n, legs in paper.VARIANTS.items() if legs and (variants is None or n in variants)]
+    runs = [bench_variant(n, paper.VARIANTS[n], points, resolution, repeats) for n in names]
     checks = [quality(kind, lattice, zooms) for kind in ("revolute", "peak")]
     worst = max(r["seconds"]["median"] for r in runs if r["variant"] == "3-DOKR")
     gap = max(abs(q["gap"]) for q in checks)
@@ -219,11 +227,14 @@ def figure(points: int, resolution: int, repeats: int, lattice: int = 21, zooms:
 
 def bench_dynamic_optim(config: Any, log: Any) -> dict[str, Any]:
     """Figure 9 of ``python -m benchmarks``: the study's points, the path figure's lattice, the slow repeats;
-    outside full mode a coarse brute force (7 values per coefficient, refined twice)."""
+    outside full mode the 3-DOKR alone and a coarse brute force (7 values per coefficient, refined twice)."""
     points, resolution = max(int(config.study_points), 11), max(int(config.path_resolution), 5)
-    log(f"dynamic optimiser: 3 variants, {points} points, path lattice {resolution}, {config.slow_repeats} repeats")
     full = config.mode == "full"
-    return figure(points, resolution, config.slow_repeats, 21 if full else 7, 4 if full else 2)
+    which = "the 1-, 2- and 3-DOKR" if full else "the 3-DOKR"
+    log(f"dynamic optimiser: {which}, {points} points, path lattice {resolution}, {config.slow_repeats} repeats")
+    if full:
+        return figure(points, resolution, config.slow_repeats)
+    return figure(points, resolution, config.slow_repeats, 7, 2, ("3-DOKR",))
 
 
 def _section(fig: dict[str, Any]) -> list[str]:

@@ -153,7 +153,7 @@ def test_harness_tiny_run_writes_a_complete_report(tmp_path, monkeypatch):
     assert set(con["quality"]) == {"1-DOKR", "2-DOKR", "3-DOKR"} and con["points"] == 5
     assert all(0 <= q["within"] <= q["feasible"] <= 5 for q in con["quality"].values())
     dyn = figs["dynamic_optim"]
-    assert [r["variant"] for r in dyn["runs"]] == ["1-DOKR", "2-DOKR", "3-DOKR"]
+    assert [r["variant"] for r in dyn["runs"]] == ["3-DOKR"]  # outside full mode
     for r in dyn["runs"]:  # never worse than the quasi-static schedules with inertia, as they are or smoothed
         assert r["value"] <= min(*r["quasi_static_as_is"].values(), *r["quasi_static_smoothed"].values())
     assert all(q["found"] <= q["reference"] * 1.005 for q in dyn["quality"])

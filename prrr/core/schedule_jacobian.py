@@ -262,7 +262,11 @@ def _assemble(
     shape = tau.shape[:-1]
     bad = np.broadcast_to(unreachable | singular | leg_singular, shape)
     last = lambda v: np.moveaxis(np.broadcast_to(v, (v.shape[0],) + shape), 0, -1)  # noqa: E731 - (g, ...) -> (..., g)
-    nan = lambda v, axes: np.where(bad.reshape(shape + (1,) * axes), np.nan, v)  # noqa: E731
+    some = bool(np.any(bad))
+
+    def nan(v: np.ndarray, axes: int) -> np.ndarray:
+        return np.where(bad.reshape(shape + (1,) * axes), np.nan, v) if some else v
+
     l1 = manip.l1
     sine = np.stack([np.broadcast_to(leg.tauf / l1[i], shape) for i, leg in enumerate(rows)], axis=-1)
     red = list(path.moving)

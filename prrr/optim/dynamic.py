@@ -13,7 +13,11 @@ when the problem says so), so the unknowns are their free coefficients z (m, k),
   (:mod:`prrr.core.schedule_jacobian`); the limits' rows likewise;
 - ``peak`` is solved in its epigraph form: minimise s subject to s ∓ τ_i(p) ≥ 0 at every sample;
 - the solver is SciPy's SLSQP (a sequential quadratic program on the exact gradients: tens of variables,
-  dense rows), in scaled variables (z in [0, 1] per rail, the objective divided by its start's).
+  dense rows), in scaled variables (z in [0, 1] per rail, the objective divided by its start's). Measured
+  against IPOPT (CasADi 3.8.2, a limited-memory Hessian, the same callbacks and starts, the 3-DOKR on the
+  paper's line in 0.25 s): SLSQP took 0.27-0.32 s of CPU per start against IPOPT's 0.51-0.83 s without rate
+  limits, about the same with a 0.5 m/s limit, and ended lower in three of the four runs; IPOPT would pay
+  off only with the model written in CasADi's symbols (exact Hessians), a second copy of the dynamics.
 
 :func:`dynamic_minimize` starts from given quasi-static schedules (the path DP's, the GA's), each smoothed
 into the spline space by least squares (:func:`prrr.core.splines.fit_coefficients`), and from
@@ -175,8 +179,12 @@ class _Program:
         return self._terms
 
     def _chain(self, d: np.ndarray) -> np.ndarray:
-        """Derivatives in q (P, r, k, 3) → in x (P·r, m·k)."""
-        out = np.einsum("dpm,prjd->prmj", self.stack, d) * self.span
+        """Derivatives in q (P, r, k, 3) → in x (P·r, m·k): row r at sample p has B_q[p, :] ⊗ ∂G/∂q (no sum
+        over samples), summed over q = ρ, ρ̇, ρ̈."""
+        out = np.zeros(d.shape[:2] + (self.m, self.k))
+        for q in range(3):
+            out += self.stack[q][:, None, :, None] * d[:, :, None, :, q]
+        out *= self.span
         return out.reshape(d.shape[0] * d.shape[1], self.m * self.k)
 
     def _defined(self, t: PointTerms) -> bool:
@@ -195,28 +203,21 @@ class _Program:
         if not self._defined(t):
             return np.zeros(x.shape)
         weighted = self.problem.weights[:, None, None] * t.value_q
-        return (np.einsum("dpm,pjd->mj", self.stack, weighted) * self.span).ravel() / self.scale
+        grad = sum(self.stack[q].T @ weighted[:, :, q] for q in range(3))  # Σ_q B_qᵀ ∂J/∂q, (m, k)
+        return (grad * self.span).ravel() / self.scale
 
-    def _rows(self, t: PointTerms) -> tuple[np.ndarray, np.ndarray]:
-        """Every nonlinear row (the limits', and the epigraph's for ``peak``) and its Jacobian in x."""
-        values, jac = [t.rows], [t.rows_q]
-        if self.peak:
-            tau = t.jacobian.efforts.tau / self.scale
-            values = [np.concatenate([-tau, tau], 1)] + values  # + s, below
-            jac = [np.concatenate([-t.jacobian.tau, t.jacobian.tau], 1) / self.scale] + jac
-        rows, rows_q = np.concatenate(values, 1), np.concatenate(jac, 1)
-        dx = self._chain(rows_q)
-        if self.peak:
-            epigraph = np.zeros(rows.shape, dtype=bool)
-            epigraph[:, :6] = True
-            dx = np.concatenate([dx, epigraph.reshape(-1, 1).astype(float)], 1)
-        return rows, dx
+    def _values(self, t: PointTerms) -> np.ndarray:
+        """Every nonlinear row (the epigraph's for ``peak`` without s, then the limits'), shape (P, r)."""
+        if not self.peak:
+            return t.rows
+        tau = t.jacobian.efforts.tau / self.scale
+        return np.concatenate([-tau, tau, t.rows], 1)
 
     def rows(self, x: np.ndarray) -> np.ndarray:
         t = self._at(x)
         if not self._defined(t):
             return -np.ones(self._count(t))
-        rows, _ = self._rows(t)
+        rows = self._values(t)
         if self.peak:
             rows[:, :6] += x[-1]
         return rows.ravel()
@@ -225,7 +226,13 @@ class _Program:
         t = self._at(x)
         if not self._defined(t):
             return np.zeros((self._count(t), x.size))
-        return self._rows(t)[1]
+        if not self.peak:
+            return self._chain(t.rows_q)
+        d = t.jacobian.tau / self.scale
+        dx = self._chain(np.concatenate([-d, d, t.rows_q], 1))
+        epigraph = np.zeros((t.rows.shape[0], 6 + t.rows.shape[1]))
+        epigraph[:, :6] = 1.0
+        return np.concatenate([dx, epigraph.reshape(-1, 1)], 1)
 
     def _count(self, t: PointTerms) -> int:
         return t.rows.size + (6 * t.rows.shape[0] if self.peak else 0)
