@@ -263,3 +263,5 @@ def test_bad_problems_are_programming_errors():
         DynamicProblem(prob.manip, prob.path, prob.times, rail_speed_max=-1.0)
     with pytest.raises(ValueError, match="start"):
         dynamic_minimize(prob, [], SMALL, np.random.default_rng(0))
+    with pytest.raises(ValueError, match=r"start schedules must have shape \(5, 1\)"):
+        dynamic_minimize(prob, [np.zeros((5, 2))], SMALL, np.random.default_rng(0))

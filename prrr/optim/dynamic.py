@@ -50,6 +50,9 @@ NODES = 4
 #: Screened schedules closer than this to a better one (RMS of their coefficients' difference, a share of
 #: each rail's range) are not restarted from.
 APART = 0.25
+#: Candidates × samples per evaluation of the screen: about 80 arrays of 3·k times this many float64
+#: temporaries (the efforts' derivatives), 18 MB for three rails.
+SCREEN_POINTS = 4096
 #: The scaled objective of a schedule that passes through an undefined sample (unreachable or singular):
 #: far above the start's 1, so that the solver's line search steps back.
 _UNDEFINED = 1e6
@@ -295,8 +298,13 @@ def _screened(
     left = np.minimum(np.floor(at).astype(int), NODES - 2)
     w = (at - left)[None, :, None]
     z = (1.0 - w) * nodes[:, left] + w * nodes[:, left + 1]  # (screen, m, k)
-    rho, rd, rdd = (np.einsum("pm,nmk->npk", mat, z) for mat in (basis.value, basis.rate, basis.accel))
-    order = np.argsort(ranks(problem, rho, rd, rdd), kind="stable")
+    chunk = max(1, SCREEN_POINTS // basis.value.shape[0])  # candidates per call: bounded temporaries
+
+    def judged(part: np.ndarray) -> np.ndarray:
+        return ranks(problem, *(np.einsum("pm,nmk->npk", b, part) for b in (basis.value, basis.rate, basis.accel)))
+
+    rank = np.concatenate([judged(z[i : i + chunk]) for i in range(0, len(z), chunk)])
+    order = np.argsort(rank, kind="stable")
     unit = (z - lo) / (hi - lo)
     chosen: list[int] = []
     for i in order:  # the best first, then the best of those unlike every one chosen (other basins, likely)
@@ -345,6 +353,9 @@ def _minimize(
     rng: np.random.Generator,
     progress: OptimProgress | None,
 ) -> DynamicResult:
+    want = (problem.times.size, problem.manip.dokr)
+    if any(np.shape(s) != want for s in starts):
+        raise ValueError(f"start schedules must have shape {want} [m], got {[np.shape(s) for s in starts]}")
     basis = spline_basis(problem.times, settings.coefficients, settings.degree, problem.rest)
     lo, hi = problem.lower, problem.upper
     given = [_as_is(problem, np.asarray(s, dtype=float), i) for i, s in enumerate(starts)]
