@@ -11,8 +11,10 @@ slowing down, at rest at both ends), under the paper's load; the objective ``rev
 quasi-static objective; their time is reported apart (the study has them anyway).
 
 - ``seconds``: :func:`prrr.optim.dynamic.dynamic_minimize` with its default settings from those starts,
-  wall and CPU time (``time.process_time``: on a shared machine the wall time also counts other people's
-  work), repeats after a warm-up (SciPy's import); target ≤ 10 s for the 3-DOKR.
+  wall and CPU time (``time.process_time``), repeats after a warm-up (SciPy's import); target ≤ 10 s for
+  the 3-DOKR, judged on the CPU time: the optimiser runs on one thread (one BLAS thread too), so on a free
+  core its wall time is its CPU time, while on a shared machine the wall time also counts other people's
+  work (the load average is in the report's header).
 - ``saves``: the dynamic schedule's objective against the quasi-static schedules evaluated with inertia:
   as they are (the C² cubic through every sample, at rest at both ends: :func:`prrr.core.splines.interpolant`,
   which the optimiser also returns where nothing better is found) and smoothed (the optimiser's starts); and
@@ -208,7 +210,8 @@ def figure(
     names = [n for n, legs in paper.VARIANTS.items() if legs and (variants is None or n in variants)]
     runs = [bench_variant(n, paper.VARIANTS[n], points, resolution, repeats) for n in names]
     checks = [quality(kind, lattice, zooms) for kind in ("revolute", "peak")]
-    worst = max(r["seconds"]["median"] for r in runs if r["variant"] == "3-DOKR")
+    wall = max(r["seconds"]["median"] for r in runs if r["variant"] == "3-DOKR")
+    cpu = max(r["cpu_seconds"]["median"] for r in runs if r["variant"] == "3-DOKR")
     gap = max(abs(q["gap"]) for q in checks)
     return {
         "title": f"Dynamic rail optimiser (SLSQP on exact gradients), the paper's line in {DURATION} s, trapezoidal",
@@ -217,8 +220,9 @@ def figure(
         "runs": runs,
         "quality": checks,
         "target": {
-            "seconds": worst,
-            "seconds_met": bool(worst <= SECONDS),
+            "seconds": cpu,
+            "wall_seconds": wall,
+            "seconds_met": bool(cpu <= SECONDS),
             "gap": gap,
             "gap_met": bool(gap <= QUALITY),
         },
@@ -262,7 +266,8 @@ def _section(fig: dict[str, Any]) -> list[str]:
     t = fig["target"]
     lines += [
         "",
-        f"Targets: the 3-DOKR in ≤ {SECONDS:g} s: {t['seconds']:.2f} s **{'met' if t['seconds_met'] else 'MISSED'}**; "
+        f"Targets: the 3-DOKR in ≤ {SECONDS:g} s: {t['seconds']:.2f} s of CPU ({t['wall_seconds']:.2f} s wall) "
+        f"**{'met' if t['seconds_met'] else 'MISSED'}**; "
         f"within {QUALITY:.1%} of the brute force: {t['gap']:.2e} **{'met' if t['gap_met'] else 'MISSED'}**.",
     ]
     return lines
@@ -275,7 +280,8 @@ def summary_rows(figures: dict[str, Any], add: Any) -> None:
     """The rows of this figure in the targets table (``add(figure, measured, target, ok)``)."""
     t = figures.get("dynamic_optim", {}).get("target")
     if t:
-        add("dynamic optimiser, 3-DOKR, line in 0.25 s", f"{t['seconds']:.2f} s", f"≤ {SECONDS:g} s", t["seconds_met"])
+        measured = f"{t['seconds']:.2f} s CPU ({t['wall_seconds']:.2f} s wall)"
+        add("dynamic optimiser, 3-DOKR, line in 0.25 s", measured, f"≤ {SECONDS:g} s", t["seconds_met"])
         add("dynamic optimiser vs brute force (one rail)", f"{t['gap']:.1e}", f"≤ {QUALITY:.1%}", t["gap_met"])
 
 

@@ -116,8 +116,9 @@ def _central(fn, x, h=1e-6):
 )
 def test_gradients_are_finite_differences(kind, limits, rng):
     prob = problem((1, 3), 9, kind)
-    prob = DynamicProblem(prob.manip, prob.path, prob.times, kind, 0.3, limits)
+    prob = DynamicProblem(prob.manip, prob.path, prob.times, kind, 0.3, limits, rest=kind != "all")  # free ends too
     basis, z, _ = _random_schedule(prob, rng, 8)
+    assert basis.size == (8 if kind == "all" else 4)
     prog = _Program(prob, basis, z)
     x = prog.x_of(rng.uniform(prob.lower + 0.01, prob.upper - 0.01, z.shape), 0.8)
     if kind != "peak":
@@ -225,7 +226,11 @@ def test_a_torque_limit_is_kept_where_some_schedule_keeps_it(two_rails):
 
 def test_the_same_seed_gives_the_same_bytes(two_rails):
     prob, starts, res = two_rails
-    again = dynamic_minimize(prob, list(starts.values()), SMALL, np.random.default_rng(0))
+    ticks = []
+    again = dynamic_minimize(
+        prob, list(starts.values()), SMALL, np.random.default_rng(0), lambda d, t: ticks.append((d, t))
+    )
+    assert ticks == [(1, 3), (2, 3), (3, 3)]
     for name in ("rho", "rho_dot", "rho_ddot", "coefficients"):
         assert getattr(again, name).tobytes() == getattr(res, name).tobytes(), name
     assert (again.start, again.evaluations, again.iterations) == (res.start, res.evaluations, res.iterations)

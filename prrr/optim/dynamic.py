@@ -373,6 +373,8 @@ def _minimize(
             best = end
         if progress is not None:
             progress(i + 1, total)
+    if progress is not None and len(zs) < total:  # fewer screened schedules unlike each other than restarts
+        progress(total, total)
     return DynamicResult(
         *best.schedule, best.coefficients, best.knots, best.degree, best.score, best.start, best.source,
         tuple(c.score for c in smoothed), tuple(c.score for c in given), evaluations, iterations,
