@@ -14,10 +14,11 @@ when the problem says so), so the unknowns are their free coefficients z (m, k),
 - ``peak`` is solved in its epigraph form: minimise s subject to s ∓ τ_i(p) ≥ 0 at every sample;
 - the solver is SciPy's SLSQP (a sequential quadratic program on the exact gradients: tens of variables,
   dense rows), in scaled variables (z in [0, 1] per rail, the objective divided by its start's). Measured
-  against IPOPT (CasADi 3.8.2, a limited-memory Hessian, the same callbacks and starts, the 3-DOKR on the
-  paper's line in 0.25 s): SLSQP took 0.27-0.32 s of CPU per start against IPOPT's 0.51-0.83 s without rate
-  limits, about the same with a 0.5 m/s limit, and ended lower in three of the four runs; IPOPT would pay
-  off only with the model written in CasADi's symbols (exact Hessians), a second copy of the dynamics.
+  against IPOPT (CasADi 3.8.2, a limited-memory Hessian, the same callbacks, rows and starts, the 3-DOKR on
+  the paper's line in 0.25 s: ``python -m benchmarks.solver_choice``): SLSQP took 0.41-0.61 s of CPU per
+  start against IPOPT's 0.73-1.26 s, and ended lower (122.5 against 127.1 N²·m²; 136.0 against 141.8-148.1
+  under a 0.5 m/s rail speed limit); IPOPT would pay off only with the model written in CasADi's symbols
+  (exact Hessians), a second copy of the dynamics.
 
 :func:`dynamic_minimize` starts from given quasi-static schedules (the path DP's, the GA's), each smoothed
 into the spline space by least squares (:func:`prrr.core.splines.fit_coefficients`), and from
