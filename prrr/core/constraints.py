@@ -9,11 +9,16 @@ Every limit is optional and none is set by default:
   B_i − A_i and C_i − B_i: 0° stretched, 180° folded) within [elbow_min, 180° − elbow_min], for every leg,
   i.e. |sin ψ_i| ≥ sin(elbow_min);
 - ``torque_max`` [N·m]: |τ_i| at most this (one number, or one per leg);
-- ``rail_force_max`` [N]: |f_i| at most this on the actuated rails (one number, or one per leg).
+- ``rail_force_max`` [N]: |f_i| at most this on the actuated rails (one number, or one per leg);
+- ``link_clearance_min`` [m]: the least distance between the links of different legs, and between the
+  links and the platform's edges (:mod:`prrr.core.clearance`: the links in one layer, as centre lines),
+  at least this; 0 keeps them from meeting at all.
 
 Violation: each limit's normalised excess, summed over limits and legs (0 where every limit holds):
 max(0, cond/cond_max − 1), max(0, 1 − type1_i/type1_min), max(0, 1 − |sin ψ_i|/sin(elbow_min)),
-max(0, |τ_i|/τ_max,i − 1), max(0, |f_i|/f_max,i − 1). A pose is *feasible* where it is 0.
+max(0, |τ_i|/τ_max,i − 1), max(0, |f_i|/f_max,i − 1), max(0, 1 − d/d_min) of the clearance d (one
+number per pose; for d_min = 0 its limit, 1 where the links meet and 0 elsewhere:
+:func:`clearance_excess`). A pose is *feasible* where it is 0.
 
 Here through the analytic core (:func:`violation`, what the study reports); the optimisers' fused kernels
 compute the same number in the objective's own pass (:mod:`prrr.core.objective`).
@@ -32,20 +37,30 @@ from typing import NamedTuple
 
 import numpy as np
 
+from prrr.core.clearance import link_clearance
 from prrr.core.geometry import Manipulator
 from prrr.core.kinematics import LegSolution
 from prrr.core.singularity import Indicators
 from prrr.core.statics import Efforts
 from prrr.core.validate import Context, number, number_list, show
 
-__all__ = ["Constraints", "Violations", "violation", "ranked", "INFEASIBLE_BASE", "VIOLATION_CAP", "CONSTRAINT_NAMES"]
+__all__ = [
+    "Constraints",
+    "Violations",
+    "violation",
+    "clearance_excess",
+    "ranked",
+    "INFEASIBLE_BASE",
+    "VIOLATION_CAP",
+    "CONSTRAINT_NAMES",
+]
 
 #: The ranking of an infeasible candidate starts here (above any feasible objective: τᵀτ is at most ~1e26
 #: N²·m² before J_x counts as exactly singular).
 INFEASIBLE_BASE = 1e290
 #: Violations above this rank alike (so that a sum over 10⁶ points stays finite).
 VIOLATION_CAP = 1e6
-CONSTRAINT_NAMES = ("cond_max", "type1_min", "elbow_min_deg", "torque_max", "rail_force_max")
+CONSTRAINT_NAMES = ("cond_max", "type1_min", "elbow_min_deg", "torque_max", "rail_force_max", "link_clearance_min")
 
 
 def _per_leg(field: Context, value: object) -> tuple[float, float, float] | None:
@@ -67,6 +82,7 @@ class Constraints:
     Attributes:
         cond_max: > 1. type1_min: in (0, 1). elbow_min_deg: in (0, 90) [deg].
         torque_max: [N·m] and rail_force_max [N]: > 0, one number (as three) or three, per leg.
+        link_clearance_min: >= 0 [m].
     """
 
     cond_max: float | None = None
@@ -74,6 +90,7 @@ class Constraints:
     elbow_min_deg: float | None = None
     torque_max: float | tuple[float, ...] | None = None
     rail_force_max: float | tuple[float, ...] | None = None
+    link_clearance_min: float | None = None
 
     def __post_init__(self) -> None:
         field = Context()
@@ -90,6 +107,9 @@ class Constraints:
             object.__setattr__(self, key, v)
         for key in ("torque_max", "rail_force_max"):
             object.__setattr__(self, key, _per_leg(field.at(key), getattr(self, key)))
+        if self.link_clearance_min is not None:
+            key = "link_clearance_min"
+            object.__setattr__(self, key, number(field.at(key), self.link_clearance_min, low=0.0))
 
     @property
     def any(self) -> bool:
@@ -146,11 +166,25 @@ def violation(manip: Manipulator, legs: LegSolution, eff: Efforts, ind: Indicato
         if limits.rail_force_max is not None:
             excess = np.maximum(0.0, np.abs(eff.force) / np.array(limits.rail_force_max) - 1.0)
             parts["rail_force_max"] = np.sum(np.where(manip.redundant_mask, excess, 0.0), axis=-1)
+        if limits.link_clearance_min is not None:
+            parts["link_clearance_min"] = clearance_excess(link_clearance(manip, legs), limits.link_clearance_min)
         total = np.zeros(np.shape(ind.det))
         for v in parts.values():
             total = total + v
     bad = eff.singular | eff.unreachable
     return Violations(parts, np.where(bad | ~np.isfinite(total), np.inf, total))
+
+
+def clearance_excess(distance: np.ndarray, limit: float) -> np.ndarray:
+    """The normalised excess of ``link_clearance_min`` = ``limit`` [m] at clearances ``distance`` [m], shape (...).
+
+    max(0, 1 − d/limit); for a limit of 0 its limit as the limit goes to 0: 1 where the links meet (d = 0),
+    0 where they are apart (1 − sign d). NaN where d is.
+    """
+    distance = np.asarray(distance)
+    if limit > 0.0:
+        return np.maximum(0.0, 1.0 - distance * (1.0 / limit))
+    return 1.0 - np.sign(distance)
 
 
 def ranked(value: np.ndarray, total_violation: np.ndarray) -> np.ndarray:

@@ -49,7 +49,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from prrr.core.constraints import Constraints, ranked
+from prrr.core.clearance import PAIRS, PointClearance, Xy, fused_segments, least_distance2
+from prrr.core.constraints import Constraints, clearance_excess, ranked
 from prrr.core.geometry import Manipulator
 from prrr.core.kinematics import inverse_kinematics
 from prrr.core.statics import SINGULAR_DET, Efforts, efforts
@@ -73,6 +74,8 @@ shape (P', N); what every optimiser minimises (:mod:`prrr.optim.base`)."""
 
 #: One leg's Jacobian row (n_x, n_y, (r × n)_z / R) in the fused pass, arrays broadcasting together.
 _Row = tuple[np.ndarray, np.ndarray, np.ndarray]
+#: A point or vector (x, y) [m] in the fused pass, arrays broadcasting together.
+_Xy = Xy
 
 
 @runtime_checkable
@@ -307,12 +310,16 @@ def _violation(
     u: np.ndarray,
     l1: np.ndarray,
     red: Sequence[int],
+    clearance2: np.ndarray | None = None,
 ) -> np.ndarray | None:
     """Total normalised violation of ``limits`` (:func:`prrr.core.constraints.violation`, the same number)
-    from the fused pass's rows, torque factors, leg forces and torques; None without limits."""
+    from the fused pass's rows, torque factors, leg forces and torques, and the squared link clearance
+    (:mod:`prrr.core.clearance`, given where ``limits`` has ``link_clearance_min``) [m²]; None without limits."""
     if limits is None or not limits.any:
         return None
     total: np.ndarray | float = 0.0
+    if limits.link_clearance_min is not None and clearance2 is not None:
+        total = total + clearance_excess(np.sqrt(clearance2), limits.link_clearance_min)
     if limits.cond_max is not None:
         total = total + np.maximum(0.0, _cond(rows) / limits.cond_max - 1.0)
     sin_psi = [np.abs(gs[i]) / l1[i] for i in range(3)]
@@ -390,6 +397,8 @@ def fast_objective_values(
         rows: list[_Row] = []
         gs: list[np.ndarray] = []
         ok: np.ndarray | bool = True
+        joints: list[_Xy] = []
+        links: dict[int, tuple[_Xy, _Xy]] = {}
         for i in range(3):
             rx = c * local[i, 0] - s * local[i, 1]
             ry = s * local[i, 0] + c * local[i, 1]
@@ -399,10 +408,15 @@ def fast_objective_values(
             rows.append((nx, ny, m))
             gs.append(g)
             ok = ok & ok_i
+            joints.append((pose[..., 0] + rx, pose[..., 1] + ry))
+            links[i] = ((dx, dy), (nx, ny))
         value, t, regular, _, tau = _value(rows, gs, wrench[..., 0], wrench[..., 1], wrench[..., 2] * inv_r)
         red = [int(i) for i in manip.redundant_index]
         value = _finish(kind, value, t, tau, rows, u, red, length**2)
-        excess = _violation(limits, rows, gs, t, tau, u, l1, red)
+        clearance2 = None
+        if limits is not None and limits.link_clearance_min is not None:
+            clearance2 = least_distance2(fused_segments(manip, joints, links), PAIRS)
+        excess = _violation(limits, rows, gs, t, tau, u, l1, red, clearance2)
         good = ok & regular & np.isfinite(value)
     out = np.where(good, value, np.inf)
     return out if excess is None else ranked(out, np.where(good, excess, np.inf))
@@ -456,6 +470,7 @@ def fast_rail_objective(
     # Per point and leg: r/R and C − O, shape (P, 1); whole leg solutions for legs without a rail.
     rs: list[tuple[np.ndarray, np.ndarray]] = []
     co: list[tuple[np.ndarray, np.ndarray]] = []
+    joints: list[_Xy] = []  # C
     fixed: dict[int, tuple[np.ndarray, ...]] = {}
     with np.errstate(all="ignore"):
         for i in range(3):
@@ -465,12 +480,18 @@ def fast_rail_objective(
             coy = (poses[:, 1] + ry - base[i, 1])[:, None]
             rs.append(((rx * inv_r)[:, None], (ry * inv_r)[:, None]))
             co.append((cox, coy))
+            joints.append(((poses[:, 0] + rx)[:, None], (poses[:, 1] + ry)[:, None]))
             if i not in red:  # ρ_i = 0: d = C − O
                 fixed[i] = _leg(cox, coy, l1[i], l2[i], sig[i], *rs[i])
     fixed_ok = np.ones((poses.shape[0], 1), dtype=bool)
     for i in fixed:
         fixed_ok &= fixed[i][4]
     length2 = float(length) ** 2
+    clearance = None
+    if limits is not None and limits.link_clearance_min is not None:
+        with np.errstate(all="ignore"):
+            fixed_links = {i: (co[i], (fixed[i][0], fixed[i][1])) for i in fixed}
+            clearance = PointClearance(manip, joints, fixed_links, limits.link_clearance_min)
 
     def signed(rho: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         rho = np.asarray(rho, dtype=float)
@@ -483,6 +504,7 @@ def fast_rail_objective(
         rows: list[_Row] = []
         gs: list[np.ndarray] = []
         ok = fixed_ok[idx]
+        links: dict[int, tuple[_Xy, _Xy]] = {}
         with np.errstate(all="ignore"):
             for i in range(3):
                 if i in fixed:
@@ -493,11 +515,13 @@ def fast_rail_objective(
                     dy = co[i][1][idx] - rj * u[i, 1]
                     nx, ny, m, g, ok_i = _leg(dx, dy, l1[i], l2[i], sig[i], rs[i][0][idx], rs[i][1][idx])
                     ok = ok & ok_i
+                    links[i] = ((dx, dy), (nx, ny))
                 rows.append((nx, ny, m))
                 gs.append(g)
             value, t, regular, det, tau = _value(rows, gs, *(None if fc is None else fc[idx] for fc in F))
             value = _finish(kind, value, t, tau, rows, u, red, length2)
-            excess = _violation(limits, rows, gs, t, tau, u, l1, red)
+            clearance2 = None if clearance is None else clearance(idx, rho, links)
+            excess = _violation(limits, rows, gs, t, tau, u, l1, red, clearance2)
             good = ok & regular & np.isfinite(value)
         out = np.where(good, value, np.inf)
         if excess is not None:
