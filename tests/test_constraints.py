@@ -237,12 +237,12 @@ def test_without_constraints_nothing_changes():
 
 
 def test_variant_constraints_override_the_files_and_round_trip():
-    doc = _doc("ga", {"cond_max": 50, "torque_max": [5, 6, 7]})
-    doc["variants"][1]["constraints"] = {"cond_max": None, "rail_force_max": 100}
+    doc = _doc("ga", {"cond_max": 50, "torque_max": [5, 6, 7], "link_clearance_min": 0.01})
+    doc["variants"][1]["constraints"] = {"cond_max": None, "rail_force_max": 100, "link_clearance_min": 0}
     exp = parse_experiment(doc)
     a, b = (v.constraints for v in exp.variants)
-    assert a == Constraints(cond_max=50.0, torque_max=(5.0, 6.0, 7.0))
-    assert b == Constraints(torque_max=(5.0, 6.0, 7.0), rail_force_max=(100.0,) * 3)
+    assert a == Constraints(cond_max=50.0, torque_max=(5.0, 6.0, 7.0), link_clearance_min=0.01)
+    assert b == Constraints(torque_max=(5.0, 6.0, 7.0), rail_force_max=(100.0,) * 3, link_clearance_min=0.0)
     again = parse_experiment(resolved_settings(exp))
     assert again.constraints == exp.constraints and [v.constraints for v in again.variants] == [a, b]
 
@@ -259,6 +259,10 @@ BAD_LIMITS = [
     ({"rail_force_max": [1, 2, float("nan")]}, "constraints.rail_force_max[2]", "finite"),
     ({"rail_force_max": "big"}, "constraints.rail_force_max", "expected a number"),
     ({"torgue_max": 3}, "constraints.torgue_max", "did you mean 'torque_max'"),
+    ({"link_clearance_min": -0.01}, "constraints.link_clearance_min", ">= 0.0"),
+    ({"link_clearance_min": math.inf}, "constraints.link_clearance_min", "finite"),
+    ({"link_clearance_min": float("nan")}, "constraints.link_clearance_min", "finite"),
+    ({"link_clearance_min": [0.01]}, "constraints.link_clearance_min", "expected a number"),
 ]
 
 

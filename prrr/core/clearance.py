@@ -27,8 +27,8 @@ Left out, and why:
   into the platform at its own joint, an angle at the joint that no distance measures.
 
 The distance is between centre lines: for bars of width w, a limit of at least w keeps them apart. For a
-machine whose proximal and distal links sit in different layers the check is conservative: it also keeps
-apart pairs of different layers, which could pass over each other.
+machine built in layers (its proximal links, its distal links or its platform on layers of their own) the
+check is conservative: it also keeps apart bodies of different layers, which could pass over each other.
 
 One distance serves both callers (:func:`segment_distance2`, the closest points of two segments in closed
 form): :func:`link_clearance` for the analysis (every pair at once, along a pair axis) and the optimisers'
@@ -113,7 +113,9 @@ def segment_distance2(a: Segment, b: Segment) -> np.ndarray:
     The closest points (Ericson, *Real-Time Collision Detection*, 5.1.9): the parameter s on ``a`` of the
     two lines' closest pair, clamped to [0, 1]; then t on ``b`` of the point closest to a(s), and where t
     had to be clamped, s again for that end of ``b``. Parallel segments take any s in [0, 1] first, which
-    gives the same distance.
+    gives the same distance. In the plane two lines that are not parallel meet, so where neither s nor t
+    was clamped the segments cross: the distance is 0 exactly there, not the round-off of the closest
+    points (lines within about 1e-6 rad of parallel keep the computed distance).
 
     Args:
         a: the first segment; it may have length 0 (``inv_ww`` 0).
@@ -126,16 +128,20 @@ def segment_distance2(a: Segment, b: Segment) -> np.ndarray:
     c = a.wx * rx + a.wy * ry
     f = b.wx * rx + b.wy * ry
     e = a.wx * b.wx + a.wy * b.wy
-    denom = np.maximum(a.ww * b.ww - e * e, 1e-300)  # |w_a|²|w_b|² − (w_a·w_b)² ≥ 0, kept off 0
-    s = np.minimum(np.maximum((e * f - c * b.ww) / denom, 0.0), 1.0)
+    lengths = a.ww * b.ww
+    det = lengths - e * e  # |w_a|²|w_b|² − (w_a·w_b)² ≥ 0: 0 for parallel segments
+    num = e * f - c * b.ww
+    s = np.minimum(np.maximum(num / np.maximum(det, 1e-300), 0.0), 1.0)
     t = (e * s + f) * b.inv_ww
+    before, after = t < 0.0, t > 1.0
+    crossing = (det > 1e-12 * lengths) & (num >= 0.0) & (num <= det) & ~before & ~after
     s_start = np.minimum(np.maximum(c * -a.inv_ww, 0.0), 1.0)  # a's point closest to b's start
     s_end = np.minimum(np.maximum((e - c) * a.inv_ww, 0.0), 1.0)  # ... to b's end
-    s = np.where(t < 0.0, s_start, np.where(t > 1.0, s_end, s))
+    s = np.where(before, s_start, np.where(after, s_end, s))
     t = np.minimum(np.maximum(t, 0.0), 1.0)
     dx = rx + s * a.wx - t * b.wx
     dy = ry + s * a.wy - t * b.wy
-    return np.asarray(dx * dx + dy * dy)
+    return np.asarray(np.where(crossing, 0.0, dx * dx + dy * dy))
 
 
 def least_distance2(segments: dict[int, Segment], pairs: tuple[tuple[int, int], ...]) -> np.ndarray | None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from prrr.config.experiment import resolved_settings
@@ -92,6 +93,7 @@ def variant_dict(summary: VariantSummary) -> dict[str, Any]:
         "rail_jumps_at_s": list(s.rail_jumps_at_s),
         "min_abs_det": s.min_abs_det,
         "max_cond": s.max_cond,
+        "min_link_clearance": s.min_link_clearance,
     }
     if s.infeasible_points is not None:
         out["infeasible_points"] = s.infeasible_points
@@ -135,6 +137,11 @@ def summary_dict(study: StudyResult) -> dict:
     }
 
 
+def _millimetres(metres: float) -> str:
+    """A length [m] in millimetres with one decimal, '-' where it is undefined."""
+    return f"{1e3 * metres:.1f}" if math.isfinite(metres) else "-"
+
+
 def summary_table(study: StudyResult) -> str:
     """One screen of text: per variant the peak and mean torque norm, where the peak is, singular points.
 
@@ -145,6 +152,7 @@ def summary_table(study: StudyResult) -> str:
     at = "x" if by_x else "s"
     head = f"{'variant':<16}{'method':<11}{'peak ‖τ‖ [N·m]':>16}{f'at {at} [m]':>10}{'mean ‖τ‖':>11}{'near-sing.':>11}"
     head += f"{'max|f| [N]':>12}{'MJ static':>11}{'replay (at x)' if by_x else 'replay':>18}{'off line':>9}"
+    head += f"{'clearance [mm]':>16}"
     lines = [
         f"{study.experiment.name}: {len(study.experiment.poses())} points, "
         f"load {study.experiment.load.force:g} N, objective {study.experiment.optimizer.objective}",
@@ -176,6 +184,7 @@ def summary_table(study: StudyResult) -> str:
         lines.append(
             f"{s.name:<16}{s.method:<11}{s.peak_torque_norm:>16.4g}{s.peak_at_x if by_x else s.peak_at_s:>10.3f}"
             f"{s.mean_torque_norm:>11.4g}{s.near_singular_points:>11d}{f:>12}{mj:>11}{replay:>18}{off:>9}"
+            f"{_millimetres(s.min_link_clearance):>16}"
         )
     track_mm = 1e3 * study.experiment.mujoco.replay_settings.track_tol
     lines.append("MJ static: max |e_mj - e| / max(1, |e|) over the points.  replay: max relative error against the")
@@ -183,6 +192,10 @@ def summary_table(study: StudyResult) -> str:
         "analytic efforts of the configuration reached.  "
         f"off line: points the simulated platform missed by > {track_mm:g} mm."
     )
+    lines.append(
+        "clearance: the least distance between links of different legs and between the links and the platform's"
+    )
+    lines.append("edges along the path (all in one layer; constraints.link_clearance_min keeps it).")
     if left_out:
         lines.append("*: points left out of the replay comparison (a point can have both reasons):")
         lines += left_out

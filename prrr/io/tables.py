@@ -38,7 +38,9 @@ BASE_COLUMNS = (
     "variant", "x", "y", "phi", "s",
     "rho1", "rho2", "rho3", "theta1", "theta2", "theta3",
     "tau1", "tau2", "tau3", "f1", "f2", "f3",
-    "objective", "det_jx", "cond_jx", "singular", "singularity",
+    "objective", "det_jx", "cond_jx",
+    "min_link_clearance",
+    "singular", "singularity",
 )  # fmt: skip
 #: The analytic columns: every one is a finite number or empty-by-design (f of a leg without a rail),
 #: unless the row is flagged in ``singular``.
@@ -91,6 +93,7 @@ def trajectory_rows(result: VariantResult) -> tuple[list[str], list[list[Any]]]:
     path = result.path_length
     n = len(result.poses)
     crossing, jump = result.crossings.rows(n), result.crossings.rows(n, jumps=True)
+    clearance = result.clearance
     for p in range(n):
         kind = int(ind.kind[p])
         label = CLASS_NAMES[kind]
@@ -102,7 +105,9 @@ def trajectory_rows(result: VariantResult) -> tuple[list[str], list[list[Any]]]:
         row: list[Any] = [result.variant.name, *result.poses[p], path[p], *result.rho[p], *result.legs.theta[p]]
         row += [*e.tau[p]]
         row += [e.force[p, i] if mask[i] else None for i in range(3)]
-        row += [result.objective[p], ind.det[p], ind.cond[p], bool(kind != 0 or crossing[p] or e.singular[p]), label]
+        row += [result.objective[p], ind.det[p], ind.cond[p]]
+        row += [clearance[p]]
+        row += [bool(kind != 0 or crossing[p] or e.singular[p]), label]
         if not row[FLAG] and not all(v is None or math.isfinite(v) for v in row[1:FLAG]):
             # Never an unflagged inf/NaN: a non-finite analytic value marks its row (a safety net;
             # the statics makes efforts NaN only at flagged poses).

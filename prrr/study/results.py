@@ -8,11 +8,13 @@ from which ``summary.json`` and a sweep's rows are made.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
 from prrr.config.experiment import Experiment, Variant
+from prrr.core.clearance import link_clearance
 from prrr.core.constraints import Violations
 from prrr.core.kinematics import LegSolution
 from prrr.core.rails import rail_motion
@@ -139,6 +141,7 @@ class VariantSummary(NamedTuple):
             exactly_singular_points: where the statics are singular.
         det_sign_changes_at_x/s, type2_crossings_at_x/s, rail_jumps_at_x/s: where det J_x changes sign.
         min_abs_det, max_cond: of J_x.
+        min_link_clearance: the least link clearance along the path [m] (:attr:`VariantResult.clearance`).
         along: ``x`` or ``s``: how ``infeasible_stretches`` are placed.
         infeasible_points, infeasible_stretches: points where no rails keep every limit, as (first, last)
             runs; binding_constraints: (limit, points) where it binds, by name.
@@ -171,6 +174,7 @@ class VariantSummary(NamedTuple):
     rail_jumps_at_s: tuple[float, ...]
     min_abs_det: float
     max_cond: float
+    min_link_clearance: float
     along: str
     infeasible_points: int | None = None
     infeasible_stretches: tuple[tuple[float, float], ...] | None = None
@@ -236,6 +240,12 @@ class VariantResult(NamedTuple):
         """Where each point is along the path, for plots and tables: (x, ``"x"``) where the path is a
         line along x, else (s, ``"s"``); shape (P,) [m]."""
         return (self.poses[:, 0], "x") if self.by_x else (self.path_length, "s")
+
+    @property
+    def clearance(self) -> np.ndarray:
+        """The link clearance at every point (:func:`prrr.core.clearance.link_clearance`), shape (P,) [m]; NaN
+        where a leg cannot reach."""
+        return link_clearance(self.variant.manipulator, self.legs)
 
     @property
     def torque_norm(self) -> np.ndarray:
@@ -318,6 +328,7 @@ class VariantResult(NamedTuple):
         def midpoints(where: np.ndarray, at: np.ndarray) -> tuple[float, ...]:
             return tuple(float(0.5 * (where[i] + where[i + 1])) for i in at)
 
+        clearance = self.clearance
         infeasible, stretches, binding = None, None, None
         if self.violations is not None:
             bad = ~self.violations.feasible
@@ -362,6 +373,7 @@ class VariantResult(NamedTuple):
             rail_jumps_at_s=midpoints(path, flips[crossings.jump]),
             min_abs_det=float(np.nanmin(np.abs(self.indicators.det))),
             max_cond=float(np.nanmax(self.indicators.cond)),
+            min_link_clearance=float(np.nanmin(clearance)) if np.any(np.isfinite(clearance)) else math.nan,
             along=self.along[1],
             infeasible_points=infeasible,
             infeasible_stretches=stretches,
