@@ -210,7 +210,9 @@ def test_fused_violation_is_the_analytic_one(legs, limit):
 
 
 @pytest.mark.parametrize(("legs", "resolution"), [((1,), 5001), ((1, 3), 81), ((1, 3), 33), ((1, 2, 3), 21)])
-def test_fused_clearance_on_a_lattice_is_the_analytic_one_and_the_same_bits_as_without_it(legs, resolution):
+def test_fused_clearance_on_a_lattice_is_the_analytic_one_and_the_same_bits_as_without_it(
+    legs, resolution, monkeypatch
+):
     """The kernel evaluates a lattice once per distinct rail value; random candidates row by row. Both give
     the reference clearance (here a limit of 1 m: every distance exact), and the same bits as each other."""
     manip = Manipulator(redundant_legs=legs)
@@ -233,6 +235,8 @@ def test_fused_clearance_on_a_lattice_is_the_analytic_one_and_the_same_bits_as_w
     mixed = np.stack([rho[p, np.roll(np.arange(lat.size), p)] for p in range(len(poses))])
     back = f(mixed, np.arange(len(poses)))
     np.testing.assert_array_equal(np.stack([np.roll(back[p], -p) for p in range(len(poses))]), values)
+    monkeypatch.setattr(clearance, "BLOCK", 777)  # blocks of part of a row
+    np.testing.assert_array_equal(f(mixed, np.arange(len(poses))), back)
     ok = np.isfinite(values)  # reachable and regular
     assert np.all(np.isfinite(ref[ok])) and ok.mean() > 0.5
     excess = values[ok] / INFEASIBLE_BASE - 1.0  # every candidate breaks a limit of 1 m

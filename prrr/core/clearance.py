@@ -227,7 +227,7 @@ def fused_segments(manip: Manipulator, joints: Sequence[Xy], links: dict[int, tu
     return out | _link_segments(manip, joints, links)
 
 
-def _take(segment: Segment, idx: np.ndarray) -> Segment:
+def _take(segment: Segment, idx: np.ndarray | slice) -> Segment:
     """The segment at the trajectory points ``idx`` (its per-point components of shape (P, 1) indexed)."""
     ww, inv_ww = (a[idx] if isinstance(a, np.ndarray) else a for a in segment[4:])
     return Segment(segment.px[idx], segment.py[idx], segment.wx[idx], segment.wy[idx], ww, inv_ww)
@@ -275,6 +275,9 @@ class _Lattice(NamedTuple):
 
 #: Candidates per row from which the fused clearance looks for a lattice (:class:`PointClearance`).
 GRID_MIN = 4096
+#: Candidates per block of the fused clearance's pairwise evaluation (:class:`PointClearance`): its temporaries
+#: are those of a block (some 10 MB), whatever the number of candidates.
+BLOCK = 1 << 15
 
 
 class PointClearance:
@@ -347,39 +350,57 @@ class PointClearance:
             d2 = self._grid(legs, pairs, still, joints, links, lattice)
             out = d2 if out is None else np.minimum(out, d2)
         if full:
-            segments = still | _link_segments(self._manip, joints, links)
-            out = self._apart(full, segments, joints, idx, out, rho.shape[:2])
+            out = self._apart(full, still, joints, links, idx, out, rho.shape[:2])
         assert out is not None  # every machine has some pair
         return out
 
     def _apart(
         self,
         pairs: list[tuple[int, int]],
-        segments: dict[int, Segment],
+        still: dict[int, Segment],
         joints: list[Xy],
+        links: dict[int, tuple[Xy, Xy]],
         idx: np.ndarray,
         out: np.ndarray | None,
         shape: tuple[int, ...],
     ) -> np.ndarray:
         """``out`` lowered by the squared distances of ``pairs``, each evaluated only at the rows (points) where
-        the bounding boxes of its segments over the row's candidates come closer than the limit."""
+        the bounding boxes of its segments over the row's candidates come closer than the limit, in blocks of
+        at most :data:`BLOCK` candidates (the memory of the links' segments and a pair's temporaries)."""
+        rows, n = shape
         box = self._box[idx]
         for i in self._rails:
-            c = np.stack([joints[i][0][:, 0], joints[i][1][:, 0]], axis=-1)[:, [0, 0, 1, 1]]
-            a, b = _row_box(segments[i].px, segments[i].py), _row_box(segments[3 + i].px, segments[3 + i].py)
-            box[:, i], box[:, 3 + i] = _hull(a, b), _hull(b, c)
+            (dx, dy), (nx, ny) = links[i]
+            (cx, cy), l2 = joints[i], float(self._manip.l2[i])
+            a, b = _row_box(cx - dx, cy - dy), _row_box(cx - l2 * nx, cy - l2 * ny)  # A and B over each row
+            box[:, i], box[:, 3 + i] = (
+                _hull(a, b),
+                _hull(b, np.stack([cx[:, 0], cx[:, 0], cy[:, 0], cy[:, 0]], axis=-1)),
+            )
         first, second = (list(side) for side in zip(*pairs, strict=True))
         p, q = box[:, first], box[:, second]
         gap = np.maximum(np.maximum(p[..., 0] - q[..., 1], q[..., 0] - p[..., 1]),
                          np.maximum(p[..., 2] - q[..., 3], q[..., 2] - p[..., 3]))  # fmt: skip
         near = ~(gap > self._limit) if self._limit == 0.0 else ~(gap >= self._limit)  # NaN: near
         out = np.full(shape, np.inf) if out is None else np.array(np.broadcast_to(out, shape))
-        for m, (i, j) in enumerate(pairs):
-            rows = np.flatnonzero(near[:, m])
-            if rows.size == shape[0]:
-                np.minimum(out, segment_distance2(segments[i], segments[j]), out=out)
-            elif rows.size:
-                out[rows] = np.minimum(out[rows], segment_distance2(_take(segments[i], rows), _take(segments[j], rows)))
+        step_rows, step_cols = max(1, BLOCK // n), min(n, BLOCK)
+        for r in range(0, rows, step_rows):
+            block = near[r : r + step_rows]
+            todo = [m for m in range(len(pairs)) if block[:, m].any()]
+            for c in range(0, n, step_cols) if todo else ():
+                at = (slice(r, r + step_rows), slice(c, c + step_cols))
+                seg = {i: _take(s, at[0]) for i, s in still.items()}
+                mine = {i: ((d[0][at], d[1][at]), (e[0][at], e[1][at])) for i, (d, e) in links.items()}
+                seg |= _link_segments(self._manip, [(x[at[0]], y[at[0]]) for x, y in joints], mine)
+                part = out[at]
+                for m in todo:
+                    i, j = pairs[m]
+                    near_rows = np.flatnonzero(block[:, m])
+                    if near_rows.size == block.shape[0]:
+                        np.minimum(part, segment_distance2(seg[i], seg[j]), out=part)
+                    else:
+                        d2 = segment_distance2(_take(seg[i], near_rows), _take(seg[j], near_rows))
+                        part[near_rows] = np.minimum(part[near_rows], d2)
         return out
 
     def _grid(

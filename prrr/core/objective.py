@@ -399,6 +399,7 @@ def fast_objective_values(
         ok: np.ndarray | bool = True
         joints: list[_Xy] = []
         links: dict[int, tuple[_Xy, _Xy]] = {}
+        clearing = limits is not None and limits.link_clearance_min is not None
         for i in range(3):
             rx = c * local[i, 0] - s * local[i, 1]
             ry = s * local[i, 0] + c * local[i, 1]
@@ -408,14 +409,13 @@ def fast_objective_values(
             rows.append((nx, ny, m))
             gs.append(g)
             ok = ok & ok_i
-            joints.append((pose[..., 0] + rx, pose[..., 1] + ry))
-            links[i] = ((dx, dy), (nx, ny))
+            if clearing:
+                joints.append((pose[..., 0] + rx, pose[..., 1] + ry))
+                links[i] = ((dx, dy), (nx, ny))
         value, t, regular, _, tau = _value(rows, gs, wrench[..., 0], wrench[..., 1], wrench[..., 2] * inv_r)
         red = [int(i) for i in manip.redundant_index]
         value = _finish(kind, value, t, tau, rows, u, red, length**2)
-        clearance2 = None
-        if limits is not None and limits.link_clearance_min is not None:
-            clearance2 = least_distance2(fused_segments(manip, joints, links), PAIRS)
+        clearance2 = least_distance2(fused_segments(manip, joints, links), PAIRS) if clearing else None
         excess = _violation(limits, rows, gs, t, tau, u, l1, red, clearance2)
         good = ok & regular & np.isfinite(value)
     out = np.where(good, value, np.inf)
@@ -515,7 +515,8 @@ def fast_rail_objective(
                     dy = co[i][1][idx] - rj * u[i, 1]
                     nx, ny, m, g, ok_i = _leg(dx, dy, l1[i], l2[i], sig[i], rs[i][0][idx], rs[i][1][idx])
                     ok = ok & ok_i
-                    links[i] = ((dx, dy), (nx, ny))
+                    if clearance is not None:  # else d is not kept: the kernel's memory without the limit
+                        links[i] = ((dx, dy), (nx, ny))
                 rows.append((nx, ny, m))
                 gs.append(g)
             value, t, regular, det, tau = _value(rows, gs, *(None if fc is None else fc[idx] for fc in F))
