@@ -74,8 +74,6 @@ shape (P', N); what every optimiser minimises (:mod:`prrr.optim.base`)."""
 
 #: One leg's Jacobian row (n_x, n_y, (r × n)_z / R) in the fused pass, arrays broadcasting together.
 _Row = tuple[np.ndarray, np.ndarray, np.ndarray]
-#: A point or vector (x, y) [m] in the fused pass, arrays broadcasting together.
-_Xy = Xy
 
 
 @runtime_checkable
@@ -397,8 +395,8 @@ def fast_objective_values(
         rows: list[_Row] = []
         gs: list[np.ndarray] = []
         ok: np.ndarray | bool = True
-        joints: list[_Xy] = []
-        links: dict[int, tuple[_Xy, _Xy]] = {}
+        joints: list[Xy] = []
+        links: dict[int, tuple[Xy, Xy]] = {}
         clearing = limits is not None and limits.link_clearance_min is not None
         for i in range(3):
             rx = c * local[i, 0] - s * local[i, 1]
@@ -470,7 +468,6 @@ def fast_rail_objective(
     # Per point and leg: r/R and C − O, shape (P, 1); whole leg solutions for legs without a rail.
     rs: list[tuple[np.ndarray, np.ndarray]] = []
     co: list[tuple[np.ndarray, np.ndarray]] = []
-    joints: list[_Xy] = []  # C
     fixed: dict[int, tuple[np.ndarray, ...]] = {}
     with np.errstate(all="ignore"):
         for i in range(3):
@@ -480,7 +477,6 @@ def fast_rail_objective(
             coy = (poses[:, 1] + ry - base[i, 1])[:, None]
             rs.append(((rx * inv_r)[:, None], (ry * inv_r)[:, None]))
             co.append((cox, coy))
-            joints.append(((poses[:, 0] + rx)[:, None], (poses[:, 1] + ry)[:, None]))
             if i not in red:  # ρ_i = 0: d = C − O
                 fixed[i] = _leg(cox, coy, l1[i], l2[i], sig[i], *rs[i])
     fixed_ok = np.ones((poses.shape[0], 1), dtype=bool)
@@ -488,7 +484,10 @@ def fast_rail_objective(
         fixed_ok &= fixed[i][4]
     length2 = float(length) ** 2
     clearance = None
-    if limits is not None and limits.link_clearance_min is not None:
+    if limits is not None and limits.link_clearance_min is not None:  # C per point and leg, shape (P, 1)
+        joints = [
+            ((poses[:, 0] + (c * x - s * y))[:, None], (poses[:, 1] + (s * x + c * y))[:, None]) for x, y in local
+        ]
         with np.errstate(all="ignore"):
             fixed_links = {i: (co[i], (fixed[i][0], fixed[i][1])) for i in fixed}
             clearance = PointClearance(manip, joints, fixed_links, limits.link_clearance_min)
@@ -504,7 +503,7 @@ def fast_rail_objective(
         rows: list[_Row] = []
         gs: list[np.ndarray] = []
         ok = fixed_ok[idx]
-        links: dict[int, tuple[_Xy, _Xy]] = {}
+        links: dict[int, tuple[Xy, Xy]] = {}
         with np.errstate(all="ignore"):
             for i in range(3):
                 if i in fixed:
