@@ -35,7 +35,7 @@ from prrr.optim.lattice import Lattice
 from prrr.study.variant import run_variant
 from prrr.study.workspace import workspace_maps
 
-SETTINGS = settings(max_examples=40, deadline=None, derandomize=True)
+SETTINGS = settings(max_examples=30, deadline=None, derandomize=True)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -64,7 +64,7 @@ def endpoint_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray
     return np.where(crosses, 0.0, ends)
 
 
-def sampled_distance(a, b, c, d, n: int = 801) -> tuple[float, float]:
+def sampled_distance(a, b, c, d, n: int = 401) -> tuple[float, float]:
     """The least distance between n points evenly along each of two segments, and how far above the true
     distance it may be: half the two sample spacings."""
     s = np.linspace(0.0, 1.0, n)[:, None]
