@@ -74,6 +74,12 @@ FIELDS: dict[type, tuple[Key, ...]] = {
             "N·m",
         ),
         desc("rail_force_max", Union((POSITIVE, _PER_LEG)), "largest rail force |f_i|, likewise; null: no limit", "N"),
+        desc(
+            "link_clearance_min",
+            Num(0.0),
+            "least distance between links of different legs and the platform's edges (one layer); null: no limit",
+            "m",
+        ),
     ),
     Thresholds: (
         desc(

@@ -100,6 +100,7 @@ def variant_dict(summary: VariantSummary) -> dict[str, Any]:
         "rail_jumps_at_phi_deg": list(s.rail_jumps_at_phi_deg),
         "min_abs_det": s.min_abs_det,
         "max_cond": s.max_cond,
+        "min_link_clearance": s.min_link_clearance,
     }
     if s.infeasible_points is not None:
         out["infeasible_points"] = s.infeasible_points
@@ -153,6 +154,11 @@ def _binding_text(summary: VariantSummary) -> str:
     return ", ".join(f"{name} ({n})" for name, n in binding) or "-"
 
 
+def _millimetres(metres: float) -> str:
+    """A length [m] in millimetres with one decimal, '-' where it is undefined."""
+    return f"{1e3 * metres:.1f}" if math.isfinite(metres) else "-"
+
+
 def summary_table(study: StudyResult) -> str:
     """One screen of text: per variant the peak and mean torque norm, where the peak is, singular points,
     and under constraints the infeasible points and the limits that bind there.
@@ -169,6 +175,7 @@ def summary_table(study: StudyResult) -> str:
     head += f"{'φ [°]':>8}" if turns else ""
     head += f"{'mean ‖τ‖':>11}{'near-sing.':>11}" + (f"{'infeasible':>11}" if limited else "")
     head += f"{'max|f| [N]':>12}{'MJ static':>11}{'replay (at x)' if by_x else 'replay':>18}{'off line':>9}"
+    head += f"{'clearance [mm]':>16}"
     head += "  binding" if limited else ""
     lines = [
         f"{exp.name}: {len(exp.poses())} points, load {exp.load.force:g} N, objective {exp.optimizer.objective}",
@@ -202,7 +209,7 @@ def summary_table(study: StudyResult) -> str:
         line += f"{math.degrees(s.peak_pose[2]):>8.1f}" if turns else ""
         line += f"{s.mean_torque_norm:>11.4g}{s.near_singular_points:>11d}"
         line += f"{'-' if s.infeasible_points is None else s.infeasible_points:>11}" if limited else ""
-        line += f"{f:>12}{mj:>11}{replay:>18}{off:>9}"
+        line += f"{f:>12}{mj:>11}{replay:>18}{off:>9}{_millimetres(s.min_link_clearance):>16}"
         lines.append(line + (f"  {_binding_text(s)}" if limited else ""))
     track_mm = 1e3 * exp.mujoco.replay_settings.track_tol
     lines.append("MJ static: max |e_mj - e| / max(1, |e|) over the points.  replay: max relative error against the")
@@ -210,6 +217,10 @@ def summary_table(study: StudyResult) -> str:
         "analytic efforts of the configuration reached.  "
         f"off line: points the simulated platform missed by > {track_mm:g} mm."
     )
+    lines.append(
+        "clearance: the least distance between links of different legs and between the links and the platform's"
+    )
+    lines.append("edges along the path (all in one layer; constraints.link_clearance_min keeps it).")
     if turns:
         radius = 1e3 * exp.manipulator.platform_radius
         lines.append(f"at u: the place along the path, its length in (x, y, R·φ), R = {radius:.4g} mm the platform's")

@@ -14,6 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from prrr.config.experiment import Experiment, Variant
+from prrr.core.clearance import link_clearance
 from prrr.core.constraints import Violations
 from prrr.core.kinematics import LegSolution
 from prrr.core.rails import rail_motion
@@ -142,6 +143,7 @@ class VariantSummary(NamedTuple):
             exactly_singular_points: where the statics are singular.
         det_sign_changes_at_x/s/u/phi_deg, type2_crossings_at_*, rail_jumps_at_*: where det J_x changes sign.
         min_abs_det, max_cond: of J_x.
+        min_link_clearance: the least link clearance along the path [m] (:attr:`VariantResult.clearance`).
         along: ``x``, ``s`` or ``u``: how ``infeasible_stretches`` are placed (:attr:`VariantResult.along`).
         infeasible_points, infeasible_stretches: points where no rails keep every limit, as (first, last)
             runs; infeasible_stretches_phi_deg: φ there, where the path turns; binding_constraints:
@@ -182,6 +184,7 @@ class VariantSummary(NamedTuple):
     rail_jumps_at_phi_deg: tuple[float, ...]
     min_abs_det: float
     max_cond: float
+    min_link_clearance: float
     along: str
     infeasible_points: int | None = None
     infeasible_stretches: tuple[tuple[float, float], ...] | None = None
@@ -278,6 +281,12 @@ class VariantResult(NamedTuple):
         return text + (f", φ {pa:.4g}°" if pa == pb else f", φ {pa:.4g}..{pb:.4g}°")
 
     @property
+    def clearance(self) -> np.ndarray:
+        """The link clearance at every point (:func:`prrr.core.clearance.link_clearance`), shape (P,) [m]; NaN
+        where a leg cannot reach."""
+        return link_clearance(self.variant.manipulator, self.legs)
+
+    @property
     def torque_norm(self) -> np.ndarray:
         """‖τ‖ over the three revolute torques, shape (P,) [N·m]."""
         return np.linalg.norm(self.efforts.tau, axis=-1)
@@ -364,6 +373,7 @@ class VariantResult(NamedTuple):
         def midpoints(where: np.ndarray, at: np.ndarray) -> tuple[float, ...]:
             return tuple(float(0.5 * (where[i] + where[i + 1])) for i in at)
 
+        clearance = self.clearance
         infeasible, stretches, stretches_phi, binding = None, None, None, None
         if self.violations is not None:
             bad = ~self.violations.feasible
@@ -419,6 +429,7 @@ class VariantResult(NamedTuple):
             rail_jumps_at_phi_deg=midpoints(phi, flips[crossings.jump]),
             min_abs_det=float(np.nanmin(np.abs(self.indicators.det))),
             max_cond=float(np.nanmax(self.indicators.cond)),
+            min_link_clearance=float(np.nanmin(clearance)) if np.any(np.isfinite(clearance)) else math.nan,
             along=self.along[1],
             infeasible_points=infeasible,
             infeasible_stretches=stretches,
