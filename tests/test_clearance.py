@@ -391,7 +391,8 @@ def test_every_method_and_set_keeps_and_reports_the_clearance(tmp_path, limit):
         rows = list(csv.DictReader(fh))
     summary = json.loads((tmp_path / "out" / "summary.json").read_text(encoding="utf-8"))
     table = summary_table(study)
-    assert "clearance [mm]" in table.splitlines()[1]
+    head = table.splitlines()[1]
+    end = head.index("clearance [mm]") + len("clearance [mm]")  # the column's right edge
     for res, entry in zip(study.variants, summary["variants"], strict=True):
         mine = [r for r in rows if r["variant"] == res.variant.name]
         own = own_clearance(res.variant.manipulator, mine)
@@ -402,7 +403,7 @@ def test_every_method_and_set_keeps_and_reports_the_clearance(tmp_path, limit):
         assert np.all(own[~feasible] < limit if limit else own[~feasible] == 0.0)
         assert feasible.any(), res.variant.name
         line = next(line for line in table.splitlines() if line.startswith(res.variant.name))
-        assert line.split()[-1] == f"{1e3 * own.min():.1f}"
+        assert line[:end].split()[-1] == f"{1e3 * own.min():.1f}"
 
 
 def test_on_the_papers_line_leg_2_of_the_3rrr_runs_under_the_platform_from_x_0_420():
