@@ -15,8 +15,8 @@ import sys
 import matplotlib
 import numpy as np
 import pytest
+from figure_checks import ALL, legends
 from matplotlib.colors import to_hex
-from matplotlib.legend import Legend
 from matplotlib.text import Text
 
 from prrr.config.experiment import parse_experiment
@@ -121,110 +121,6 @@ def title(ax) -> str:
 # --------------------------------------------------------------------------------------------------
 
 
-def legends(fig) -> list[Legend]:
-    return list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
-
-
-def check_text_inside(fig, where):
-    """Every text drawn lies inside the canvas (the bounding box of all drawn artists, and each text)."""
-    r = fig.canvas.get_renderer()
-    W, H = fig.bbox.width, fig.bbox.height
-    tight = fig.get_tightbbox(r)  # inches
-    tol = 1.0 / fig.dpi
-    assert tight.x0 >= -tol and tight.y0 >= -tol, (where, tight)
-    assert tight.x1 <= fig.get_figwidth() + tol and tight.y1 <= fig.get_figheight() + tol, (where, tight)
-    explicit = [*fig.texts, *(t for leg in legends(fig) for t in leg.get_texts())]
-    for ax in fig.axes:
-        if ax.get_visible():
-            explicit += [ax.title, ax.xaxis.label, ax.yaxis.label]
-    if fig._suptitle is not None:
-        explicit.append(fig._suptitle)
-    for t in explicit:
-        assert isinstance(t, Text)
-        if not t.get_visible() or not t.get_text().strip():
-            continue
-        b = t.get_window_extent(r)
-        assert b.x0 >= -1 and b.y0 >= -1 and b.x1 <= W + 1 and b.y1 <= H + 1, (where, t.get_text(), b)
-
-
-def line_points(line, n=20) -> np.ndarray:
-    """Display coordinates along a drawn line, its vertices and ``n`` points on each segment."""
-    xy = line.get_transform().transform(np.asarray(line.get_xydata(), dtype=float))
-    xy = xy[np.all(np.isfinite(xy), axis=1)]
-    if len(xy) < 2:
-        return xy
-    t = np.linspace(0.0, 1.0, n)[None, :, None]
-    return (xy[:-1, None, :] + t * (xy[1:] - xy[:-1])[:, None, :]).reshape(-1, 2)
-
-
-def check_legends_clear(fig, where):
-    """No legend overlaps an axes' data area, nor any plotted point of any line."""
-    r = fig.canvas.get_renderer()
-    for leg in legends(fig):
-        box = leg.get_window_extent(r)
-        for ax in fig.axes:
-            if not ax.get_visible():
-                continue
-            area = ax.get_window_extent(r)
-            assert not box.overlaps(area), (where, "legend over the axes", [t.get_text() for t in leg.get_texts()])
-            for line in ax.lines:
-                pts = line_points(line)
-                inside_ax = (
-                    (pts[:, 0] >= area.x0) & (pts[:, 0] <= area.x1) & (pts[:, 1] >= area.y0) & (pts[:, 1] <= area.y1)
-                )
-                pts = pts[inside_ax]
-                hit = (pts[:, 0] > box.x0) & (pts[:, 0] < box.x1) & (pts[:, 1] > box.y0) & (pts[:, 1] < box.y1)
-                assert not hit.any(), (where, line.get_label())
-
-
-def check_log_labels(fig, where):
-    """Log axes: each label is a plain number equal to its tick (1, 10, 100, not 10^k or 5×10^0)."""
-    for ax in fig.axes:
-        if not ax.get_visible():
-            continue
-        for axis in (ax.xaxis, ax.yaxis):
-            if axis.get_scale() != "log":
-                continue
-            lo, hi = sorted(axis.get_view_interval())
-            labelled = 0
-            for tick in [*axis.get_major_ticks(), *axis.get_minor_ticks()]:
-                loc, text = tick.get_loc(), tick.label1.get_text()
-                if not (lo <= loc <= hi) or not text or not tick.label1.get_visible():
-                    continue
-                assert not any(c in text for c in "$^×\\"), (where, text)
-                assert float(text) == pytest.approx(loc, rel=1e-6), (where, text, loc)
-                labelled += 1
-            assert labelled >= 2, (where, "a log axis with fewer than two labels")
-
-
-def handle_styles(fig) -> tuple[set, set]:
-    """(line style, marker) of every legend handle, and the face colours of legend patches."""
-    styles, faces = set(), set()
-    for leg in legends(fig):
-        stack = list(leg.legend_handles)
-        while stack:
-            h = stack.pop()
-            if isinstance(h, tuple):
-                stack.extend(h)
-            elif hasattr(h, "get_linestyle") and hasattr(h, "get_marker"):
-                styles.add((h.get_linestyle(), h.get_marker()))
-            elif hasattr(h, "get_facecolor"):
-                faces.add(to_hex(h.get_facecolor(), keep_alpha=False))
-    return styles, faces
-
-
-def check_marks_explained(fig, where):
-    """Every kind of line (style, marker) and every shaded band (its colour) has a legend entry."""
-    styles, faces = handle_styles(fig)
-    for ax in fig.axes:
-        if not ax.get_visible():
-            continue
-        for line in ax.lines:
-            assert (line.get_linestyle(), line.get_marker()) in styles, (where, line.get_label(), line.get_marker())
-        for patch in ax.patches:
-            assert to_hex(patch.get_facecolor(), keep_alpha=False) in faces, (where, "an unexplained band")
-
-
 def drawn(study, names, *builders, draw=True):
     """The figures of these variants that ``builders`` make (all by default), by file name."""
     out = {}
@@ -278,10 +174,8 @@ def test_every_variant_combination(study, names):
     assert files == expected_files(names)
     for fname, fig in figs.items():
         where = f"{'+'.join(names)}: {fname}"
-        check_text_inside(fig, where)
-        check_legends_clear(fig, where)
-        check_log_labels(fig, where)
-        check_marks_explained(fig, where)
+        for check in ALL:
+            check(fig, where)
         # A figure names no variant that is not in the experiment ("vs 3-RRR" only with a 3-RRR).
         text = " ".join(t.get_text() for t in fig.findobj(Text))
         for other in PAPER_FOUR + PATHS + OWN:

@@ -12,22 +12,24 @@ import math
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import numpy as np
+from matplotlib.artist import Artist
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+from matplotlib.ticker import NullFormatter
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.colors import LogNorm  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from prrr.config.experiment import resolved_settings  # noqa: E402
-from prrr.config.workspace import WorkspaceSpec  # noqa: E402
-from prrr.core.constraints import CONSTRAINT_NAMES, Constraints  # noqa: E402
-from prrr.core.geometry import Manipulator  # noqa: E402
-from prrr.errors import PrrrError  # noqa: E402
-from prrr.io.tables import fmt, versions, write_summary  # noqa: E402
-from prrr.study.workspace import Areas, PoseMap, WorkspaceMaps, areas  # noqa: E402
+from prrr.config.experiment import resolved_settings
+from prrr.config.workspace import WorkspaceSpec
+from prrr.core.constraints import CONSTRAINT_NAMES, Constraints
+from prrr.core.geometry import Manipulator
+from prrr.errors import PrrrError
+from prrr.io.figures import DPI, _PlainLog
+from prrr.io.tables import fmt, versions, write_summary
+from prrr.study.workspace import Areas, PoseMap, WorkspaceMaps, areas
 
 __all__ = [
     "MAP_COLUMNS",
@@ -52,8 +54,6 @@ f [N] (empty for a leg without a rail), objective [N²·m²], cond_jx (unit-free
 ``reachable`` is empty where the pose is unreachable; the numbers are empty (and ``feasible`` 0) where it
 is reachable but the optimiser found no rails that reach it; ``feasible`` is 0 with the numbers of the
 least-violating rails found where those break a constraint of the variant."""
-
-DPI = 150
 
 
 def map_rows(m: PoseMap, redundant: np.ndarray) -> list[list[Any]]:
@@ -264,82 +264,135 @@ def map_markdown(maps: WorkspaceMaps) -> str:
     return "\n".join(lines)
 
 
+#: The colours of a region map: reachable only, and singularity-free.
+REGION_COLOURS = ("#f4d9a8", "#9cc3e6")
+BASE_COLOUR = "#555555"
+PATH_COLOUR = "#d62728"
+
+
 def _decorate(ax: Axes, maps: WorkspaceMaps, manip: Manipulator) -> None:
     tri = np.vstack([manip.base_points, manip.base_points[:1]])
-    ax.plot(tri[:, 0], tri[:, 1], color="#555555", lw=0.8)
-    exp = maps.experiment
-    if isinstance(exp.raw, dict) and "trajectory" in exp.raw:
-        p = exp.poses()
-        ax.plot(p[:, 0], p[:, 1], color="#d62728", lw=1.5, label="study's path")
+    ax.plot(tri[:, 0], tri[:, 1], color=BASE_COLOUR, lw=0.8)
+    if _has_path(maps):
+        p = maps.experiment.poses()
+        ax.plot(p[:, 0], p[:, 1], color=PATH_COLOUR, lw=1.5)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
 
 
-def write_map_figures(maps: WorkspaceMaps, folder: Path) -> list[Path]:
-    """Per orientation: ``workspace_regions``, ``workspace_torque`` (shared log scale) and ``workspace_rails``."""
+def _has_path(maps: WorkspaceMaps) -> bool:
+    exp = maps.experiment
+    return isinstance(exp.raw, dict) and "trajectory" in exp.raw
+
+
+def _legend(fig: Figure, maps: WorkspaceMaps, regions: bool = False) -> None:
+    """The figure's legend below its panels: the regions' colours (``regions``), the base and the path."""
+    handles: list[Artist] = []
+    labels: list[str] = []
+    if regions:
+        cond = maps.experiment.thresholds.cond_max
+        handles += [Patch(color=c) for c in REGION_COLOURS]
+        labels += ["reachable, not singularity-free", f"singularity-free with the optimal rails (cond J_x ≤ {cond:g})"]
+    handles.append(Line2D([], [], color=BASE_COLOUR, lw=0.8))
+    labels.append("base triangle")
+    if _has_path(maps):
+        handles.append(Line2D([], [], color=PATH_COLOUR, lw=1.5))
+        labels.append("study's path")
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(handles), frameon=False, fontsize=8)
+
+
+def _new(width: float, height: float) -> Figure:
+    """A figure of ``width`` × ``height`` inches at the saving resolution, laid out by constrained layout
+    (which keeps each panel's labels clear of its neighbours and places the colour bars and legend)."""
+    fig = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _regions_figure(maps: WorkspaceMaps, i: int, title: str) -> Figure:
+    """Reachable and singularity-free regions of every variant at the i-th grid orientation."""
     exp, spec = maps.experiment, _grid(maps)
-    shape = spec.shape
     x, y = spec.axis("x"), spec.axis("y")
-    paths = []
+    fig = _new(3.2 * len(maps.maps), 3.8)
+    axes = fig.subplots(1, len(maps.maps), squeeze=False)[0]
+    for ax, m, v in zip(axes, maps.maps, exp.variants, strict=True):
+        free = m.singularity_free(exp.thresholds.cond_max)
+        region = (m.reachable.astype(float) + free).reshape(spec.shape)[i]
+        ax.contourf(x, y, region, levels=[0.5, 1.5, 2.5], colors=list(REGION_COLOURS))
+        _decorate(ax, maps, v.manipulator)
+        ax.set_title(v.name, fontsize=9)
+    _legend(fig, maps, regions=True)
+    fig.suptitle(f"{title}: reachable and singularity-free workspaces", fontsize=9)
+    return fig
+
+
+def _torque_figure(maps: WorkspaceMaps, i: int, title: str) -> Figure:
+    """The revolute torque norm of every variant at the i-th grid orientation, on one log colour scale."""
+    exp, spec = maps.experiment, _grid(maps)
+    x, y = spec.axis("x"), spec.axis("y")
     norms = [np.linalg.norm(m.tau, axis=-1) for m in maps.maps]
     positive = np.concatenate([n[np.isfinite(n) & (n > 0)] for n in norms])
     norm = LogNorm(positive.min(), positive.max()) if positive.size and positive.max() > positive.min() else None
-    nv = len(maps.maps)
+    fig = _new(3.2 * len(maps.maps) + 1.0, 3.8)
+    axes = fig.subplots(1, len(maps.maps), squeeze=False)[0]
+    mesh = None
+    for ax, n, v in zip(axes, norms, exp.variants, strict=True):
+        mesh = ax.pcolormesh(x, y, n.reshape(spec.shape)[i], norm=norm, cmap="viridis", shading="nearest")
+        _decorate(ax, maps, v.manipulator)
+        ax.set_title(v.name, fontsize=9)
+    if mesh is not None and norm is not None:
+        bar = fig.colorbar(mesh, ax=axes.tolist(), label="‖τ‖ [N·m] (log)", shrink=0.8)
+        bar.ax.yaxis.set_major_formatter(_PlainLog())
+        bar.ax.yaxis.set_minor_formatter(NullFormatter())
+    _legend(fig, maps)
+    fig.suptitle(f"{title}: revolute torque norm at the optimal rails", fontsize=9)
+    return fig
+
+
+def _rails_figure(maps: WorkspaceMaps, i: int, title: str) -> Figure | None:
+    """The optimal rail positions of every variant with rails at the i-th grid orientation (None without one)."""
+    exp, spec = maps.experiment, _grid(maps)
+    x, y = spec.axis("x"), spec.axis("y")
+    rails = [(m, v) for m, v in zip(maps.maps, exp.variants, strict=True) if v.manipulator.dokr]
+    if not rails:
+        return None
+    fig = _new(9.6, 3.0 * len(rails) + 0.5)
+    axes = fig.subplots(len(rails), 3, squeeze=False)
+    for row, (m, v) in zip(axes, rails, strict=True):
+        manip = v.manipulator
+        for leg, ax in enumerate(row):
+            if not manip.redundant_mask[leg]:
+                ax.set_axis_off()
+                continue
+            lo, hi = manip.rail_limits[leg]
+            rho = m.rho[:, leg].reshape(spec.shape)[i]
+            mesh = ax.pcolormesh(x, y, rho, vmin=lo, vmax=hi, cmap="coolwarm", shading="nearest")
+            _decorate(ax, maps, manip)
+            ax.set_title(f"{v.name}: ρ{leg + 1} [m]", fontsize=9)
+            fig.colorbar(mesh, ax=ax, shrink=0.8)
+    _legend(fig, maps)
+    fig.suptitle(f"{title}: optimal rail positions", fontsize=9)
+    return fig
+
+
+def write_map_figures(maps: WorkspaceMaps, folder: Path) -> list[Path]:
+    """Per orientation: ``workspace_regions``, ``workspace_torque`` (shared log scale) and ``workspace_rails``."""
+    spec = _grid(maps)
+    paths = []
     for i, phi in enumerate(spec.phi):
         tag = "" if len(spec.phi) == 1 else f"_phi{math.degrees(phi):g}"
         title = f"φ = {math.degrees(phi):g}°"
-        fig, axes = plt.subplots(1, nv, figsize=(3.2 * nv, 3.3), squeeze=False)
-        for ax, m, v in zip(axes[0], maps.maps, exp.variants, strict=True):
-            free = m.singularity_free(exp.thresholds.cond_max)
-            region = (m.reachable.astype(float) + free).reshape(shape)[i]
-            ax.contourf(x, y, region, levels=[0.5, 1.5, 2.5], colors=["#f4d9a8", "#9cc3e6"])
-            _decorate(ax, maps, v.manipulator)
-            ax.set_title(v.name, fontsize=9)
-        fig.suptitle(
-            f"{title}: reachable (orange), singularity-free with the optimal rails (blue, cond J_x ≤ "
-            f"{exp.thresholds.cond_max:g})",
-            fontsize=9,
-        )
-        paths.append(_save(fig, folder / f"workspace_regions{tag}.png"))
-
-        fig, axes = plt.subplots(1, nv, figsize=(3.2 * nv, 3.3), squeeze=False)
-        mesh = None
-        for ax, n, v in zip(axes[0], norms, exp.variants, strict=True):
-            mesh = ax.pcolormesh(x, y, n.reshape(shape)[i], norm=norm, cmap="viridis", shading="nearest")
-            _decorate(ax, maps, v.manipulator)
-            ax.set_title(v.name, fontsize=9)
-        if mesh is not None:
-            fig.colorbar(mesh, ax=axes[0].tolist(), label="‖τ‖ [N·m] (log)", shrink=0.8)
-        fig.suptitle(f"{title}: revolute torque norm at the optimal rails", fontsize=9)
-        paths.append(_save(fig, folder / f"workspace_torque{tag}.png", tight=False))
-
-        rails = [(m, v) for m, v in zip(maps.maps, exp.variants, strict=True) if v.manipulator.dokr]
-        if rails:
-            fig, axes = plt.subplots(len(rails), 3, figsize=(9.6, 3.0 * len(rails)), squeeze=False)
-            for row, (m, v) in zip(axes, rails, strict=True):
-                manip = v.manipulator
-                for leg, ax in enumerate(row):
-                    if not manip.redundant_mask[leg]:
-                        ax.set_axis_off()
-                        continue
-                    lo, hi = manip.rail_limits[leg]
-                    mesh = ax.pcolormesh(
-                        x, y, m.rho[:, leg].reshape(shape)[i], vmin=lo, vmax=hi, cmap="coolwarm", shading="nearest"
-                    )
-                    _decorate(ax, maps, manip)
-                    ax.set_title(f"{v.name}: ρ{leg + 1} [m]", fontsize=9)
-                    fig.colorbar(mesh, ax=ax, shrink=0.8)
-            fig.suptitle(f"{title}: optimal rail positions", fontsize=9)
-            paths.append(_save(fig, folder / f"workspace_rails{tag}.png"))
+        paths.append(_save(_regions_figure(maps, i, title), folder / f"workspace_regions{tag}.png"))
+        paths.append(_save(_torque_figure(maps, i, title), folder / f"workspace_torque{tag}.png"))
+        rails = _rails_figure(maps, i, title)
+        if rails is not None:
+            paths.append(_save(rails, folder / f"workspace_rails{tag}.png"))
     return paths
 
 
-def _save(fig: Figure, path: Path, tight: bool = True) -> Path:
-    if tight:
-        fig.tight_layout()
+def _save(fig: Figure, path: Path) -> Path:
     fig.savefig(path, dpi=DPI, metadata={"Software": None})
-    plt.close(fig)
     return path
 
 

@@ -4,12 +4,15 @@ A variant keeps its colour from one experiment to the next: the paper's variants
 (:data:`PAPER_COLOURS`, the 3-RRR always near-black) and any other name picks one of
 :data:`OTHER_COLOURS` by a hash of the name (SHA-256, so the same in every process and on every
 machine), whatever the other variants of the experiment and their order. Red (:data:`SINGULAR`) marks
-near-singular points everywhere; no leg or variant has it.
+near-singular points everywhere; no leg or variant has it. A text on a coloured cell is black or white,
+whichever contrasts more with the cell (:func:`text_on`).
 """
 
 from __future__ import annotations
 
 import hashlib
+
+import numpy as np
 
 __all__ = [
     "LEG_COLOURS",
@@ -19,6 +22,8 @@ __all__ = [
     "OTHER_COLOURS",
     "variant_colour",
     "rgb",
+    "luminance",
+    "text_on",
 ]
 
 #: Colour of leg 1, 2, 3 (its actuator's torque τ_i, its rail ρ_i, its links in the video): blue, orange, green.
@@ -71,3 +76,17 @@ def rgb(colour: str) -> tuple[float, float, float]:
     """``#rrggbb`` as (r, g, b) in [0, 1]."""
     c = colour.lstrip("#")
     return tuple(int(c[i : i + 2], 16) / 255.0 for i in (0, 2, 4))  # type: ignore[return-value]
+
+
+def luminance(colour: str | tuple[float, ...]) -> float:
+    """The relative luminance (WCAG 2) of ``#rrggbb`` or (r, g, b[, a]) in [0, 1]: 0 black, 1 white."""
+    c = np.asarray(rgb(colour) if isinstance(colour, str) else colour[:3], dtype=float)
+    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return float(linear @ (0.2126, 0.7152, 0.0722))
+
+
+def text_on(colour: str | tuple[float, ...]) -> str:
+    """Black or white, whichever stands out more from ``colour`` (the higher WCAG contrast ratio
+    (L_light + 0.05) / (L_dark + 0.05)); at worst the ratio is 4.58, above the 4.5 WCAG asks of small text."""
+    lum = luminance(colour)
+    return "#000000" if (lum + 0.05) / 0.05 >= 1.05 / (lum + 0.05) else "#ffffff"
