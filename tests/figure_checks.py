@@ -348,14 +348,15 @@ def _cell_colour(im: AxesImage, x: float, y: float) -> np.ndarray | None:
 
 def check_cell_contrast(fig: Figure, where: str) -> None:
     """A text on an image's cell stands out from the cell's colour (contrast ≥ :data:`MIN_CONTRAST`)."""
+    bad = []
     for ax in shown_axes(fig):
         for t in (t for t in ax.texts if _drawn(t) and t.get_transform() == ax.transData):
             x, y = t.get_position()
             for im in ax.images:
                 cell = _cell_colour(im, x, y)
-                if cell is not None:
-                    ratio = contrast(to_rgb(t.get_color()), cell)
-                    assert ratio >= MIN_CONTRAST, (where, t.get_text(), t.get_color(), _hex(cell), round(ratio, 2))
+                if cell is not None and (ratio := contrast(to_rgb(t.get_color()), cell)) < MIN_CONTRAST:
+                    bad.append((round(ratio, 2), t.get_text(), _hex(t.get_color()), "on", _hex(cell)))
+    assert not bad, (where, f"{len(bad)} numbers hard to read, the worst", sorted(bad)[:3])
 
 
 def _data(ax: Axes) -> tuple[np.ndarray, np.ndarray]:

@@ -12,9 +12,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 import pytest
-from figure_checks import ALL
+from figure_checks import ALL, MIN_CONTRAST, contrast
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.text import Annotation
@@ -22,7 +23,8 @@ from matplotlib.text import Annotation
 from prrr.config.experiment import parse_experiment
 from prrr.io.figures import write_figures, write_variant_figures
 from prrr.io.maps import write_map_figures
-from prrr.io.sweep_figures import write_sweep_figures
+from prrr.io.style import text_on
+from prrr.io.sweep_figures import LOG_SPAN, Scale, scale_of, write_sweep_figures
 from prrr.io.sweep_tables import SweepRow, SweepTable
 from prrr.study.study import run_study
 from prrr.study.sweep_results import METRICS
@@ -156,3 +158,33 @@ def test_every_pareto_design_is_labelled_at_its_point(drawn):
     for x, y, name in front:
         assert labels[name] == pytest.approx((x, y), rel=1e-12), name
     assert ax.get_yscale() == "log" and math.isclose(max(y for _, y, _ in front), 1077.57)
+
+
+def test_a_number_on_any_colour_is_readable():
+    """Black or white on every colour of the maps' and sweeps' colour maps, and on greys: WCAG's 4.5."""
+    colours = [
+        matplotlib.colormaps[name](t) for name in ("viridis", "viridis_r", "coolwarm") for t in np.linspace(0, 1, 257)
+    ]
+    colours += [(g, g, g, 1.0) for g in np.linspace(0, 1, 101)]
+    worst = min(contrast(matplotlib.colors.to_rgb(text_on(c[:3])), c) for c in colours)
+    assert worst >= MIN_CONTRAST
+    # the other of black and white would not do: the choice matters
+    other = {"#000000": (1.0, 1.0, 1.0), "#ffffff": (0.0, 0.0, 0.0)}
+    assert min(contrast(other[text_on(c[:3])], c) for c in colours) < 2.0
+
+
+@pytest.mark.parametrize(
+    "values, scale",
+    [
+        ([1.0, 10.0], Scale("linear")),
+        ([8.0, 8.0 * LOG_SPAN], Scale("linear")),
+        ([8.0, 8.0 * LOG_SPAN * 1.01, math.nan], Scale("log")),
+        ([8.26, 352.0, 1077.57], Scale("log")),
+        ([0.0, 0.1, 7.2], Scale("symlog", 0.1)),
+        ([0.0, 0.0, 4.0], Scale("linear")),
+        ([-50.0, 0.5], Scale("symlog", 0.5)),
+        ([], Scale("linear")),
+    ],
+)
+def test_the_log_scale_rule(values, scale):
+    assert scale_of(values) == scale
