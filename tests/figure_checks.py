@@ -68,21 +68,22 @@ def tick_labels(ax: Axes) -> Iterator[Text]:
             yield from (t for t in (tick.label1, tick.label2) if _drawn(t))
 
 
-def axes_labels(ax: Axes) -> list[Text]:
-    """Tick labels, axis labels and titles of ``ax`` that a draw shows."""
+def axes_labels(ax: Axes, ticks: bool = True) -> list[Text]:
+    """Tick labels (with ``ticks``), axis labels and titles of ``ax`` that a draw shows."""
     own = [ax.title, ax._left_title, ax._right_title]
     own += [a.label for a in (ax.xaxis, ax.yaxis) if a.get_visible()]
-    return [*tick_labels(ax), *(t for t in own if _drawn(t))]
+    return [*(tick_labels(ax) if ticks else ()), *(t for t in own if _drawn(t))]
 
 
-def drawn_texts(fig: Figure) -> list[Text]:
-    """Every text a draw shows: the figure's, the legends', each shown axes' labels and its own texts."""
+def drawn_texts(fig: Figure, ticks: bool = True) -> list[Text]:
+    """Every text a draw shows: the figure's, the legends', each shown axes' labels (tick labels with
+    ``ticks``) and its own texts."""
     texts = [t for t in fig.texts if _drawn(t)]
     if fig._suptitle is not None and _drawn(fig._suptitle):
         texts.append(fig._suptitle)
     texts += [t for leg in legends(fig) if leg.get_visible() for t in leg.get_texts() if _drawn(t)]
     for ax in shown_axes(fig):
-        texts += axes_labels(ax) + [t for t in ax.texts if _drawn(t)]
+        texts += axes_labels(ax, ticks) + [t for t in ax.texts if _drawn(t)]
     return texts
 
 
@@ -108,7 +109,8 @@ def check_text_inside(fig: Figure, where: str) -> None:
     tol = 1.0 / fig.dpi
     assert tight.x0 >= -tol and tight.y0 >= -tol, (where, tight)
     assert tight.x1 <= fig.get_figwidth() + tol and tight.y1 <= fig.get_figheight() + tol, (where, tight)
-    for t in drawn_texts(fig):
+    # The tight box holds every artist in the layout (tick labels too); a text kept out of it is checked alone.
+    for t in drawn_texts(fig, ticks=False):
         b = t.get_window_extent(r)
         assert b.x0 >= -1 and b.y0 >= -1 and b.x1 <= W + 1 and b.y1 <= H + 1, (where, t.get_text(), b)
 
@@ -378,7 +380,9 @@ def check_log_where_decades(fig: Figure, where: str) -> None:
                 assert axis.get_scale() == "log", (where, _name(ax), axis.axis_name, v.min(), v.max())
 
 
-#: Every property a figure of the project keeps.
+#: Every property a figure of the project keeps (tests/test_figure_properties.py checks each figure kind
+#: once); :data:`ACROSS` those cheap enough to check on every figure of many experiments (the labels'
+#: clearance, which measures every tick label, is left to the one check of each kind).
 ALL = (
     check_text_inside,
     check_font_sizes,
@@ -392,3 +396,4 @@ ALL = (
     check_log_where_decades,
     check_log_labels,
 )
+ACROSS = tuple(c for c in ALL if c is not check_labels_clear)

@@ -15,7 +15,7 @@ import sys
 import matplotlib
 import numpy as np
 import pytest
-from figure_checks import ALL, legends
+from figure_checks import ACROSS, legends
 from matplotlib.colors import to_hex
 from matplotlib.text import Text
 
@@ -174,7 +174,7 @@ def test_every_variant_combination(study, names):
     assert files == expected_files(names)
     for fname, fig in figs.items():
         where = f"{'+'.join(names)}: {fname}"
-        for check in ALL:
+        for check in ACROSS:
             check(fig, where)
         # A figure names no variant that is not in the experiment ("vs 3-RRR" only with a 3-RRR).
         text = " ".join(t.get_text() for t in fig.findobj(Text))
