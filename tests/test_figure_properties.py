@@ -23,8 +23,7 @@ from matplotlib.text import Annotation
 from prrr.config.experiment import parse_experiment
 from prrr.io.figures import write_figures, write_variant_figures
 from prrr.io.maps import write_map_figures
-from prrr.io.style import text_on
-from prrr.io.sweep_figures import LOG_SPAN, Scale, scale_of, write_sweep_figures
+from prrr.io.sweep_figures import write_sweep_figures
 from prrr.io.sweep_tables import SweepRow, SweepTable
 from prrr.study.study import run_study
 from prrr.study.sweep_results import METRICS
@@ -162,6 +161,8 @@ def test_every_pareto_design_is_labelled_at_its_point(drawn):
 
 def test_a_number_on_any_colour_is_readable():
     """Black or white on every colour of the maps' and sweeps' colour maps, and on greys: WCAG's 4.5."""
+    from prrr.io.style import text_on  # here, so that the figures' checks above run on code without it
+
     colours = [
         matplotlib.colormaps[name](t) for name in ("viridis", "viridis_r", "coolwarm") for t in np.linspace(0, 1, 257)
     ]
@@ -173,18 +174,21 @@ def test_a_number_on_any_colour_is_readable():
     assert min(contrast(other[text_on(c[:3])], c) for c in colours) < 2.0
 
 
+#: The rule as the issue states it: a log scale where the largest value is more than 30 times the smallest.
 @pytest.mark.parametrize(
     "values, scale",
     [
-        ([1.0, 10.0], Scale("linear")),
-        ([8.0, 8.0 * LOG_SPAN], Scale("linear")),
-        ([8.0, 8.0 * LOG_SPAN * 1.01, math.nan], Scale("log")),
-        ([8.26, 352.0, 1077.57], Scale("log")),
-        ([0.0, 0.1, 7.2], Scale("symlog", 0.1)),
-        ([0.0, 0.0, 4.0], Scale("linear")),
-        ([-50.0, 0.5], Scale("symlog", 0.5)),
-        ([], Scale("linear")),
+        ([1.0, 10.0], ("linear", 0.0)),
+        ([8.0, 8.0 * 30.0], ("linear", 0.0)),
+        ([8.0, 8.0 * 30.0 * 1.01, math.nan], ("log", 0.0)),
+        ([8.26, 352.0, 1077.57], ("log", 0.0)),
+        ([0.0, 0.1, 7.2], ("symlog", 0.1)),
+        ([0.0, 0.0, 4.0], ("linear", 0.0)),
+        ([-50.0, 0.5], ("symlog", 0.5)),
+        ([], ("linear", 0.0)),
     ],
 )
 def test_the_log_scale_rule(values, scale):
-    assert scale_of(values) == scale
+    from prrr.io.sweep_figures import scale_of  # here, so that the figures' checks above run on code without it
+
+    assert tuple(scale_of(values)) == scale
