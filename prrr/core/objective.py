@@ -37,6 +37,9 @@ Two implementations of the same number:
     :func:`prrr.core.statics.efforts`, with the same exact-singularity threshold.
   - In :func:`fast_rail_objective`, legs without a rail do not depend on the candidate: their rows
     are computed once per trajectory point and broadcast, so a k-DOKR candidate costs only k legs.
+    On a lattice of candidates (``f.lattice``, :class:`LatticeObjectiveFn`) each leg's terms are
+    computed on its own rail's nodes and the products broadcast, the same operations on the same
+    floats: the 51³ lattice of the path optimiser costs 3 × 51 leg solutions per point, not 3 × 51³.
 
 tests/test_fastobjective.py checks the two against each other to 1e-10 relative on random inputs,
 every working mode and every redundancy set.
@@ -57,6 +60,7 @@ from prrr.core.statics import SINGULAR_DET, Efforts, efforts
 __all__ = [
     "ObjectiveFn",
     "SignedObjectiveFn",
+    "LatticeObjectiveFn",
     "OBJECTIVES",
     "EVALUATION_BYTES",
     "check_objective",
@@ -90,17 +94,38 @@ class SignedObjectiveFn(Protocol):
     def signed(self, rho: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
 
-class _Signed:
-    """A :class:`SignedObjectiveFn` from its ``signed`` function: calling it gives the values alone."""
+@runtime_checkable
+class LatticeObjectiveFn(SignedObjectiveFn, Protocol):
+    """A :class:`SignedObjectiveFn` that also evaluates a whole lattice of candidates, leg by leg.
 
-    def __init__(self, signed: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]) -> None:
-        self._signed = signed
+    ``f.lattice(axes, idx) -> (values, sign)``: ``axes`` k arrays of shape (n_j,) [m], the nodes of each
+    redundant rail; the values and signs of ``f.signed`` at every node of their product (rail j along axis
+    j + 1, C order) at the trajectory points ``idx`` (P',), shape (P', n_1, …, n_k) each, equal bit for bit
+    to ``f.signed`` at those candidates. A leg's terms depend on its own rail alone, so they cost n_j
+    evaluations, not n_1 ⋯ n_k (the path optimiser's lattice, :func:`prrr.optim.lattice.lattice_costs`).
+    """
+
+    def lattice(self, axes: Sequence[np.ndarray], idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+_Evaluate = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+_LatticeEvaluate = Callable[[Sequence[np.ndarray], np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+class _Signed:
+    """A :class:`LatticeObjectiveFn` from its ``signed`` and ``lattice`` functions; calling it gives the values."""
+
+    def __init__(self, signed: _Evaluate, lattice: _LatticeEvaluate) -> None:
+        self._signed, self._lattice = signed, lattice
 
     def __call__(self, rho: np.ndarray, idx: np.ndarray) -> np.ndarray:
         return self._signed(rho, idx)[0]
 
     def signed(self, rho: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return self._signed(rho, idx)
+
+    def lattice(self, axes: Sequence[np.ndarray], idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._lattice(axes, idx)
 
 
 #: The objectives: Eq. 15's two (see the module docstring), and ``peak``, max_i |τ_i| [N·m] (the figure
@@ -415,7 +440,7 @@ def fast_rail_objective(
     kind: str = "revolute",
     length: float = 0.2,
     limits: Constraints | None = None,
-) -> SignedObjectiveFn:
+) -> LatticeObjectiveFn:
     """Same signature and semantics as :func:`rail_objective`, evaluated fast; with ``limits``, ranked
     feasibility first (:func:`prrr.core.constraints.ranked`, violation from the same pass). The function also
     has ``f.signed(rho, idx) -> (values, sign)``: the same values and, from the same pass, the sign of
@@ -435,6 +460,7 @@ def fast_rail_objective(
         ``f(rho, idx)``: rho shape (P', N, k) [m], idx int shape (P',) -> shape (P', N); ``inf`` for
         infeasible candidates. ``f.signed(rho, idx)`` -> (the same values, sign of det J_x), both of
         shape (P', N); the sign is 0 where the value is ``inf`` (unreachable or singular).
+        ``f.lattice(axes, idx)`` -> both at every node of the product of k rail axes (:class:`LatticeObjectiveFn`).
     """
     check_objective(kind)
     poses = np.asarray(poses, dtype=float)
@@ -472,6 +498,39 @@ def fast_rail_objective(
         fixed_ok &= fixed[i][4]
     length2 = float(length) ** 2
 
+    def evaluate(rails: Sequence[np.ndarray], idx: np.ndarray, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """Values and signs of det J_x, shape ``shape`` = (P', ...): ``rails[j]`` broadcasts to it (rail j [m])."""
+
+        def at(a: np.ndarray) -> np.ndarray:  # a per-point array (P, 1) at ``idx``, broadcasting to ``shape``
+            return a[idx].reshape(shape[:1] + (1,) * (len(shape) - 1))
+
+        rows: list[_Row] = []
+        gs: list[np.ndarray] = []
+        ok = at(fixed_ok)
+        with np.errstate(all="ignore"):
+            for i in range(3):
+                if i in fixed:
+                    nx, ny, m, g, _ = (at(a) for a in fixed[i])
+                else:
+                    rj = rails[red.index(i)]
+                    dx = at(co[i][0]) - rj * u[i, 0]
+                    dy = at(co[i][1]) - rj * u[i, 1]
+                    nx, ny, m, g, ok_i = _leg(dx, dy, l1[i], l2[i], sig[i], at(rs[i][0]), at(rs[i][1]))
+                    ok = ok & ok_i
+                rows.append((nx, ny, m))
+                gs.append(g)
+            value, t, regular, det, tau = _value(rows, gs, *(None if fc is None else at(fc) for fc in F))
+            value = _finish(kind, value, t, tau, rows, u, red, length2)
+            excess = _violation(limits, rows, gs, t, tau, u, l1, red)
+            good = ok & regular & np.isfinite(value)
+        out = np.where(good, value, np.inf)
+        if excess is not None:
+            out = ranked(out, np.where(good, excess, np.inf))
+        sign = np.where(good, np.sign(det), 0.0)
+        if out.shape != shape:
+            out, sign = np.broadcast_to(out, shape).copy(), np.broadcast_to(sign, shape).copy()
+        return out, sign
+
     def signed(rho: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         rho = np.asarray(rho, dtype=float)
         idx = np.asarray(idx)
@@ -480,32 +539,16 @@ def fast_rail_objective(
                 f"{manip.name}: candidates must have shape (P', N, {k}) with P' = len(idx) = {idx.shape[0]}, "
                 f"got {rho.shape}"
             )
-        rows: list[_Row] = []
-        gs: list[np.ndarray] = []
-        ok = fixed_ok[idx]
-        with np.errstate(all="ignore"):
-            for i in range(3):
-                if i in fixed:
-                    nx, ny, m, g, _ = (a[idx] for a in fixed[i])
-                else:
-                    rj = rho[..., red.index(i)]
-                    dx = co[i][0][idx] - rj * u[i, 0]
-                    dy = co[i][1][idx] - rj * u[i, 1]
-                    nx, ny, m, g, ok_i = _leg(dx, dy, l1[i], l2[i], sig[i], rs[i][0][idx], rs[i][1][idx])
-                    ok = ok & ok_i
-                rows.append((nx, ny, m))
-                gs.append(g)
-            value, t, regular, det, tau = _value(rows, gs, *(None if fc is None else fc[idx] for fc in F))
-            value = _finish(kind, value, t, tau, rows, u, red, length2)
-            excess = _violation(limits, rows, gs, t, tau, u, l1, red)
-            good = ok & regular & np.isfinite(value)
-        out = np.where(good, value, np.inf)
-        if excess is not None:
-            out = ranked(out, np.where(good, excess, np.inf))
-        sign = np.where(good, np.sign(det), 0.0)
-        shape = rho.shape[:2]
-        if out.shape != shape:
-            out, sign = np.broadcast_to(out, shape).copy(), np.broadcast_to(sign, shape).copy()
-        return out, sign
+        return evaluate([rho[..., j] for j in range(k)], idx, rho.shape[:2])
 
-    return _Signed(signed)
+    def lattice(axes: Sequence[np.ndarray], idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        idx = np.asarray(idx)
+        if len(axes) != k or idx.ndim != 1 or any(np.ndim(a) != 1 for a in axes):
+            raise ValueError(f"{manip.name}: lattice needs {k} axes of shape (n_j,) and idx of shape (P',)")
+        dims = tuple(len(a) for a in axes)
+        grid = [
+            np.asarray(a, dtype=float).reshape((1,) * (1 + j) + (-1,) + (1,) * (k - 1 - j)) for j, a in enumerate(axes)
+        ]
+        return evaluate(grid, idx, (idx.shape[0],) + dims)
+
+    return _Signed(signed, lattice)

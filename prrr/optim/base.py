@@ -34,11 +34,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from prrr.core.objective import ObjectiveFn, SignedObjectiveFn
+from prrr.core.objective import LatticeObjectiveFn, ObjectiveFn, SignedObjectiveFn
 
 __all__ = [
     "ObjectiveFn",
     "SignedObjectiveFn",
+    "LatticeObjectiveFn",
     "OptimProgress",
     "OptimResult",
     "MemoryEstimate",

@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 
 import numpy as np
 
-from prrr.optim.base import ObjectiveFn, OptimProgress, SignedObjectiveFn
+from prrr.optim.base import LatticeObjectiveFn, ObjectiveFn, OptimProgress, SignedObjectiveFn
 from prrr.optim.window import WindowFilter
 
 __all__ = ["Lattice", "INFEASIBLE", "lattice_costs", "lattice_dp", "backtrack", "penalised_costs", "Box", "Candidates"]
@@ -75,17 +75,22 @@ def lattice_costs(
     to it, one int8 array of shape ``lat.dims`` per point: −1, +1, 0 (undefined) or
     :data:`INFEASIBLE` where the objective is ``inf``.
     """
+    grid = f.lattice if isinstance(f, LatticeObjectiveFn) and lat.k else None
     signed = f.signed if signs is not None and isinstance(f, SignedObjectiveFn) else None
     for start in range(0, n_points, chunk):
         idx = np.arange(start, min(start + chunk, n_points))
-        rho = np.ascontiguousarray(np.broadcast_to(lat.points, (idx.size, lat.size, lat.k)))
         sg: np.ndarray | None = None
-        if signed is None:
-            c = np.asarray(f(rho, idx), dtype=float)
+        if grid is not None:
+            c, sg = (np.asarray(a, dtype=float).reshape(idx.size, lat.size) for a in grid(lat.axes, idx))
+            sg = sg if signed is not None else None
         else:
-            c, sg = (np.asarray(a, dtype=float) for a in signed(rho, idx))
-            if sg.shape != c.shape:
-                raise ValueError(f"objective's signs have shape {sg.shape}, expected {c.shape}")
+            rho = np.ascontiguousarray(np.broadcast_to(lat.points, (idx.size, lat.size, lat.k)))
+            if signed is None:
+                c = np.asarray(f(rho, idx), dtype=float)
+            else:
+                c, sg = (np.asarray(a, dtype=float) for a in signed(rho, idx))
+                if sg.shape != c.shape:
+                    raise ValueError(f"objective's signs have shape {sg.shape}, expected {c.shape}")
         if c.shape != (idx.size, lat.size):
             raise ValueError(f"objective returned shape {c.shape}, expected {(idx.size, lat.size)}")
         c = np.where(np.isnan(c), np.inf, c)
@@ -99,12 +104,21 @@ def lattice_costs(
 
 
 def lattice_dp(
-    costs: Iterable[np.ndarray], dims: tuple[int, ...], w: tuple[int, ...], criterion: str, n_points: int
+    costs: Iterable[np.ndarray],
+    dims: tuple[int, ...],
+    w: tuple[int, ...],
+    criterion: str,
+    n_points: int,
+    out: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
     """Optimal lattice path over the stage costs; returns (node indices (P, k), optimal criterion).
 
     Forward: D_p = c_p ⊕ (window minimum of D_{p−1}), the window minimum one axis at a time
-    (:class:`WindowFilter`). Every D_p is kept (P × lattice float64).
+    (:class:`WindowFilter`). Every D_p is kept (P × lattice float64), in ``out`` (shape (P,) + dims)
+    when given: a sweep of bounds passes one buffer to all its DPs, as writing fresh memory costs its
+    page faults (on this hardware as much as the filter of a small window). Where every window is one
+    node (w = 0) the minimum is D_{p−1} itself, and where every window spans its axis it is the least
+    of D_{p−1}: the same floats, without the filter.
 
     Backward: from the best final node, the predecessor at each stage is the argmin of D_{p−1} over
     the box around the current node: the minimum over the same set of floats as in the forward
@@ -112,15 +126,21 @@ def lattice_dp(
     """
     k = len(dims)
     combine = np.add if criterion == "sum" else np.maximum
-    D = np.empty((n_points,) + dims)
-    window = WindowFilter(dims, w)
+    D = np.empty((n_points,) + dims) if out is None else out
+    if D.shape != (n_points,) + dims or D.dtype != np.float64:
+        raise ValueError(f"the DP's buffer must be float64 of shape {(n_points,) + dims}, got {D.dtype} {D.shape}")
+    spans = all(wi >= n - 1 for wi, n in zip(w, dims, strict=True))
+    window = None if spans or not any(w) else WindowFilter(dims, w)
     p = -1
     for p, c in enumerate(costs):
         if p == 0:
             D[0] = c
-        else:
+        elif window is not None:
             combine(c, window.run(), out=D[p, ...])
-        window.load(D[p])
+        else:
+            combine(c, np.min(D[p - 1]) if spans else D[p - 1], out=D[p, ...])
+        if window is not None:
+            window.load(D[p])
     if p + 1 != n_points:
         raise ValueError(f"expected costs at {n_points} trajectory points, got {p + 1}")
     flat = int(np.argmin(D[-1])) if k else 0

@@ -393,7 +393,8 @@ def path_minimize(
     w = lat.half_widths(settings.max_rail_step)
     signs: list[np.ndarray] = []
     costs = lattice_costs(f, lat, n_points, settings.chunk, progress, signs)
-    nodes, best = lattice_dp(costs, lat.dims, w, settings.criterion, n_points)
+    buffer = np.empty((n_points,) + lat.dims)  # the DP's, shared by the fallback's second DP
+    nodes, best = lattice_dp(costs, lat.dims, w, settings.criterion, n_points, buffer)
     evaluations = n_points * lat.size
     stored: list[np.ndarray] = []
 
@@ -406,7 +407,7 @@ def path_minimize(
 
     penalised = not math.isfinite(best)
     if penalised:
-        nodes, _ = lattice_dp(penalised_costs(again()), lat.dims, w, "sum", n_points)
+        nodes, _ = lattice_dp(penalised_costs(again()), lat.dims, w, "sum", n_points, buffer)
     schedule = keep_sign(nodes, penalised, again, signs or None, w, settings.criterion)
     return _finish(f, lat, schedule, lower, upper, settings, evaluations)
 
@@ -439,10 +440,15 @@ def path_sweep(
     signs: list[np.ndarray] = []
     stored = list(lattice_costs(f, lat, n_points, settings.chunk, progress, signs))
     lost_points = LostPoints(signs) if signs else None
+    buffer = np.empty((n_points,) + lat.dims)  # the DP's, one for every bound
+    # The lattice schedule depends on the bound only through the half-widths (and on the criterion).
+    schedules: dict[tuple[tuple[int, ...], str], Schedule] = {}
     out: list[OptimResult] = [None] * len(all_settings)  # type: ignore[list-item]
     by_step = sorted(range(len(all_settings)), key=lambda i: all_settings[i].max_rail_step)
     for j in bisection_order(len(by_step)):  # each bound on its own: the order only saves sign passes
         s = all_settings[by_step[j]]
-        schedule = solve(stored, signs or None, lat, s.max_rail_step, s.criterion, lost_points)
-        out[by_step[j]] = _finish(f, lat, schedule, lower, upper, s, n_points * lat.size)
+        key = (lat.half_widths(s.max_rail_step), s.criterion)
+        if key not in schedules:
+            schedules[key] = solve(stored, signs or None, lat, s.max_rail_step, s.criterion, lost_points, buffer)
+        out[by_step[j]] = _finish(f, lat, schedules[key], lower, upper, s, n_points * lat.size)
     return out

@@ -278,11 +278,13 @@ def solve(
     max_rail_step: float,
     criterion: str,
     lost_points: LostPoints | None = None,
+    out: np.ndarray | None = None,
 ) -> Schedule:
-    """Optimal lattice schedule over stored stage costs, with the fallback, keeping the sign of det J_x."""
+    """Optimal lattice schedule over stored stage costs, with the fallback, keeping the sign of det J_x
+    (``out``: the DP's buffer, as :func:`~prrr.optim.lattice.lattice_dp` takes it)."""
     w = lat.half_widths(max_rail_step)
-    nodes, best = lattice_dp(costs, lat.dims, w, criterion, len(costs))
+    nodes, best = lattice_dp(costs, lat.dims, w, criterion, len(costs), out)
     penalised = not math.isfinite(best)
     if penalised:
-        nodes, _ = lattice_dp(penalised_costs(costs), lat.dims, w, "sum", len(costs))
+        nodes, _ = lattice_dp(penalised_costs(costs), lat.dims, w, "sum", len(costs), out)
     return keep_sign(nodes, penalised, lambda: costs, signs, w, criterion, lost_points)

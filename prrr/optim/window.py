@@ -9,6 +9,8 @@ of nodes.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from prrr.optim.base import check_count
@@ -76,15 +78,35 @@ def running_min(a: np.ndarray, w: int, axis: int = -1) -> np.ndarray:
     return np.ascontiguousarray(np.moveaxis(out, 0, axis))
 
 
+class _Pass(NamedTuple):
+    """One axis of a :class:`WindowFilter`: its input buffer (padded by ``pad`` along ``ax``), its target
+    (the next pass's input, or the filter's ``out``) and its scratch buffers."""
+
+    ax: int
+    pad: int
+    buf: np.ndarray
+    target: np.ndarray
+    scratch: tuple[np.ndarray, ...]
+
+
 class WindowFilter:
     """Separable window minimum over the lattice (half-widths ``w`` per axis), its buffers kept between calls.
 
-    :meth:`load` writes the input into the interior of the first pass's padded buffer; :meth:`run`
-    returns the window minimum (the array ``out``, overwritten by the next run). Pass ``ax`` works on
-    a padded buffer whose axes are rotated (ax, ax+1, …, k−1, 0, …, ax−1), so that it always filters
-    the leading axis (:func:`_window_min0`), and writes its result straight into the interior of the
-    next pass's buffer (through a transposed view); after k passes the layout is the original one.
-    The padding is ``fill`` (``inf`` for values, the cap for the integer keys of
+    :meth:`load` writes the input into ``source``; :meth:`run` returns the window minimum (the array
+    ``out``, overwritten by the next run). Every buffer keeps the lattice's axis order (C order), so that
+    each operation runs over long contiguous stretches of memory (on this hardware a NumPy operation on
+    rows of 51 elements costs about five times the same operation on contiguous data, and one that writes
+    through a transposed view about four times):
+
+    - the last axis first: ``source`` is the interior of a buffer padded with ``fill`` along that axis,
+      filtered as one flat array (:func:`_window_min0` on the flattened buffer: each window stays inside
+      its row's padded extent), the rows of the result then copied into the next pass's buffer;
+    - then each other axis in turn, on a buffer padded along that axis alone (slabs of whole rows),
+      :func:`_window_min0` on a view with that axis first, writing straight into the interior of the
+      next pass's buffer (``out`` after the last pass).
+
+    A half-width of 0 leaves its axis as it is; one that spans the axis (w = n − 1) is one reduction. The
+    padding is ``fill`` (``inf`` for values, the cap for the integer keys of
     :func:`prrr.optim.sign_keeping.sign_keys`).
     """
 
@@ -92,19 +114,25 @@ class WindowFilter:
         self, dims: tuple[int, ...], w: tuple[int, ...], dtype: type | np.dtype = float, fill: float = np.inf
     ) -> None:
         self.dims, self.w, self.k = dims, w, len(dims)
-        self.pads: list[np.ndarray] = []
-        self.scratch: list[tuple[np.ndarray, np.ndarray]] = []
-        for ax in range(self.k):
-            rot = dims[ax:] + dims[:ax]
-            pad = np.full((rot[0] + 2 * w[ax],) + rot[1:], fill, dtype=dtype)
-            self.pads.append(pad)
-            self.scratch.append((np.empty_like(pad), np.empty_like(pad)))
         self.out = np.empty(dims, dtype=dtype)
-        # Pass ax writes into the interior of pass ax+1's buffer (out after the last pass), seen in
-        # pass ax's axis order: moving the last axis first undoes one rotation.
-        interiors = [self.pads[ax][w[ax] : w[ax] + dims[ax]] for ax in range(1, self.k)] + [self.out]
-        self.targets = [np.moveaxis(t, -1, 0) for t in interiors] if self.k else []
-        self.source = self.pads[0][w[0] : w[0] + dims[0]] if self.k else self.out
+        axes = [ax for ax in ((self.k - 1, *range(self.k - 1)) if self.k else ()) if w[ax] > 0]
+        pads = [w[ax] if w[ax] < dims[ax] - 1 else 0 for ax in axes]
+        bufs = []
+        for ax, pad in zip(axes, pads, strict=True):
+            shape = list(dims)
+            shape[ax] += 2 * pad
+            bufs.append(np.full(shape, fill, dtype=dtype))
+        interiors = [self._interior(buf, ax, pad) for buf, ax, pad in zip(bufs, axes, pads, strict=True)]
+        self.source = interiors[0] if interiors else self.out
+        self._passes = [
+            _Pass(ax, pad, buf, target, tuple(np.empty_like(buf) for _ in range(3 if ax == self.k - 1 else 2)))
+            for ax, pad, buf, target in zip(axes, pads, bufs, (interiors + [self.out])[1:], strict=True)
+        ]
+
+    def _interior(self, buf: np.ndarray, ax: int, pad: int) -> np.ndarray:
+        index = [slice(None)] * self.k
+        index[ax] = slice(pad, pad + self.dims[ax])
+        return buf[tuple(index)]
 
     def load(self, a: np.ndarray, where: np.ndarray | None = None, fill: float = np.inf) -> None:
         """Take ``a`` (shape ``dims``) as the next input; with ``where``, ``fill`` elsewhere."""
@@ -116,6 +144,17 @@ class WindowFilter:
 
     def run(self) -> np.ndarray:
         """The window minimum of the loaded input, shape ``dims`` (a buffer of this filter)."""
-        for ax in range(self.k):
-            _window_min0(self.pads[ax], self.dims[ax], self.w[ax], self.targets[ax], *self.scratch[ax])
+        for ax, pad, buf, target, scratch in self._passes:
+            n = self.dims[ax]
+            if not pad:  # the window spans the axis
+                np.copyto(target, np.min(buf, axis=ax, keepdims=True))
+            elif ax == self.k - 1:
+                # Flat: res[j] = min(buf[j : j + 2·pad + 1]); row r's column i lands at r·(n + 2·pad) + i.
+                res, s1, s2 = scratch
+                m = buf.size - 2 * pad
+                _window_min0(buf.reshape(-1), m, pad, res.reshape(-1)[:m], s1.reshape(-1), s2.reshape(-1))
+                np.copyto(target, res[..., :n])
+            else:
+                s1, s2 = (np.moveaxis(s, ax, 0) for s in scratch)
+                _window_min0(np.moveaxis(buf, ax, 0), n, pad, np.moveaxis(target, ax, 0), s1, s2)
         return self.out
