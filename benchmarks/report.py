@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from benchmarks import bench_constraints, bench_dynamics, bench_sweep, bench_workspace
+from benchmarks import bench_constraints, bench_dynamics, bench_paper, bench_sweep, bench_workspace
 
 __all__ = ["markdown"]
 
@@ -154,6 +154,7 @@ SECTIONS = {
     "replay": ("4c. Quasi-static replay", _replay),
     "video": ("4d. Video", _video),
     "path": ("4e. Path optimiser", _path),
+    **bench_paper.SECTIONS,
     **bench_sweep.SECTIONS,
     **bench_constraints.SECTIONS,
     **bench_workspace.SECTIONS,
@@ -240,11 +241,12 @@ def summary_rows(figures: dict[str, Any]) -> list[dict[str, str]]:
     f = figures.get("path", {})
     if "seconds" in f:
         add(
-            f"path optimiser, {f['lattice']} lattice",
+            f"path optimiser, one DP on a {f['lattice']} lattice",
             f"{f['seconds']['median']:.2f} s",
             "≤ 5 s",
             f["target"]["met"] if "target" in f else None,
         )
+    bench_paper.summary_rows(figures, add)
     bench_sweep.summary_rows(figures, add)
     bench_constraints.summary_rows(figures, add)
     bench_workspace.summary_rows(figures, add)

@@ -4,7 +4,8 @@
    the one-candidate-at-a-time reference of :mod:`benchmarks.scalar`.
 2. ``ga``: the per-point GA study (1-, 2-, 3-DOKR) against DEAP's and pymoo's binary GAs and SciPy's
    differential evolution run point by point, at equal solution quality.
-3. ``study``, ``static_check``, ``replay``, ``video``, ``path``: wall times of the rest of the pipeline.
+3. ``study``, ``static_check``, ``replay``, ``video``, ``path``: wall times of the rest of the pipeline;
+   ``paper_stages`` (:mod:`benchmarks.bench_paper`): the real ``prrr run --no-video --no-mujoco`` and its stages.
 
 Every figure: one untimed warm-up, then ``repeats`` interleaved timed runs; medians and spreads.
 """
@@ -21,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks import bench_constraints, bench_dynamics, bench_sweep, bench_workspace
+from benchmarks import bench_constraints, bench_dynamics, bench_paper, bench_sweep, bench_workspace
 from benchmarks.peers import PEERS, PeerMissing, PeerSettings, available, run_peer
 from benchmarks.scalar import scalar_objective
 from benchmarks.timing import interleaved, profile_top, ratio_stats, stats
@@ -603,7 +604,7 @@ def _gl_name() -> str:
 
 
 def bench_path(config: Config, log: Log) -> dict:
-    """The path optimiser on the 41³ lattice for 3-DOKR over the paper line."""
+    """One path DP on the 41³ lattice for 3-DOKR over the paper line (the study's real sweep: figure 4f)."""
     from prrr.core.objective import fast_rail_objective
     from prrr.core.rails import rail_motion
     from prrr.optim.path import PathSettings, path_minimize
@@ -688,6 +689,7 @@ def run_suite(config: Config, log: Log = print) -> dict:
         guarded("replay", lambda: bench_replay(config, study, log))
         guarded("video", lambda: bench_video(config, study, log))
     guarded("path", lambda: bench_path(config, log))
+    guarded("paper_stages", lambda: bench_paper.bench_paper_stages(config, log))
     guarded("sweep_workers", lambda: bench_sweep.bench_sweep_workers(config, log))
     guarded("dask_overhead", lambda: bench_sweep.bench_dask_overhead(config, log))
     guarded("paper_run", lambda: bench_sweep.bench_paper_run(config, log))

@@ -148,11 +148,30 @@ def test_harness_tiny_run_writes_a_complete_report(tmp_path, monkeypatch):
     _check_stats(figs["sweep_workers"]["speedup"])
     _check_stats(figs["dask_overhead"]["seconds"]["dask"])
     assert "skipped" in figs["paper_run"] or figs["paper_run"]["seconds"]["1 worker"]["repeats"] == 1
+    stages = figs["paper_stages"]
+    _check_stats(stages["command_seconds"])
+    assert stages["points"] == 3 and "target" not in stages and not stages["figures"]
+    timed = {"variant 3-DOKR path", "path sweeps: lattice costs (with the signs of det J_x)", "tables"}
+    assert timed | {"path sweeps: DPs and sign passes", "path sweeps: schedules evaluated and refined"} <= set(
+        stages["stages"]
+    )
+    assert all(st["cpu"]["median"] > 0 for name, st in stages["stages"].items() if name in timed)
     con = figs["constrained"]
     _check_stats(con["seconds"])
     assert set(con["quality"]) == {"1-DOKR", "2-DOKR", "3-DOKR"} and con["points"] == 5
     assert all(0 <= q["within"] <= q["feasible"] <= 5 for q in con["quality"].values())
-    sections = ("## Targets", "## 1.", "## 2-3.", "## 4a.", "## 4e.", "## 5a.", "## 5c.", "## 6.", "Load average")
+    sections = (
+        "## Targets",
+        "## 1.",
+        "## 2-3.",
+        "## 4a.",
+        "## 4e.",
+        "## 4f.",
+        "## 5a.",
+        "## 5c.",
+        "## 6.",
+        "Load average",
+    )
     for section in (*sections, "CPU:"):
         assert section in md
     assert "pymoo | skipped" in md

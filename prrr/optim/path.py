@@ -64,7 +64,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Generator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -218,8 +218,8 @@ def memory_estimate(settings: PathSettings, k: int, n_points: int, evaluation_by
     temporaries. DP: the stored costs and signs, then either a penalised copy (when no schedule
     avoids infeasible nodes) and the value function, or (when the best schedule changes the sign of
     det J_x and another may change it less often) the value function and two integer keys per node
-    and point (:func:`~prrr.optim.sign_keeping.lexicographic`), and the DP's padded buffers, at most 9·G per axis, and a
-    few arrays of G.
+    and point (:func:`~prrr.optim.sign_keeping.lexicographic`), and the window filter's padded buffers
+    (at most 9·G per axis, and 3·G more), and a few arrays of G.
     """
     P, G = int(n_points), int(settings.resolution) ** k
     n = min(P, int(settings.chunk))
@@ -228,7 +228,7 @@ def memory_estimate(settings: PathSettings, k: int, n_points: int, evaluation_by
     signs = nbytes(P, G, itemsize=1)
     evaluation = nbytes(P, G) + signs + chunk
     keys = 2 * nbytes(P, G, itemsize=key_dtype(2 * (P * P + P) + 2).itemsize)
-    dp = nbytes(P, G) + signs + max(2 * nbytes(P, G), nbytes(P, G) + keys) + 9 * k * nbytes(G) + 8 * nbytes(G)
+    dp = nbytes(P, G) + signs + max(2 * nbytes(P, G), nbytes(P, G) + keys) + (9 * k + 3) * nbytes(G) + 8 * nbytes(G)
     key = "chunk" if evaluation > dp and chunk > nbytes(P, G) else "resolution"
     return MemoryEstimate(points + max(evaluation, dp), key)
 
@@ -251,8 +251,13 @@ def _evaluate(f: ObjectiveFn, rho: np.ndarray, idx: np.ndarray) -> tuple[np.ndar
     return vals, sg
 
 
-def _refine(
-    f: ObjectiveFn,
+#: What a refinement asks the objective: candidates (P', N, k) [m] at trajectory points (P',); and what
+#: it is answered: their values and signs (:func:`_evaluate`).
+_Ask = tuple[np.ndarray, np.ndarray]
+_Answer = tuple[np.ndarray, np.ndarray | None]
+
+
+def _refinement(
     rho: np.ndarray,
     value: np.ndarray,
     lower: np.ndarray,
@@ -260,8 +265,12 @@ def _refine(
     max_rail_step: float,
     spacing: np.ndarray,
     sign: np.ndarray | None = None,
-) -> int:
+) -> Generator[_Ask, _Answer, int]:
     """Coordinate-wise pattern search on each ρ(p), in place; returns the objective evaluations spent.
+
+    A generator: it yields the candidates it needs evaluated (``(trial, points)``) and is sent their
+    :func:`_evaluate` (``(values, signs)``), so that :func:`_lockstep` evaluates the refinements of a
+    sweep's bounds in one objective call per step (a candidate's value does not depend on its company).
 
     Points of one parity move together (their step constraints involve only points of the other
     parity). A move of rail i at point p is tried at offsets of the current scale (h/2, h/4, … of
@@ -303,7 +312,7 @@ def _refine(
                     cand = np.where((lo <= hi)[:, None], cand, x[:, None])
                     trial = np.repeat(rho[pts][:, None, :], cand.shape[1], axis=1)
                     trial[:, :, ax] = cand
-                    vals, sg = _evaluate(f, trial, pts)
+                    vals, sg = yield trial, pts
                     if sign is not None and sg is not None:
                         left = np.where(pts > 0, sign[np.maximum(pts - 1, 0)], 0.0)[:, None]
                         right = np.where(pts < P - 1, sign[np.minimum(pts + 1, P - 1)], 0.0)[:, None]
@@ -325,6 +334,32 @@ def _refine(
     return evaluations
 
 
+def _lockstep(f: ObjectiveFn, runs: Sequence[Generator[_Ask, _Answer, int]]) -> list[int]:
+    """Run refinements (:func:`_refinement`) side by side, one objective call per step for all that still
+    ask; returns each one's evaluations."""
+    spent = [0] * len(runs)
+    asked: dict[int, _Ask] = {}
+
+    def step(i: int, answer: _Answer | None) -> None:
+        try:
+            asked[i] = next(runs[i]) if answer is None else runs[i].send(answer)
+        except StopIteration as done:
+            spent[i] = done.value
+            asked.pop(i, None)
+
+    for i in range(len(runs)):
+        step(i, None)
+    while asked:
+        order = list(asked)
+        trial = np.concatenate([asked[i][0] for i in order])
+        vals, sg = _evaluate(f, trial, np.concatenate([asked[i][1] for i in order]))
+        cuts = np.cumsum([asked[i][1].size for i in order])[:-1]
+        signs = np.split(sg, cuts) if sg is not None else [None] * len(order)
+        for i, v, s in zip(order, np.split(vals, cuts), signs, strict=True):
+            step(i, (v, s))
+    return spent
+
+
 # --------------------------------------------------------------------------------------------------
 # Public entry points
 
@@ -332,24 +367,35 @@ def _refine(
 def _finish(
     f: ObjectiveFn,
     lat: Lattice,
-    schedule: Schedule,
+    schedules: Sequence[Schedule],
     lower: np.ndarray,
     upper: np.ndarray,
-    settings: PathSettings,
+    settings: Sequence[PathSettings],
     lattice_evaluations: int,
-) -> OptimResult:
-    nodes = schedule.nodes
-    P = nodes.shape[0]
-    rho = np.empty((P, lat.k))
-    for ax in range(lat.k):
-        rho[:, ax] = lat.axes[ax][nodes[:, ax]]
-    value, sign = _evaluate(f, rho[:, None, :], np.arange(P))
-    value = value[:, 0]
-    evaluations = lattice_evaluations + P
-    if settings.refine and lat.k and P:
-        sign = None if sign is None else sign[:, 0]
-        evaluations += _refine(f, rho, value, lower, upper, settings.max_rail_step, lat.spacing, sign)
-    return OptimResult(rho, value, evaluations, P, schedule.sign_lost_at)
+) -> list[OptimResult]:
+    """The results of lattice schedules, each with its settings (its bound, whether to refine): evaluated at
+    their nodes, then refined (:func:`_refinement`), all of them in the same objective calls."""
+    if not schedules:
+        return []
+    P, n = schedules[0].nodes.shape[0], len(schedules)
+    rhos = []
+    for schedule in schedules:
+        rho = np.empty((P, lat.k))
+        for ax in range(lat.k):
+            rho[:, ax] = lat.axes[ax][schedule.nodes[:, ax]]
+        rhos.append(rho)
+    values, signs = _evaluate(f, np.concatenate([r[:, None, :] for r in rhos]), np.tile(np.arange(P), n))
+    value = np.split(values[:, 0], n)
+    sign = [None] * n if signs is None else np.split(signs[:, 0], n)
+    refined = [i for i in range(n) if settings[i].refine and lat.k and P]
+    runs = [
+        _refinement(rhos[i], value[i], lower, upper, settings[i].max_rail_step, lat.spacing, sign[i]) for i in refined
+    ]
+    spent = dict(zip(refined, _lockstep(f, runs), strict=True))
+    return [
+        OptimResult(rhos[i], value[i], lattice_evaluations + P + spent.get(i, 0), P, schedules[i].sign_lost_at)
+        for i in range(n)
+    ]
 
 
 def path_minimize(
@@ -409,7 +455,7 @@ def path_minimize(
     if penalised:
         nodes, _ = lattice_dp(penalised_costs(again()), lat.dims, w, "sum", n_points, buffer)
     schedule = keep_sign(nodes, penalised, again, signs or None, w, settings.criterion)
-    return _finish(f, lat, schedule, lower, upper, settings, evaluations)
+    return _finish(f, lat, [schedule], lower, upper, [settings], evaluations)[0]
 
 
 def path_sweep(
@@ -428,8 +474,11 @@ def path_sweep(
     For trade-off curves (peak or mean objective against max_rail_step). The arguments are those
     of :func:`path_minimize`, and ``settings.max_rail_step`` is replaced by each entry of
     ``max_rail_steps`` [m]; the rest of ``settings`` applies to all. The lattice costs are stored
-    (P × resolution^k float64), and the signs of det J_x (1 byte per node and point). Each result's
-    ``evaluations`` counts the shared lattice evaluation (P × lattice size) plus its own refinement.
+    (P × resolution^k float64), and the signs of det J_x (1 byte per node and point); the DPs share one
+    buffer, bounds with the same half-widths on the lattice share one lattice schedule, and the bounds'
+    refinements run side by side, one objective call per step for all (:func:`_lockstep`): the same
+    results as :func:`path_minimize` for each bound, bit for bit. Each result's ``evaluations`` counts the
+    shared lattice evaluation (P × lattice size) plus its own refinement.
     Progress as :func:`path_minimize` (the refinements after the lattice are not counted).
     """
     if not isinstance(settings, PathSettings):
@@ -443,12 +492,12 @@ def path_sweep(
     buffer = np.empty((n_points,) + lat.dims)  # the DP's, one for every bound
     # The lattice schedule depends on the bound only through the half-widths (and on the criterion).
     schedules: dict[tuple[tuple[int, ...], str], Schedule] = {}
-    out: list[OptimResult] = [None] * len(all_settings)  # type: ignore[list-item]
     by_step = sorted(range(len(all_settings)), key=lambda i: all_settings[i].max_rail_step)
     for j in bisection_order(len(by_step)):  # each bound on its own: the order only saves sign passes
         s = all_settings[by_step[j]]
         key = (lat.half_widths(s.max_rail_step), s.criterion)
         if key not in schedules:
             schedules[key] = solve(stored, signs or None, lat, s.max_rail_step, s.criterion, lost_points, buffer)
-        out[by_step[j]] = _finish(f, lat, schedules[key], lower, upper, s, n_points * lat.size)
-    return out
+    del stored, buffer, signs, lost_points  # the refinements need none of them
+    keys = [(lat.half_widths(s.max_rail_step), s.criterion) for s in all_settings]
+    return _finish(f, lat, [schedules[key] for key in keys], lower, upper, all_settings, n_points * lat.size)
