@@ -448,6 +448,56 @@ def fast_objective_values(
     return out if excess is None else ranked(out, np.where(good, excess, np.inf))
 
 
+_Pair = tuple[np.ndarray, np.ndarray]
+
+
+def _point_terms(
+    manip: Manipulator, poses: np.ndarray, c: np.ndarray, s: np.ndarray, inv_r: float, red: Sequence[int]
+) -> tuple[list[_Pair], list[_Pair], dict[int, tuple[np.ndarray, ...]], np.ndarray]:
+    """Per point and leg: r/R and C − O, shape (P, 1); whole leg solutions of the legs without a rail; and
+    where those are all defined, shape (P, 1)."""
+    local, base = manip.platform_points, manip.base_points
+    l1, l2, sig = manip.l1, manip.l2, manip.elbow_signs
+    rs: list[_Pair] = []
+    co: list[_Pair] = []
+    fixed: dict[int, tuple[np.ndarray, ...]] = {}
+    with np.errstate(all="ignore"):
+        for i in range(3):
+            rx = c * local[i, 0] - s * local[i, 1]
+            ry = s * local[i, 0] + c * local[i, 1]
+            cox = (poses[:, 0] + rx - base[i, 0])[:, None]
+            coy = (poses[:, 1] + ry - base[i, 1])[:, None]
+            rs.append(((rx * inv_r)[:, None], (ry * inv_r)[:, None]))
+            co.append((cox, coy))
+            if i not in red:  # ρ_i = 0: d = C − O
+                fixed[i] = _leg(cox, coy, l1[i], l2[i], sig[i], *rs[i])
+    fixed_ok = np.ones((poses.shape[0], 1), dtype=bool)
+    for i in fixed:
+        fixed_ok &= fixed[i][4]
+    return rs, co, fixed, fixed_ok
+
+
+def _point_clearance(
+    manip: Manipulator,
+    limits: Constraints | None,
+    poses: np.ndarray,
+    c: np.ndarray,
+    s: np.ndarray,
+    co: list[_Pair],
+    fixed: dict[int, tuple[np.ndarray, ...]],
+) -> PointClearance | None:
+    """The clearance kernel's per-point part where ``limits`` set ``link_clearance_min``, else None."""
+    if limits is None or limits.link_clearance_min is None:
+        return None
+    joints = [  # C per point and leg, shape (P, 1)
+        ((poses[:, 0] + (c * x - s * y))[:, None], (poses[:, 1] + (s * x + c * y))[:, None])
+        for x, y in manip.platform_points
+    ]
+    with np.errstate(all="ignore"):
+        fixed_links = {i: (co[i], (fixed[i][0], fixed[i][1])) for i in fixed}
+        return PointClearance(manip, joints, fixed_links, limits.link_clearance_min)
+
+
 def fast_rail_objective(
     manip: Manipulator,
     poses: np.ndarray,
@@ -484,8 +534,7 @@ def fast_rail_objective(
     wrench = np.broadcast_to(np.asarray(wrench, dtype=float), poses.shape)
     inv_r = 1.0 / manip.platform_radius
     c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    local = manip.platform_points
-    base, u = manip.base_points, manip.rail_directions
+    u = manip.rail_directions
     l1, l2, sig = manip.l1, manip.l2, manip.elbow_signs
     k = manip.dokr
     red = [int(i) for i in manip.redundant_index]
@@ -494,32 +543,9 @@ def fast_rail_objective(
         None if not np.any(fc) else np.ascontiguousarray(fc)[:, None]
         for fc in (wrench[:, 0], wrench[:, 1], wrench[:, 2] * inv_r)
     ]
-    # Per point and leg: r/R and C − O, shape (P, 1); whole leg solutions for legs without a rail.
-    rs: list[tuple[np.ndarray, np.ndarray]] = []
-    co: list[tuple[np.ndarray, np.ndarray]] = []
-    fixed: dict[int, tuple[np.ndarray, ...]] = {}
-    with np.errstate(all="ignore"):
-        for i in range(3):
-            rx = c * local[i, 0] - s * local[i, 1]
-            ry = s * local[i, 0] + c * local[i, 1]
-            cox = (poses[:, 0] + rx - base[i, 0])[:, None]
-            coy = (poses[:, 1] + ry - base[i, 1])[:, None]
-            rs.append(((rx * inv_r)[:, None], (ry * inv_r)[:, None]))
-            co.append((cox, coy))
-            if i not in red:  # ρ_i = 0: d = C − O
-                fixed[i] = _leg(cox, coy, l1[i], l2[i], sig[i], *rs[i])
-    fixed_ok = np.ones((poses.shape[0], 1), dtype=bool)
-    for i in fixed:
-        fixed_ok &= fixed[i][4]
+    rs, co, fixed, fixed_ok = _point_terms(manip, poses, c, s, inv_r, red)
     length2 = float(length) ** 2
-    clearance = None
-    if limits is not None and limits.link_clearance_min is not None:  # C per point and leg, shape (P, 1)
-        joints = [
-            ((poses[:, 0] + (c * x - s * y))[:, None], (poses[:, 1] + (s * x + c * y))[:, None]) for x, y in local
-        ]
-        with np.errstate(all="ignore"):
-            fixed_links = {i: (co[i], (fixed[i][0], fixed[i][1])) for i in fixed}
-            clearance = PointClearance(manip, joints, fixed_links, limits.link_clearance_min)
+    clearance = _point_clearance(manip, limits, poses, c, s, co, fixed)
 
     def evaluate(
         rails: Sequence[np.ndarray], idx: np.ndarray, shape: tuple[int, ...], rho: np.ndarray | None = None
