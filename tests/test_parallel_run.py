@@ -47,7 +47,7 @@ def test_run_study_on_a_pool_equals_one_after_the_other():
     seen = []
     with LocalPool(2, preload=["prrr.study.study"]) as pool:
         par = run_study(exp, progress=lambda label, done, total: seen.append((label, done, total)), executor=pool)
-    assert seen == [("variants", 1, 3), ("variants", 2, 3), ("variants", 3, 3)]
+    assert seen == [("variants", 0, 3), ("variants", 1, 3), ("variants", 2, 3), ("variants", 3, 3)]
     assert [r.variant for r in par.variants] == [r.variant for r in serial.variants]
     for a, b in zip(serial.variants, par.variants, strict=True):
         assert a.rho.tobytes() == b.rho.tobytes() and a.efforts.tau.tobytes() == b.efforts.tau.tobytes()

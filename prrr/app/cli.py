@@ -10,7 +10,9 @@
 Exit status: 0 done; 2 an error the user can fix (a bad experiment file, a results folder that
 would be overwritten, a bad command line, a file that cannot be read or written), printed as one
 line on stderr without a traceback; 1 an unexpected internal error, printed as one line with a hint
-to rerun with ``--debug`` for the traceback; 130 interrupted (nothing half-written is left).
+to rerun with ``--debug`` for the traceback; 130, 143 or 129 interrupted by SIGINT (Ctrl-C), SIGTERM or
+SIGHUP (128 + the signal's number): every process the command started is ended, nothing half-written is
+left, and one line says what was kept (:mod:`prrr.app.signals`).
 Notes on a valid but unusual experiment (e.g. a zero load) go to stderr as ``prrr: note: ...``.
 """
 
@@ -22,12 +24,17 @@ from pathlib import Path
 from typing import NoReturn
 
 from prrr.app.console import Interrupted, default_experiment
+from prrr.app.signals import stopping
 from prrr.core.validate import one_line
 from prrr.errors import PrrrError
+from prrr.study.executor import stop_fork_server
 
 __all__ = ["main", "default_experiment", "EXIT_OK", "EXIT_INTERNAL", "EXIT_USER", "EXIT_INTERRUPTED"]
 
 EXIT_OK, EXIT_INTERNAL, EXIT_USER, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+#: What an interrupted command kept, where it does not say so itself (sweep, render and report do).
+_KEPT = {"run": "no results were written", "workspace": "no results were written"}
 
 
 class _UsageError(Exception):
@@ -223,7 +230,14 @@ def _cmd_models(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``prrr`` console script; returns the exit status (see the module docstring)."""
-    argv = sys.argv[1:] if argv is None else list(argv)
+    with stopping():
+        try:
+            return _main(sys.argv[1:] if argv is None else list(argv))
+        except KeyboardInterrupt as exc:  # before a command ran, or while it said how it ended
+            return _interrupted(Interrupted(exc))
+
+
+def _main(argv: list[str]) -> int:
     debug = "--debug" in argv
     try:
         args = _parser().parse_args(argv)
@@ -252,11 +266,9 @@ def main(argv: list[str] | None = None) -> int:
         print(one_line(f"prrr: error: {where}{exc.strerror or exc}"), file=sys.stderr)
         return EXIT_USER
     except Interrupted as exc:
-        print(exc, file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except KeyboardInterrupt:
-        print("prrr: interrupted; no results were written", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return _interrupted(exc)
+    except KeyboardInterrupt as exc:  # a signal (prrr.app.signals.Stop), or Python's own Ctrl-C
+        return _interrupted(Interrupted(exc, _KEPT.get(args.command, "")))
     except Exception as exc:  # noqa: BLE001 - the one place that turns surprises into a hint
         if debug:
             raise
@@ -265,6 +277,13 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERNAL
+
+
+def _interrupted(exc: Interrupted) -> int:
+    """Say what an interrupted command kept; end the fork server, which may still be starting."""
+    stop_fork_server()
+    print(exc, file=sys.stderr)
+    return exc.status
 
 
 if __name__ == "__main__":  # pragma: no cover

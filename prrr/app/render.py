@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from prrr.app.console import default_experiment, note
+from prrr.app.console import Interrupted, default_experiment, note
 from prrr.app.progress import TqdmProgress
 from prrr.config.experiment import Experiment, Variant, load_experiment
 from prrr.errors import ConfigError
@@ -86,27 +86,47 @@ def render_videos(
         ConfigError: see :func:`video_targets`.
         RenderError: no GL backend could start.
     """
+    paths: list[Path] = []
+    _render(exp, variant, out, progress, force, log, paths)
+    return paths
+
+
+def _render(
+    exp: Experiment,
+    variant: str | None,
+    out: Path | None,
+    progress: Progress | None,
+    force: bool,
+    log: Log | None,
+    written: list[Path],
+) -> None:
+    """:func:`render_videos`, each MP4 appended to ``written`` once it is whole (for an interrupted run to
+    say which are)."""
     targets = video_targets(exp, variant, out, force)
     sim_exp = dataclasses.replace(
         exp, mujoco=dataclasses.replace(exp.mujoco, static_check=False, replay=True, dynamics=False)
     )
     gl_backend()
-    paths = []
     for v, target in targets:
         res = run_variant(sim_exp, v, progress, mujoco=True, log=log)
-        paths.append(render_variant(res, target, exp.video, progress))
-    return paths
+        written.append(render_variant(res, target, exp.video, progress))
 
 
 def render_command(path: Path | None, variant: str | None, out: Path | None, quiet: bool, force: bool) -> None:
-    """``prrr render``: prints each MP4 file written."""
+    """``prrr render``: prints each MP4 file written.
+
+    Raises:
+        Interrupted: a signal; the MP4 files finished before it are whole, the one being written is removed.
+    """
     exp = load_experiment(path or default_experiment())
     for message in exp.notes:
         note(message)
-    bars = TqdmProgress()
+    written: list[Path] = []
     try:
-        written = render_videos(exp, variant, out, progress=None if quiet else bars, force=force, log=bars.write)
-    finally:
-        bars.close()
+        with TqdmProgress() as bars:
+            _render(exp, variant, out, None if quiet else bars, force, bars.write, written)
+    except KeyboardInterrupt as exc:
+        kept = f"{len(written)} video{'' if len(written) == 1 else 's'} written ({', '.join(map(str, written))})"
+        raise Interrupted(exc, f"{kept if written else 'no video written'}, none half-written") from None
     for file in written:
         print(file)

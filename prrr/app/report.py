@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from prrr.app.console import Interrupted
 from prrr.app.progress import TqdmProgress
 from prrr.app.run import run_experiment
 from prrr.app.sweep import run_sweep
@@ -83,10 +84,16 @@ def _nowhere(message: str) -> None:
 
 
 def report_command(results: Path, out: Path, quiet: bool) -> None:
-    """``prrr report``: its lines on stderr, then the report's path on stdout."""
-    bars = TqdmProgress()
+    """``prrr report``: its lines on stderr, then the report's path on stdout.
+
+    Raises:
+        Interrupted: a signal; each experiment (and the sweep's designs) finished before it is kept.
+    """
     try:
-        path = report(results, out, progress=None if quiet else bars, log=bars.write)
-    finally:
-        bars.close()
+        with TqdmProgress() as bars:
+            path = report(results, out, progress=None if quiet else bars, log=bars.write)
+    except KeyboardInterrupt as exc:
+        raise Interrupted(
+            exc, f"no report was written; the results finished so far are kept in {results}/: rerun to go on"
+        ) from None
     print(path)

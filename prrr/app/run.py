@@ -9,7 +9,6 @@ bytes for any number of workers.
 from __future__ import annotations
 
 import time
-from contextlib import closing
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -96,7 +95,7 @@ def run_experiment(
     expected = _expected(exp, mujoco, figures, want_video)
     with (
         atomic_folder(Path(out), force=force, keep=keep, expected=expected) as tmp,
-        closing(make_executor(workers, preload=[__name__])) as executor,
+        make_executor(workers, preload=[__name__]) as executor,
     ):
         finish = VariantOutputs(tmp, figures, exp.video if want_video else None)
         study = run_study(exp, shown, mujoco=mujoco, log=log, executor=executor, finish=finish)
@@ -150,8 +149,7 @@ def run_command(
         note(message)
     out = out or Path("results") / exp.name
     t0 = time.perf_counter()
-    bars = TqdmProgress()
-    try:
+    with TqdmProgress() as bars:
         study = run_experiment(
             exp,
             out,
@@ -163,7 +161,14 @@ def run_command(
             log=bars.write,
             workers=workers,
         )
-    finally:
-        bars.close()
     print(summary_table(study))
-    print(f"results: {out}/ (done in {time.perf_counter() - t0:.1f} s: optimisation, MuJoCo checks and outputs)")
+    stages = _stages(_expected(exp, mujoco, figures, video if video is not None else exp.video.enabled))
+    print(f"results: {out}/ (done in {time.perf_counter() - t0:.1f} s: {stages})")
+
+
+def _stages(contents: Contents) -> str:
+    """What a run did, for its last line: ``optimisation, MuJoCo checks, videos, tables and figures``, less
+    what it did not do."""
+    done = ["optimisation"] + ["MuJoCo checks"] * bool(contents.checks) + ["videos"] * bool(contents.videos)
+    done += ["tables"] + ["figures"] * contents.figures
+    return f"{', '.join(done[:-1])} and {done[-1]}"

@@ -8,6 +8,7 @@ bytes depend neither on the executor, nor on the number of workers, nor on inter
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 from pathlib import Path
 
 from prrr.app.console import Interrupted, default_experiment, note
@@ -52,8 +53,8 @@ def run_sweep(
         progress: ``progress("designs", done, total)`` as designs finish, or None.
         figures: write the PNG figures.
 
-    On Ctrl-C (KeyboardInterrupt) the executor is stopped and the exception propagates: every design
-    finished so far is in the store, for ``--resume``.
+    On a signal (a KeyboardInterrupt: :mod:`prrr.app.signals`) the executor is stopped and the exception
+    propagates: every design finished so far is in the store, for ``--resume``.
     """
     t0 = time.perf_counter()
     out = Path(out)
@@ -72,7 +73,7 @@ def run_sweep(
     total, done = len(sweep.runnable), len(outcomes)
     own = executor is None
     executor = executor if executor is not None else make_executor(workers, dask, preload=["prrr.study.design"])
-    try:
+    with executor if own else nullcontext(executor):  # one made here is closed here (stopped on an error)
         if progress is not None:
             progress("designs", done, total)
         tasks = [(d.settings, _source(d)) for d in todo]
@@ -86,9 +87,6 @@ def run_sweep(
             done += 1
             if progress is not None:
                 progress("designs", done, total)
-    finally:
-        if own:
-            executor.close()
     designs = []
     for d in sweep.designs:
         if d.skipped is not None:
@@ -144,7 +142,8 @@ def sweep_command(
     """``prrr sweep``: the designs' notes (the first three kinds), the sweep's notes and where the results are.
 
     Raises:
-        Interrupted: Ctrl-C; the designs finished so far are stored, for ``--resume``.
+        Interrupted: a signal (Ctrl-C, SIGTERM, SIGHUP); the designs finished so far are stored, for
+            ``--resume``.
     """
     sweep = load_sweep(path or default_experiment().with_name("sweep_rails.yaml"))
     design_notes = list(dict.fromkeys(n for d in sweep.runnable if d.experiment for n in d.experiment.notes))
@@ -153,24 +152,21 @@ def sweep_command(
     if len(design_notes) > 3:
         note(f"and {len(design_notes) - 3} more notes of the same kind")
     out = out or Path("results") / sweep.name
-    bars = TqdmProgress()
     try:
-        result = run_sweep(
-            sweep,
-            out,
-            resume=resume,
-            progress=None if quiet else bars,
-            figures=figures,
-            workers=workers,
-            dask=dask,
-        )
-    except KeyboardInterrupt:
+        with TqdmProgress() as bars:
+            result = run_sweep(
+                sweep,
+                out,
+                resume=resume,
+                progress=None if quiet else bars,
+                figures=figures,
+                workers=workers,
+                dask=dask,
+            )
+    except KeyboardInterrupt as exc:
         raise Interrupted(
-            f"prrr: interrupted; the designs finished so far are stored in {out}/designs/: "
-            f"rerun with --resume to continue"
+            exc, f"the designs finished so far are stored in {out}/designs/: rerun with --resume to continue"
         ) from None
-    finally:
-        bars.close()
     for message in sweep_notes(result):
         note(message)
     print(

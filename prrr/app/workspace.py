@@ -54,11 +54,8 @@ def workspace_command(
     for message in exp.notes:
         note(message)
     out = out or Path("results") / f"{exp.name}-workspace"
-    bars = TqdmProgress()
-    try:
+    with TqdmProgress() as bars:
         maps = map_workspace(exp, out, force=force, progress=None if quiet else bars, figures=figures, workers=workers)
-    finally:
-        bars.close()
     for m in maps.maps:
         print(f"{m.name}: {int(m.reachable.sum())} of {len(m.poses)} poses reachable, {int(m.feasible.sum())} feasible")
     print(f"results: {out}/ ({maps.seconds:.1f} s)")

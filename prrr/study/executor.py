@@ -15,13 +15,21 @@ The results never depend on the executor or the number of workers, only on the t
 
 from __future__ import annotations
 
-import concurrent.futures
+import ctypes
+import logging
 import multiprocessing
 import os
 import signal
+import sys
+import threading
+import time
+import traceback
 from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager, suppress
+from multiprocessing import forkserver, resource_tracker
+from multiprocessing.connection import Connection, wait
 from types import TracebackType
-from typing import Any, Protocol, Self, TypeVar
+from typing import Any, NoReturn, Protocol, Self, TypeVar
 
 from prrr.core.validate import one_line
 from prrr.errors import PrrrError
@@ -65,6 +73,8 @@ class Executor(Protocol):
 
     def close(self) -> None: ...
 
+    def stop(self) -> None: ...
+
     def __enter__(self) -> Executor: ...
 
     def __exit__(
@@ -80,6 +90,10 @@ class _Context:
 
     def close(self) -> None:
         raise NotImplementedError
+
+    def stop(self) -> None:
+        """Close at once, the work abandoned (an error, an interrupt): by default as :meth:`close`."""
+        self.close()
 
     def map(self, fn: Callable[..., T], tasks: Sequence[tuple]) -> Iterator[T]:
         """``fn(*task)`` for every task, yielded in the tasks' order: each result as soon as its task and
@@ -103,7 +117,10 @@ class _Context:
         return self
 
     def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
-        self.close()
+        if kind is None:
+            self.close()
+        else:
+            self.stop()
 
 
 class Serial(_Context):
@@ -120,50 +137,203 @@ class Serial(_Context):
         pass
 
 
-def _ignore_sigint() -> None:
-    """Worker initialiser: Ctrl-C is the parent's to handle (it stops the pool), not every worker's traceback."""
+def _lost(exc: BaseException | str) -> str:
+    text = exc if isinstance(exc, str) else f"{type(exc).__name__}: {exc}"
+    return one_line(f"lost by the executor: {text}")
+
+
+#: Seconds :meth:`LocalPool.close` gives its workers to end on SIGTERM before it kills them.
+GRACE = 1.0
+
+
+@contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    """SIGINT held back in this thread for the block (delivered after it): a process started meanwhile
+    inherits the mask, so a Ctrl-C to the process group never reaches it (it is the parent's to handle:
+    it stops the workers), not even while it imports, before it could ignore the signal itself."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _start_helpers(preload: Sequence[str]) -> None:
+    """Start multiprocessing's resource tracker, then the fork server (importing ``preload``) with SIGINT
+    held back, unless they run already. The tracker first: starting it unblocks SIGINT in the caller."""
+    resource_tracker.ensure_running()
+    forkserver.set_forkserver_preload(list(preload))
+    with _sigint_blocked():
+        forkserver.ensure_running()
+
+
+def stop_fork_server() -> None:
+    """End the fork server this process started, if any, at once (killed, not asked: it may still be
+    importing its preload modules, for seconds). Called when a command is interrupted; otherwise the
+    server ends by itself with this process."""
+    server = getattr(forkserver, "_forkserver", None)
+    pid = getattr(server, "_forkserver_pid", None)
+    if server is None or pid is None:
+        return
+    with suppress(OSError):
+        os.kill(pid, signal.SIGKILL)
+    with suppress(OSError):
+        server._stop()  # closes the "alive" pipe, reaps the process (no public way before Python 3.14)
+
+
+def _die_with_parent() -> None:
+    """Linux: SIGKILL this process when its parent (the fork server, which ends with prrr) ends, so that
+    no worker outlives a prrr killed by SIGKILL, which no handler sees."""
+    if not sys.platform.startswith("linux"):  # pragma: no cover
+        return
+    with suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # 1: PR_SET_PDEATHSIG
+
+
+class _Failure:
+    """An exception raised by a task, as a worker sends it back: the exception, and its traceback as text
+    (shown under ``--debug``)."""
+
+    def __init__(self, exc: BaseException) -> None:
+        self.exc, self.trace = exc, "".join(traceback.format_exception(exc))
+
+    def raise_it(self) -> NoReturn:
+        raise self.exc from RemoteTraceback(self.trace)
+
+
+class RemoteTraceback(Exception):
+    """Where a task raised, in its worker (the cause of the exception re-raised here)."""
+
+    def __str__(self) -> str:
+        return f"\n{self.args[0]}"
+
+
+def _serve(conn: Connection) -> None:
+    """A worker's life: run each ``(fn, args)`` that comes over ``conn``, send back ``(True, result)`` or
+    ``(False, _Failure)``; end when the pipe closes. SIGINT is ignored (the parent stops the pool), SIGTERM
+    ends it at once."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent()
+    while True:
+        try:
+            fn, args = conn.recv()
+        except (EOFError, OSError):
+            return
+        try:
+            reply: tuple[bool, Any] = (True, fn(*args))
+        except Exception as exc:  # noqa: BLE001 - the task's own error: the parent re-raises it
+            reply = (False, _Failure(exc))
+        try:
+            conn.send(reply)
+        except (EOFError, OSError):
+            return
+        except Exception as exc:  # noqa: BLE001 - a result or an error that does not pickle
+            conn.send((False, _Failure(RuntimeError(one_line(f"{fn.__name__}: cannot send back: {exc}")))))
 
 
-def _lost(exc: BaseException) -> str:
-    return one_line(f"lost by the executor: {type(exc).__name__}: {exc}")
+class _Worker:
+    """One process of a :class:`LocalPool`, and the pool's end of the pipe to it."""
+
+    def __init__(self, ctx: Any) -> None:
+        here, there = ctx.Pipe()
+        self.process = ctx.Process(target=_serve, args=(there,), daemon=True)
+        self.conn = here
+        self.process.start()
+        there.close()
+
+    def stop(self) -> None:
+        """SIGTERM, without waiting (see :func:`_stop_all`)."""
+        self.conn.close()
+        if self.process.is_alive():
+            self.process.terminate()
+
+
+def _stop_all(workers: Sequence[_Worker]) -> None:
+    """End every worker: SIGTERM at once, SIGKILL to any still there after :data:`GRACE` seconds."""
+    for worker in workers:
+        worker.stop()
+    deadline = time.monotonic() + GRACE
+    for worker in workers:
+        worker.process.join(max(0.0, deadline - time.monotonic()))
+        if worker.process.is_alive():
+            worker.process.kill()
+            worker.process.join(GRACE)
 
 
 class LocalPool(_Context):
-    """A ``ProcessPoolExecutor`` of ``workers`` processes started by a fork server.
+    """``workers`` processes of this pool's own, forked by a fork server, each fed one task at a time over
+    its own pipe.
 
     The fork server imports ``preload`` once and forks each worker from it: workers start fast, and never
-    inherit the parent's threads or open files. A worker that dies breaks the pool; its tasks and those not
-    yet finished are then reported lost (and ``--resume`` runs them again).
+    inherit the parent's threads or open files. Each process is started with SIGINT blocked (a Ctrl-C to
+    the terminal's process group is the parent's to handle) and is this pool's by its handle:
+    :meth:`close`, and a run of :meth:`completed` that ends early (an error, an interrupt, a caller that
+    stops reading), end its workers by SIGTERM, then SIGKILL after :data:`GRACE` seconds; nothing waits on a
+    worker that may never answer. On Linux a worker also dies with the fork server, which dies with
+    this process, however it ends. A worker that dies loses its own task (reported lost; ``--resume``
+    runs it again) and another takes its place for the tasks left.
     """
 
     def __init__(self, workers: int, preload: Sequence[str] = ()) -> None:
+        if workers < 1:
+            raise ValueError(f"workers must be >= 1, got {workers}")
         self.workers = workers
         self.description = f"local process pool ({workers} workers)"
-        ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(list(preload))
-        self._pool = concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_ignore_sigint)
+        self._preload = list(preload)
+        self._ctx = multiprocessing.get_context("forkserver")
+        self._idle: list[_Worker] = []
+
+    def _worker(self) -> _Worker:
+        """An idle worker, started if none is."""
+        if self._idle:
+            return self._idle.pop()
+        _start_helpers(self._preload)
+        return _Worker(self._ctx)
 
     def completed(self, fn: Callable[..., Any], tasks: Sequence[tuple]) -> Iterator[Completed]:
-        futures = {self._pool.submit(fn, *task): i for i, task in enumerate(tasks)}
-        for future in concurrent.futures.as_completed(futures):
-            try:
-                result = future.result()
-            except concurrent.futures.process.BrokenProcessPool as exc:
-                yield futures[future], None, _lost(exc)
-                continue
-            yield futures[future], result, None
+        todo = list(enumerate(tasks))[::-1]  # popped from the end: in the tasks' order
+        busy: dict[Any, tuple[_Worker, int]] = {}  # by the worker's pipe
+        try:
+            while todo or busy:
+                while todo and len(busy) < self.workers:
+                    worker = self._worker()
+                    i, task = todo.pop()
+                    busy[worker.conn] = (worker, i)
+                    try:
+                        worker.conn.send((fn, task))
+                    except (EOFError, OSError) as exc:  # the worker died before it got the task
+                        del busy[worker.conn]
+                        _stop_all([worker])
+                        yield i, None, _lost(exc)
+                sentinels = {w.process.sentinel: conn for conn, (w, _) in busy.items()}
+                for ready in wait([*busy, *sentinels]):
+                    conn = sentinels.get(ready, ready)
+                    if conn not in busy:
+                        continue  # its reply and its end, both ready: handled once
+                    yield self._reply(*busy.pop(conn))
+        finally:
+            _stop_all([w for w, _ in busy.values()])  # tasks no one will read: stop them where they are
+
+    def _reply(self, worker: _Worker, i: int) -> Completed:
+        """Task ``i``'s result from ``worker`` (idle again), or the loss of its task when it died."""
+        try:
+            ok, value = worker.conn.recv()
+        except (EOFError, OSError):
+            worker.process.join(GRACE)
+            _stop_all([worker])
+            return i, None, _lost(f"worker process {worker.process.pid} ended (exit code {worker.process.exitcode})")
+        self._idle.append(worker)
+        if not ok:
+            value.raise_it()
+        return i, value, None
 
     def close(self) -> None:
-        """Stop now: queued tasks are cancelled and running workers terminated (after Ctrl-C, say)."""
-        # Python < 3.14 has no public way to stop a running worker; the pool's own process table is it
-        # (taken before shutdown, which empties it).
-        processes = list((getattr(self._pool, "_processes", None) or {}).values())
-        self._pool.shutdown(wait=False, cancel_futures=True)
-        for process in processes:
-            if process.is_alive():
-                process.terminate()
-        self._pool.shutdown(wait=True)
+        """End every worker (see the class docstring)."""
+        idle, self._idle = self._idle, []
+        _stop_all(idle)
 
 
 class DaskExecutor(_Context):
@@ -191,9 +361,12 @@ class DaskExecutor(_Context):
             from distributed import Client
         except ImportError:
             raise PrrrError("--dask needs the cluster extra: pip install 'prrr[cluster]' (dask[distributed])") from None
+        logging.getLogger("tornado.application").addFilter(_sync_cancel_bug)
         if address == "local":
-            cluster = local_cluster(workers or default_workers())
-            return cls(Client(cluster), own=True, cluster=cluster)
+            resource_tracker.ensure_running()  # now: starting it later would unblock SIGINT
+            with _sigint_blocked():  # the cluster's processes are started by its thread, which inherits this
+                cluster = local_cluster(workers or default_workers())
+                return cls(Client(cluster), own=True, cluster=cluster)
         try:
             client = Client(address, timeout="10s")
         except (OSError, TimeoutError, ValueError) as exc:
@@ -206,15 +379,17 @@ class DaskExecutor(_Context):
         futures = [self.client.submit(fn, *task, pure=False) for task in tasks]
         index = {f.key: i for i, f in enumerate(futures)}
         try:
-            for future in as_completed(futures):
+            # The results come with the futures, fetched by the client's thread: this thread only waits
+            # for them (no call into the client that an interrupt could cut in the middle).
+            for future, result in as_completed(futures, with_results=True, raise_errors=False):
                 i = index[future.key]
                 if future.status == "error":
-                    exc = future.exception()
+                    _, exc, trace = result
                     if type(exc).__name__ != "KilledWorker":
-                        raise exc
+                        raise exc.with_traceback(trace)
                     yield i, None, _lost(exc)
                 else:
-                    yield i, future.result(), None
+                    yield i, result, None
         finally:
             self.client.cancel(futures)
 
@@ -223,6 +398,31 @@ class DaskExecutor(_Context):
             self.client.close()
             if self._cluster is not None:
                 self._cluster.close()
+
+    def stop(self) -> None:
+        """Close, the work abandoned. A cluster of this executor's own is not asked to finish its tasks (its
+        workers would take seconds to answer, logging as they go): its nannies are told not to restart
+        their workers, each worker process is killed by its pid, and the cluster closed, quietly."""
+        if self._own and self._cluster is not None:
+            for name in ("distributed", "tornado", "asyncio"):  # their shutdown chatter, and nothing else now
+                logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+            for nanny in list(self._cluster.workers.values()):
+                process = getattr(getattr(nanny, "process", None), "process", None)
+                pid = getattr(process, "pid", None)
+                with suppress(AttributeError):
+                    nanny.close_gracefully()  # its worker gone, a nanny closes instead of restarting it
+                if pid is not None:
+                    with suppress(OSError):
+                        os.kill(pid, signal.SIGKILL)
+        self.close()
+
+
+def _sync_cancel_bug(record: logging.LogRecord) -> bool:
+    """A logging filter: False for the traceback tornado logs when distributed's ``sync()`` is interrupted
+    before it has its future (on a KeyboardInterrupt it schedules a callback that reads that variable,
+    unset: NameError). The interrupt itself is handled, and said in one line, by the command."""
+    exc = record.exc_info[1] if record.exc_info else None
+    return not (isinstance(exc, NameError) and "'future'" in str(exc))
 
 
 def local_cluster(workers: int) -> Any:
@@ -265,12 +465,14 @@ def gather(
 
     Args:
         label: the progress stage, and what a lost task's error names.
-        progress: ``progress(label, done, total)`` as tasks finish, or None.
+        progress: ``progress(label, done, total)`` from 0 before any task, then as tasks finish; or None.
 
     Raises:
         RuntimeError: the executor lost a task (a worker killed, a pool broken).
     """
     out: dict[int, _R] = {}
+    if progress is not None:
+        progress(label, 0, len(tasks))  # the stage starts now, not when its first task is back
     for done, (i, result, error) in enumerate(executor.completed(fn, tasks), 1):
         if error is not None:
             raise RuntimeError(f"{label}: {error}")
