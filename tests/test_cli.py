@@ -9,18 +9,21 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 import prrr.app.render
 import prrr.app.report
 import prrr.app.run
 from prrr.app.cli import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_USER, main
 from prrr.app.progress import TqdmProgress
-from prrr.config.experiment import load_experiment
+from prrr.app.run import _expected, _stages
+from prrr.config.experiment import load_experiment, parse_experiment
 from prrr.errors import ConfigError
 from prrr.io.report import REPORT_EXPERIMENTS
 
@@ -154,6 +157,17 @@ def test_run_writes_results_and_summary(tmp_path, capsys, monkeypatch):
     assert err == ""
     assert "3-RRR" in out and "1-DOKR" in out and "results: results/tiny/" in out
     assert sorted(os.listdir(tmp_path / "results" / "tiny")) == ["summary.json", "trajectory.csv"]
+    # The last line names what ran: no MuJoCo check (--no-mujoco), no video, no figure.
+    assert re.fullmatch(r"results: results/tiny/ \(done in \d+\.\d s: optimisation and tables\)", out.splitlines()[-1])
+
+
+def test_the_last_line_of_a_run_names_the_stages_that_ran():
+    exp = parse_experiment(yaml.safe_load(TINY), "tiny.yaml")  # its file: static check and replay on
+    assert _stages(_expected(exp, True, True, True)) == "optimisation, MuJoCo checks, videos, tables and figures"
+    assert _stages(_expected(exp, False, True, False)) == "optimisation, tables and figures"
+    assert _stages(_expected(exp, True, False, False)) == "optimisation, MuJoCo checks and tables"
+    off = parse_experiment({**yaml.safe_load(TINY), "mujoco": {"static_check": False, "replay": False}}, "t.yaml")
+    assert _stages(_expected(off, True, False, True)) == "optimisation, videos and tables"
 
 
 def test_zero_load_note_on_stderr(tmp_path, capsys):

@@ -3,11 +3,14 @@ they finish in, the same on every executor; a task the executor loses stops it."
 
 from __future__ import annotations
 
+import multiprocessing
 import os
+import re
+import time
 
 import pytest
 
-from prrr.study.executor import LocalPool, Serial
+from prrr.study.executor import GRACE, LocalPool, RemoteTraceback, Serial
 
 TASKS = [(n, 7) for n in (12, 3, 40, 9, 0, 25)]
 
@@ -54,3 +57,44 @@ def test_map_yields_each_result_as_soon_as_the_tasks_before_it_are_done():
     assert list(results) == [divmod(n, d) for n, d in TASKS[1:]] and len(calls) == len(TASKS)
     finished_last_first = runs.map(divmod, TASKS)
     assert next(finished_last_first) == (1, 5) and runs.ran == len(TASKS)  # held until every task is done
+
+
+# --- the local pool's processes: each its own, stopped by its handle -------------------------------------
+
+
+def _ours(pool_children_before: set[int]) -> set[int]:
+    """The multiprocessing children of this process alive now, but those alive before."""
+    return {p.pid for p in multiprocessing.active_children()} - pool_children_before
+
+
+def test_a_worker_that_dies_loses_its_own_task_only_and_another_takes_its_place():
+    tasks = [("6 * 7",), ("__import__('os')._exit(3)",), ("2 + 2",), ("10 // 3",)]
+    with LocalPool(2) as pool:
+        got = {i: (result, error) for i, result, error in pool.completed(eval, tasks)}
+        assert {i: r for i, (r, e) in got.items() if e is None} == {0: 42, 2: 4, 3: 3}
+        assert got[1][0] is None and re.fullmatch(
+            r"lost by the executor: worker process \d+ ended \(exit code 3\)", got[1][1]
+        )
+        assert list(pool.map(eval, [("1 + 1",)] * 3)) == [2, 2, 2]  # the pool goes on
+
+
+def test_a_task_that_raises_raises_here_with_its_worker_traceback():
+    with LocalPool(2) as pool, pytest.raises(ZeroDivisionError) as info:
+        list(pool.map(eval, [("1",), ("1 / 0",)]))
+    assert isinstance(info.value.__cause__, RemoteTraceback)
+    assert "ZeroDivisionError" in str(info.value.__cause__) and "Traceback" in str(info.value.__cause__)
+
+
+def test_tasks_no_one_reads_are_stopped_where_they_are_and_close_ends_every_worker():
+    before = {p.pid for p in multiprocessing.active_children()}
+    pool = LocalPool(2)
+    try:
+        run = pool.completed(eval, [("1",), ("__import__('time').sleep(600)",)])
+        assert next(run) == (0, 1, None)
+        assert len(_ours(before)) == 2  # one idle, one sleeping
+        t0 = time.monotonic()
+        run.close()  # the caller stops reading: the sleeping worker is ended, the idle one kept
+        assert len(_ours(before)) == 1 and time.monotonic() - t0 < 5 * GRACE
+    finally:
+        pool.close()
+    assert _ours(before) == set()

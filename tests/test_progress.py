@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
+import fcntl
 import io
+import os
+import pty
 import re
+import select
+import struct
+import termios
 
-from prrr.app.progress import TqdmProgress
+import pytest
+
+from prrr.app.progress import UNSIZED, TqdmProgress
 
 FINISHED = r"finished \((\d+)/(\d+)\) in (\d+\.\d\d) s"
 
@@ -84,3 +92,68 @@ def test_a_note_written_during_a_stage_gets_its_own_line():
     off = TqdmProgress(False, stream=quiet)
     off.write("a note")  # notes are not progress: written even with --quiet
     assert quiet.getvalue() == "a note\n"
+
+
+def test_a_stage_ended_by_an_interrupt_says_interrupted_where_it_stopped():
+    out = io.StringIO()
+    with pytest.raises(KeyboardInterrupt), TqdmProgress(stream=out) as bars:
+        bars("1-DOKR", 96, 141)
+        raise KeyboardInterrupt
+    lines = out.getvalue().splitlines()
+    assert lines[0] == "1-DOKR: started (141 steps)" and len(lines) == 2
+    assert re.fullmatch(r"1-DOKR: interrupted \(96/141\) after \d+\.\d\d s", lines[1]), lines
+    out = io.StringIO()
+    with pytest.raises(ValueError), TqdmProgress(stream=out) as bars:
+        bars("1-DOKR", 3, 141)
+        raise ValueError("a bad file")
+    assert re.fullmatch(r"1-DOKR: stopped \(3/141\) after \d+\.\d\d s", out.getvalue().splitlines()[1])
+    with TqdmProgress(stream=(out := io.StringIO())) as bars:  # no exception: a finish, early or not
+        bars("1-DOKR", 7, 141)
+    assert re.fullmatch(r"1-DOKR: " + FINISHED, out.getvalue().splitlines()[1])
+    term = _Terminal()
+    with pytest.raises(KeyboardInterrupt), TqdmProgress(stream=term) as bars:
+        bars("3-DOKR", 96, 141)
+        raise KeyboardInterrupt
+    text = term.getvalue()
+    assert "96/141" in text and "141/141" not in text and "interrupted" in text  # the bar left where it stopped
+
+
+def _pty(columns: int, rows: int) -> tuple[int, int]:
+    """A pseudo-terminal (master, slave) of that size (0 × 0: as ``script -qc`` gives a command)."""
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", rows, columns, 0, 0))
+    return master, slave
+
+
+def _drawn(master: int) -> str:
+    """What the terminal got so far."""
+    text = b""
+    while select.select([master], [], [], 0.2)[0]:
+        chunk = os.read(master, 65536)
+        if not chunk:
+            break
+        text += chunk
+    return text.decode(errors="replace")
+
+
+@pytest.mark.parametrize("size", [(0, 0), (100, 30)])
+def test_a_terminal_that_reports_no_size_still_gets_its_bar(size, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "0")  # read by shutil, not by tqdm, nor here: the terminal is asked
+    monkeypatch.setenv("LINES", "0")
+    master, slave = _pty(*size)
+    try:
+        stream = os.fdopen(slave, "w", encoding="utf-8", closefd=False)
+        assert os.get_terminal_size(slave) == os.terminal_size(size)
+        bars = TqdmProgress(stream=stream)
+        bars("designs", 5, 42)
+        bars("designs", 17, 42)
+        bars.close()
+        stream.flush()
+        frames = [f for f in re.split(r"[\r\n]+", _drawn(master)) if f.strip()]
+    finally:
+        os.close(slave)
+        os.close(master)
+    assert frames and all("designs" in f for f in frames), frames
+    assert frames[-1].lstrip().startswith("designs: 100%") and "42/42" in frames[-1], frames
+    width = size[0] - 1 if size[0] else UNSIZED[0]  # tqdm keeps one column free on a sized terminal
+    assert max(len(f) for f in frames) <= width, frames

@@ -32,6 +32,7 @@ from typing import NamedTuple
 import pytest
 import yaml
 
+from prrr.app.signals import SIGNALS, Stop, exit_status, stopping
 from prrr.errors import RenderError
 from prrr.io.sweep_tables import DesignStore
 from prrr.io.video import gl
@@ -229,6 +230,36 @@ def run_all(cases: list[Case], tmp_path: Path) -> list[tuple[Case, Outcome]]:
 
 
 INT, TERM, HUP = signal.SIGINT, signal.SIGTERM, signal.SIGHUP
+
+
+def test_each_signal_raises_stop_once_and_the_handlers_come_back():
+    before = {s: signal.getsignal(s) for s in SIGNALS}
+    for signum in SIGNALS:
+        with pytest.raises(Stop) as info, stopping():
+            signal.raise_signal(signum)
+        assert isinstance(info.value, KeyboardInterrupt) and info.value.signum == signum
+        assert exit_status(info.value) == 128 + signum and exit_status(KeyboardInterrupt()) == 130
+    cleaned = []
+    with pytest.raises(Stop) as info, stopping():
+        try:
+            signal.raise_signal(TERM)
+        finally:  # the clean-up the first one started: the next ones do not cut it short
+            signal.raise_signal(INT)
+            signal.raise_signal(HUP)
+            cleaned.append(True)
+    assert info.value.signum == TERM and cleaned == [True]
+    assert {s: signal.getsignal(s) for s in SIGNALS} == before
+
+
+def test_a_sighup_ignored_as_nohup_does_stays_ignored():
+    old = signal.signal(HUP, signal.SIG_IGN)
+    try:
+        with stopping():
+            signal.raise_signal(HUP)  # nothing happens
+            assert signal.getsignal(HUP) == signal.SIG_IGN
+        assert signal.getsignal(HUP) == signal.SIG_IGN
+    finally:
+        signal.signal(HUP, old)
 
 
 @needs_gl
