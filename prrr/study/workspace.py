@@ -11,6 +11,7 @@ and the map is the same bit for bit whatever it is. The workspace at fixed rails
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -32,7 +33,26 @@ from prrr.progress import Progress, Tick, stage
 from prrr.study.executor import Executor
 from prrr.study.problem import RailProblem, rail_problem
 
-__all__ = ["PoseMap", "VariantPoses", "WorkspaceMaps", "Areas", "map_poses", "workspace_maps", "areas"]
+__all__ = [
+    "PoseMap",
+    "VariantPoses",
+    "WorkspaceMaps",
+    "Areas",
+    "MapEstimate",
+    "SAMPLE_SIDE",
+    "ESTIMATE_POSES",
+    "map_poses",
+    "map_estimate",
+    "workspace_maps",
+    "areas",
+]
+
+#: A map's time is estimated (:func:`map_estimate`) from a block of SAMPLE_SIDE × SAMPLE_SIDE of its poses
+#: (four level-0 strides of the warm search each way: its levels in their proportions), mapped and timed
+#: in this process first, when the map has ESTIMATE_POSES reachable poses or more: the sample then costs
+#: at most 1/64 of the map.
+SAMPLE_SIDE = 32
+ESTIMATE_POSES = 64 * SAMPLE_SIDE**2
 
 
 class PoseMap(NamedTuple):
@@ -249,6 +269,76 @@ def _pose_map(
     )
 
 
+class MapEstimate(NamedTuple):
+    """How long a variant's map will take, from a sample of its grid mapped and timed on its own.
+
+    Attributes:
+        name: the variant's name.
+        poses: the map's reachable poses (the ones optimised).
+        sample_poses: the sample's reachable poses; sample_seconds: the sample's wall time [s].
+        workers: the processes the map's jobs run on.
+    """
+
+    name: str
+    poses: int
+    sample_poses: int
+    sample_seconds: float
+    workers: int
+
+    @property
+    def seconds(self) -> float:
+        """The map's wall time [s]: the sample's time per reachable pose, times the map's reachable poses,
+        shared by the workers (a map has hundreds of jobs at each stage: they keep every worker busy)."""
+        return self.sample_seconds / self.sample_poses * self.poses / self.workers
+
+
+def _sample(grid: np.ndarray, reachable: np.ndarray, side: int) -> np.ndarray:
+    """The ``side`` × ``side`` block of ``grid`` (n_phi, ny, nx, 3) (smaller where the grid is) centred on
+    the median row and column of the reachable poses (``reachable``, (n_phi, ny, nx)) of the orientation
+    with the most: shape (1, rows, columns, 3)."""
+    o = int(np.argmax(reachable.sum(axis=(1, 2))))
+    rows, columns = np.nonzero(reachable[o])
+    ny, nx = reachable.shape[1:]
+    r0 = int(np.clip(np.median(rows) - side // 2, 0, max(ny - side, 0))) if rows.size else 0
+    c0 = int(np.clip(np.median(columns) - side // 2, 0, max(nx - side, 0))) if columns.size else 0
+    return grid[o : o + 1, r0 : r0 + side, c0 : c0 + side]
+
+
+def map_estimate(
+    variant: Variant,
+    grid: np.ndarray,
+    reachable: np.ndarray,
+    wrench: np.ndarray,
+    thresholds: Thresholds | None,
+    warm_start: bool,
+    workers: int,
+    clock: Callable[[], float] = time.perf_counter,
+) -> MapEstimate | None:
+    """The time :func:`map_poses` will take over ``grid``, from a :data:`SAMPLE_SIDE`-square block of it
+    (around the middle of its reachable poses) mapped the same way in this process and timed by ``clock``.
+
+    Args:
+        grid: the map's poses, shape (n_phi, ny, nx, 3) [m, m, rad]; reachable: its reachable ones, shape
+            (n_phi, ny, nx) bool; wrench, thresholds, warm_start: the map's (see :func:`map_poses`).
+        workers: the processes the map's jobs will run on.
+        clock: seconds, increasing (``time.perf_counter``).
+
+    Returns:
+        None for a map of fewer than :data:`ESTIMATE_POSES` reachable poses, or of a variant without
+        redundant rails (nothing to optimise: its map takes little time), or a sample with none reachable.
+    """
+    poses = int(reachable.sum())
+    if not variant.manipulator.dokr or poses < ESTIMATE_POSES:
+        return None
+    block = _sample(grid, reachable, SAMPLE_SIDE)
+    sample = block if warm_start else block.reshape(-1, 3)
+    t0 = clock()
+    done = map_poses(variant, sample, wrench, thresholds, warm_start=warm_start)
+    seconds = clock() - t0
+    found = int(done.reachable.sum())
+    return MapEstimate(variant.name, poses, found, seconds, workers) if found else None
+
+
 class WorkspaceMaps(NamedTuple):
     """Every variant's map over an experiment's ``workspace:`` grid.
 
@@ -265,7 +355,10 @@ class WorkspaceMaps(NamedTuple):
 
 
 def workspace_maps(
-    exp: Experiment, executor: Executor | None = None, progress: Progress | None = None
+    exp: Experiment,
+    executor: Executor | None = None,
+    progress: Progress | None = None,
+    estimate: Callable[[MapEstimate], None] | None = None,
 ) -> WorkspaceMaps:
     """The maps of every variant of ``exp`` over its ``workspace:`` grid (see :func:`map_poses`).
 
@@ -273,6 +366,8 @@ def workspace_maps(
         executor: where the optimisation's chunks run (None: in this process); the memory check counts one
             chunk per worker (:func:`prrr.config.experiment.check_map_memory`).
         progress: ``progress(variant name, done, total)`` in poses, a stage per variant.
+        estimate: called at the start of each variant's map with :func:`map_estimate`'s estimate of its
+            time, where there is one (a large map of a redundant variant); None: none is made.
 
     Raises:
         ConfigError: ``exp`` has no ``workspace:`` section; the optimisers of the executor's workers would
@@ -285,10 +380,20 @@ def workspace_maps(
     grid, warm = exp.workspace.poses(), exp.workspace.warm_start
     poses = grid if warm else grid.reshape(-1, 3)
     wrench = exp.wrench()
-    maps = tuple(
-        map_poses(v, poses, wrench, exp.thresholds, executor, None, stage(progress, v.name), warm) for v in exp.variants
-    )
-    return WorkspaceMaps(exp, maps, time.perf_counter() - t0)
+    workers = 1 if executor is None else executor.workers
+    maps = []
+    for v in exp.variants:
+        tick = stage(progress, v.name)
+        if estimate is not None and v.manipulator.dokr:
+            flat = grid.reshape(-1, 3)
+            if tick is not None:
+                tick(0, len(flat))  # the variant's stage starts with its estimate
+            reachable = np.all(reachable_somewhere(v.manipulator, flat), axis=-1).reshape(grid.shape[:-1])
+            found = map_estimate(v, grid, reachable, wrench, exp.thresholds, warm, workers)
+            if found is not None:
+                estimate(found)
+        maps.append(map_poses(v, poses, wrench, exp.thresholds, executor, None, tick, warm))
+    return WorkspaceMaps(exp, tuple(maps), time.perf_counter() - t0)
 
 
 class Areas(NamedTuple):
