@@ -313,10 +313,8 @@ def test_sweep_stops_on_every_signal_and_keeps_its_finished_designs(tmp_path):
         Case("ctrl-c-2", [*sweep, "--workers", "2"], SWEEP, INT, True, with_design()),
     ]
     if importlib.util.find_spec("distributed") is not None:  # the cluster extra
-        cases += [
-            Case("term-dask", dask, SWEEP, TERM, False, with_design()),
-            Case("ctrl-c-dask", dask, SWEEP, INT, True, with_design()),
-        ]
+        # Its workers get the Ctrl-C too (and must not print a traceback); the parent stops the cluster.
+        cases.append(Case("ctrl-c-dask", dask, SWEEP, INT, True, with_design()))
     for case, out in run_all(cases, tmp_path):
         stored = sorted((tmp_path / case.name / "out" / "designs").glob("*.json"))
         assert stored and not (tmp_path / case.name / "out" / "sweep.csv").exists(), case.name

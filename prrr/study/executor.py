@@ -2,15 +2,19 @@
 
 One small interface, :class:`Executor`: ``completed(fn, tasks)`` runs ``fn(*task)`` for every task and
 yields ``(index, result, error)`` in the order the tasks finish. ``error`` is a one-line description when
-the *executor* lost the task (a worker process killed, a pool broken, a cluster gone) and ``result`` is
-then None; an exception raised by ``fn`` itself is re-raised (tasks are expected to catch their own
-failures and return them as results). ``map(fn, tasks)`` is the same run with the results in the tasks'
-order (as :func:`itertools.starmap`), each yielded once it and every task before it are done, for a caller
-that combines results in a fixed order (a workspace map's chunks); a lost task raises there.
+the *executor* lost the task (a worker process killed, a cluster gone) and ``result`` is then None; an
+exception raised by ``fn`` itself is re-raised (tasks are expected to catch their own failures and return
+them as results). ``map(fn, tasks)`` is the same run with the results in the tasks' order (as
+:func:`itertools.starmap`), each yielded once it and every task before it are done, for a caller that
+combines results in a fixed order (a workspace map's chunks); a lost task raises there.
 
-Nothing here schedules: :class:`LocalPool` is a ``concurrent.futures.ProcessPoolExecutor`` and
-:class:`DaskExecutor` a ``dask.distributed.Client``, each of which reruns, balances and queues as it does.
-The results never depend on the executor or the number of workers, only on the tasks.
+:class:`LocalPool` hands each idle worker process of its own the next task, in the tasks' order;
+:class:`DaskExecutor` submits them all to a ``dask.distributed.Client``, which reruns, balances and queues
+as it does. The results never depend on the executor or the number of workers, only on the tasks.
+
+Every process an executor starts is stopped by its handle, within seconds, however the work ends: used as
+a context manager, an executor is closed after its block, or stopped (:meth:`Executor.stop`, the work
+abandoned) when an exception, a signal's among them (:mod:`prrr.app.signals`), ends it.
 """
 
 from __future__ import annotations
@@ -62,7 +66,8 @@ def default_workers() -> int:
 
 
 class Executor(Protocol):
-    """Runs independent tasks; see the module docstring."""
+    """Runs independent tasks; see the module docstring. ``close()`` ends its processes once the work is
+    done, ``stop()`` at once, the work abandoned."""
 
     description: str
     workers: int
