@@ -136,7 +136,7 @@ def test_replay_problems_are_logged_one_line_each_and_marked_in_the_table(capsys
         assert s["max_rel_error"] is None and s["within_tolerance"] is False
         # The table: no comparison -> "-", starred, and the legend gives the count.
         (row,) = [r for r in table if r.startswith(f"{res.variant.name} ")]
-        assert row.split()[-2:] == ["-*", "-"]
+        assert row.split()[-3:-1] == ["-*", "-"]  # replay and off line; the link clearance follows
         assert f"  {res.variant.name}: {n} of {n} ({n} not settled, 0 with cond(J_x) > 100)" in table
     assert len(lines) == 6
     assert "*: points left out of the replay comparison (a point can have both reasons):" in table

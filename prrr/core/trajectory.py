@@ -172,6 +172,7 @@ def _sample_line(seg: Line, n: int, step: float) -> tuple[np.ndarray, np.ndarray
         spacing = step if abs(length / step - n) <= _WHOLE * n else length / n
         dist = spacing * k
         xy = _snap(start + dist[:, None] * u, np.abs(start) + dist[:, None] * np.abs(u))
+        xy[0] = start  # the snap may move a start given within round-off of 1e-12 (0.10000000000000002)
         dist = _snap(dist, dist)
         dist[-1] = length
     else:
