@@ -15,11 +15,14 @@ from prrr.core.geometry import Manipulator
 from prrr.core.objective import SignedObjectiveFn, fast_rail_objective, rail_objective
 from prrr.core.validate import Context, number
 from prrr.errors import ConfigError
-from prrr.optim import OPTIMISERS, Optimiser, per_pose_methods
+from prrr.optim import OPTIMISERS, Optimiser, per_pose_methods, timed_methods
 from prrr.optim.base import RAIL_STEP, MemoryEstimate, OptimResult
+from prrr.optim.dynamic import DynamicSettings
 from prrr.optim.exhaustive import ExhaustiveSettings
 from prrr.optim.ga import GASettings
 from prrr.optim.path import TRADEOFF_STEPS, PathSettings
+from prrr.study.problem import rail_problem
+from prrr.study.timed import timed_of
 from prrr.study.variant import optimise_rails, run_variant
 
 #: Small settings of each method (fast), different from the defaults where that is cheaper.
@@ -27,13 +30,16 @@ SMALL = {
     "ga": GASettings(bits=10, population=12, generations=40, stall_generations=5),
     "exhaustive": ExhaustiveSettings(resolution=21, refine_rounds=6),
     "path": PathSettings(max_rail_step=0.002, resolution=11),
+    "dynamic": DynamicSettings(coefficients=6, iterations=10, screen=4, restarts=1, start_resolution=5),
 }
+#: What a method that needs the timing (``timed``) is given in the experiment file.
+TIMING = {"duration": 0.5, "profile": "minimum_jerk"}
 POSES = np.stack([np.linspace(0.30, 0.40, 15), np.full(15, 0.144), np.zeros(15)], axis=-1)
 WRENCH = np.array([-46.46, 0.0, 0.0])
 
 
 def test_the_experiment_file_and_the_registry_name_the_same_methods():
-    assert METHODS == tuple(OPTIMISERS) == ("ga", "exhaustive", "path")
+    assert METHODS == tuple(OPTIMISERS) == ("ga", "exhaustive", "path", "dynamic")
     spec = OptimizerSpec()
     for name, entry in OPTIMISERS.items():
         assert entry.name == name
@@ -46,11 +52,27 @@ def test_the_experiment_file_and_the_registry_name_the_same_methods():
     assert params == {("f", "lower", "upper", "n_points", "settings", "rng", "progress")}
 
 
+def _objective(method: str, manip: Manipulator):
+    """The objective the study hands ``method`` at POSES: for a timed method with its timed problem."""
+    if not OPTIMISERS[method].timed:
+        return fast_rail_objective(manip, POSES, WRENCH)
+    doc = {
+        "name": "timed",
+        "trajectory": {"waypoints": [[*p[:2], 0.0] for p in POSES[[0, -1]]], "step": float(POSES[1, 0] - POSES[0, 0])},
+        "optimizer": {"method": method},
+        "variants": [{"name": "v", "redundant_legs": list(manip.redundant_legs)}],
+    }
+    doc["trajectory"]["timing"] = TIMING
+    exp = parse_experiment(doc)
+    assert exp.poses().shape == POSES.shape
+    return rail_problem(exp.variants[0], exp.poses(), WRENCH, timed_of(exp)).f
+
+
 @pytest.mark.parametrize("method", list(OPTIMISERS))
 def test_progress_is_a_running_count_ending_at_the_total(method):
     entry = OPTIMISERS[method]
     manip = Manipulator(redundant_legs=(1, 2))
-    f = fast_rail_objective(manip, POSES, WRENCH)
+    f = _objective(method, manip)
     k = manip.redundant_index
     calls = []
     res = entry.minimise(
@@ -78,10 +100,13 @@ def test_deterministic_methods_ignore_the_generator():
 
 def _experiment(method: str):
     settings = {f.name: getattr(SMALL[method], f.name) for f in dataclasses.fields(SMALL[method])}
+    trajectory: dict = {"start": [0.30, 0.144], "end": [0.314, 0.144], "step": 0.001}
+    if OPTIMISERS[method].timed:
+        trajectory["timing"] = TIMING
     return parse_experiment(
         {
             "name": "registry",
-            "trajectory": {"start": [0.30, 0.144], "end": [0.314, 0.144], "step": 0.001},
+            "trajectory": trajectory,
             "optimizer": {"method": method, "seed": 5, method: settings},
             "variants": [{"name": f"2-DOKR {method}", "redundant_legs": [1, 2]}],
         }
@@ -108,8 +133,9 @@ def test_the_study_runs_the_registry_entry(method):
     manip = variant.manipulator
     k = manip.redundant_index
     poses, wrench = exp.poses(), exp.wrench()
-    res, sweep = optimise_rails(variant, poses, wrench)
-    f = fast_rail_objective(manip, poses, wrench)
+    timed = timed_of(exp)
+    res, sweep = optimise_rails(variant, poses, wrench, None, timed)
+    f = rail_problem(variant, poses, wrench, timed).f
     entry = OPTIMISERS[method]
     direct = entry.minimise(
         f, manip.rho_lower[k], manip.rho_upper[k], len(poses), SMALL[method], np.random.default_rng(5), None
@@ -130,7 +156,8 @@ def test_the_study_runs_the_registry_entry(method):
 
 def test_the_entries_say_what_each_method_is():
     assert per_pose_methods() == ("ga", "exhaustive")
-    assert [e.keeps_sign for e in OPTIMISERS.values()] == [False, False, True]
+    assert timed_methods() == ("dynamic",)
+    assert [e.keeps_sign for e in OPTIMISERS.values()] == [False, False, True, False]
     spec = OptimizerSpec()
     assert spec.method == "ga" and spec.settings is spec.of("ga") and spec.rail_step == RAIL_STEP == 0.001
     path = spec.with_settings(path=PathSettings(0.004))
@@ -142,7 +169,7 @@ def test_the_entries_say_what_each_method_is():
     assert not isinstance(rail_objective(manip, POSES, WRENCH), SignedObjectiveFn)
     with pytest.raises(TypeError, match="must be a GASettings"):
         OptimizerSpec(methods={"ga": PathSettings(0.001)})
-    with pytest.raises(ConfigError, match="method: expected one of 'ga', 'exhaustive', 'path'"):
+    with pytest.raises(ConfigError, match="method: expected one of 'ga', 'exhaustive', 'path', 'dynamic'"):
         OptimizerSpec(method="hold")
 
 

@@ -13,7 +13,7 @@ from prrr.config import specs
 from prrr.config.types import POSITIVE, Bool, Choice, Int, Key, Num, Ref, Union, Vec, desc
 from prrr.core.constraints import Constraints
 from prrr.core.singularity import Thresholds
-from prrr.optim import exhaustive, ga, path
+from prrr.optim import dynamic, exhaustive, ga, path
 from prrr.sim.settings import DynamicsSettings, Inertia, ReplaySettings
 
 __all__ = ["FIELDS", "RULES"]
@@ -80,6 +80,18 @@ FIELDS: dict[type, tuple[Key, ...]] = {
             "least distance between links of different legs and the platform's edges (one layer); null: no limit",
             "m",
         ),
+        desc(
+            "rail_speed_max",
+            Union((POSITIVE, _PER_LEG)),
+            "largest rail speed |ρ̇_i| of the timed schedule (needs trajectory.timing); null: no limit",
+            "m/s",
+        ),
+        desc(
+            "rail_accel_max",
+            Union((POSITIVE, _PER_LEG)),
+            "largest rail acceleration |ρ̈_i| (needs trajectory.timing); null: no limit",
+            "m/s²",
+        ),
     ),
     Thresholds: (
         desc(
@@ -110,6 +122,15 @@ FIELDS: dict[type, tuple[Key, ...]] = {
         desc("frame_interval", POSITIVE, "simulated time between two frames kept for the video", "s"),
         desc("track_tol", POSITIVE, "largest tracking error |Δx, Δy| + R·|Δφ| of a point on the path", "m"),
         desc("inertia", Ref("inertia"), "masses and inertias of the moving parts"),
+    ),
+    dynamic.DynamicSettings: (
+        desc("coefficients", Int(6), "B-splines per rail: the schedule's freedom in time"),
+        desc("degree", Int(3, 5), "3: cubic (continuous rail speed and acceleration) or 5: quintic; not 4"),
+        desc("iterations", Int(1), "SLSQP iterations per start"),
+        desc("tolerance", POSITIVE, "SLSQP's tolerance on the objective relative to its start's"),
+        desc("screen", Int(0), "seeded random smooth schedules judged at once"),
+        desc("restarts", Int(0), "of them, how many the solver also starts from (at most screen)"),
+        desc("start_resolution", Int(2), "lattice nodes per rail of the path DP that gives a start"),
     ),
     DynamicsSettings: (
         desc("traversal_time", POSITIVE, "time to run through the whole trajectory", "s"),

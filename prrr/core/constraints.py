@@ -12,7 +12,13 @@ Every limit is optional and none is set by default:
 - ``rail_force_max`` [N]: |f_i| at most this on the actuated rails (one number, or one per leg);
 - ``link_clearance_min`` [m]: the least distance between the links of different legs, and between the
   links and the platform's edges (:mod:`prrr.core.clearance`: the links in one layer, as centre lines),
-  at least this; 0 keeps them from meeting at all.
+  at least this; 0 keeps them from meeting at all;
+- ``rail_speed_max`` [m/s] and ``rail_accel_max`` [m/s²]: |ρ̇_i| and |ρ̈_i| of the actuated rails at most
+  this (one number, or one per leg). Rates exist only in time: these two need ``trajectory.timing`` and
+  are judged on the timed schedule (:mod:`prrr.study.timed`; the ``dynamic`` method keeps them at every
+  instant, :mod:`prrr.optim.dynamic_terms`); they are not pose limits (:data:`CONSTRAINT_NAMES`), so a
+  quasi-static optimiser cannot keep them and the study reports where a schedule breaks them. With timing,
+  ``torque_max`` and ``rail_force_max`` also apply to the efforts with inertia.
 
 Violation: each limit's normalised excess, summed over limits and legs (0 where every limit holds):
 max(0, cond/cond_max − 1), max(0, 1 − type1_i/type1_min), max(0, 1 − |sin ψ_i|/sin(elbow_min)),
@@ -49,10 +55,13 @@ __all__ = [
     "Violations",
     "violation",
     "clearance_excess",
+    "rate_excess",
+    "merged",
     "ranked",
     "INFEASIBLE_BASE",
     "VIOLATION_CAP",
     "CONSTRAINT_NAMES",
+    "RATE_LIMIT_NAMES",
 ]
 
 #: The ranking of an infeasible candidate starts here (above any feasible objective: τᵀτ is at most ~1e26
@@ -61,6 +70,8 @@ INFEASIBLE_BASE = 1e290
 #: Violations above this rank alike (so that a sum over 10⁶ points stays finite).
 VIOLATION_CAP = 1e6
 CONSTRAINT_NAMES = ("cond_max", "type1_min", "elbow_min_deg", "torque_max", "rail_force_max", "link_clearance_min")
+#: The limits on the rails' rates (module docstring): of a timed schedule, not of a pose.
+RATE_LIMIT_NAMES = ("rail_speed_max", "rail_accel_max")
 
 
 def _per_leg(field: Context, value: object) -> tuple[float, float, float] | None:
@@ -83,6 +94,7 @@ class Constraints:
         cond_max: > 1. type1_min: in (0, 1). elbow_min_deg: in (0, 90) [deg].
         torque_max: [N·m] and rail_force_max [N]: > 0, one number (as three) or three, per leg.
         link_clearance_min: >= 0 [m].
+        rail_speed_max: [m/s] and rail_accel_max [m/s²]: > 0, one number (as three) or three, per leg.
     """
 
     cond_max: float | None = None
@@ -91,6 +103,8 @@ class Constraints:
     torque_max: float | tuple[float, ...] | None = None
     rail_force_max: float | tuple[float, ...] | None = None
     link_clearance_min: float | None = None
+    rail_speed_max: float | tuple[float, ...] | None = None
+    rail_accel_max: float | tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         field = Context()
@@ -105,7 +119,7 @@ class Constraints:
             if not v < high:
                 raise field.at(key).error(f"expected a number in (0, {high:g}), got {v}")
             object.__setattr__(self, key, v)
-        for key in ("torque_max", "rail_force_max"):
+        for key in ("torque_max", "rail_force_max", *RATE_LIMIT_NAMES):
             object.__setattr__(self, key, _per_leg(field.at(key), getattr(self, key)))
         if self.link_clearance_min is not None:
             key = "link_clearance_min"
@@ -115,6 +129,11 @@ class Constraints:
     def any(self) -> bool:
         """Some limit is set."""
         return any(getattr(self, k) is not None for k in CONSTRAINT_NAMES)
+
+    @property
+    def rates_any(self) -> bool:
+        """Some limit on the rails' rates is set (:data:`RATE_LIMIT_NAMES`)."""
+        return any(getattr(self, k) is not None for k in RATE_LIMIT_NAMES)
 
     @property
     def sin_elbow_min(self) -> float | None:
@@ -173,6 +192,35 @@ def violation(manip: Manipulator, legs: LegSolution, eff: Efforts, ind: Indicato
             total = total + v
     bad = eff.singular | eff.unreachable
     return Violations(parts, np.where(bad | ~np.isfinite(total), np.inf, total))
+
+
+def rate_excess(manip: Manipulator, rho_dot: np.ndarray, rho_ddot: np.ndarray, limits: Constraints) -> dict[str, np.ndarray]:
+    """The normalised excess of the rate limits (:data:`RATE_LIMIT_NAMES`, only those set) of a timed schedule.
+
+    Args:
+        rho_dot, rho_ddot: full rail rates and accelerations, shape (..., 3) [m/s, m/s²]; the legs without
+            an actuated rail are not counted.
+
+    Returns:
+        name → Σ over the actuated rails of max(0, |ρ̇_i|/v_max,i − 1) (and of ρ̈ by a_max), shape (...).
+    """
+    parts: dict[str, np.ndarray] = {}
+    for name, rate in (("rail_speed_max", rho_dot), ("rail_accel_max", rho_ddot)):
+        bound = getattr(limits, name)
+        if bound is not None:
+            excess = np.maximum(0.0, np.abs(rate) / np.array(bound) - 1.0)
+            parts[name] = np.sum(np.where(manip.redundant_mask, excess, 0.0), axis=-1)
+    return parts
+
+
+def merged(found: Violations, extra: dict[str, np.ndarray]) -> Violations:
+    """``found`` with the further limits ``extra`` (name → excess, the same batch shape) added to its parts
+    and total (inf stays inf)."""
+    parts = {**found.parts, **extra}
+    total = found.total
+    for v in extra.values():
+        total = total + v
+    return Violations(parts, total)
 
 
 def clearance_excess(distance: np.ndarray, limit: float) -> np.ndarray:

@@ -120,7 +120,22 @@ def variant_dict(summary: VariantSummary) -> dict[str, Any]:
         out["sign_lost_at_s"] = s.sign_lost_at_s
         out["sign_lost_at_u"] = s.sign_lost_at_u
         out["sign_lost_at_phi_deg"] = s.sign_lost_at_phi_deg
+    for key in _TIMED_KEYS:
+        value = getattr(s, key)
+        if value is not None:
+            out[key] = value
     return out
+
+
+#: ``summary.json``'s figures of a timed variant (:class:`prrr.study.results.VariantSummary`), where they apply.
+_TIMED_KEYS = (
+    "duration",
+    "peak_dynamic_torque_norm",
+    "rms_dynamic_torque_norm",
+    "max_rail_speed",
+    "max_rail_accel",
+    "max_dynamic_rail_force",
+)
 
 
 def summary_dict(study: StudyResult) -> dict:
@@ -233,4 +248,27 @@ def summary_table(study: StudyResult) -> str:
     if left_out:
         lines.append("*: points left out of the replay comparison (a point can have both reasons):")
         lines += left_out
-    return "\n".join(lines)
+    return "\n".join(lines + _timed_table(study))
+
+
+def _figure(value: float | None, spec: str) -> str:
+    return "-" if value is None or not math.isfinite(value) else format(value, spec)
+
+
+def _timed_table(study: StudyResult) -> list[str]:
+    """The table of the variants moving along the timed trajectory (efforts with inertia); [] without timing."""
+    rows = [(res, res.summary()) for res in study.variants if res.timed is not None]
+    if not rows:
+        return []
+    duration = rows[0][1].duration
+    head = f"{'variant':<16}{'peak ‖τ‖ dyn':>14}{'RMS ‖τ‖ dyn':>13}{'max |ρ̇| [m/s]':>15}{'max |ρ̈| [m/s²]':>16}"
+    head += f"{'max |f| dyn [N]':>17}"
+    lines = ["", f"moving: the trajectory in {_figure(duration, '.4g')} s, efforts with inertia [N·m, N]", head]
+    lines.append("-" * len(head))
+    for _, s in rows:
+        line = f"{s.name:<16}{_figure(s.peak_dynamic_torque_norm, '.4g'):>14}{_figure(s.rms_dynamic_torque_norm, '.4g'):>13}"
+        line += f"{_figure(s.max_rail_speed, '.3g'):>15}{_figure(s.max_rail_accel, '.3g'):>16}"
+        lines.append(line + f"{_figure(s.max_dynamic_rail_force, '.3g'):>17}")
+    lines.append("RMS: over time (trapezoid rule).  ρ̇, ρ̈: the actuated rails' rates (the C² cubic through a quasi-static")
+    lines.append("schedule's samples; a dynamic schedule's own).")
+    return lines

@@ -25,10 +25,12 @@ import numpy as np
 from prrr.core.singularity import CLASS_NAMES, REGULAR, UNREACHABLE
 from prrr.errors import PrrrError
 from prrr.study.results import VariantResult
+from prrr.study.timed import TimedAnalysis
 
 __all__ = [
     "BASE_COLUMNS",
     "ANALYTIC_COLUMNS",
+    "TIMED_COLUMNS",
     "trajectory_rows",
     "trajectory_csv",
     "write_csv",
@@ -64,8 +66,16 @@ SIM_COLUMNS = {
         "tau1_sim", "tau2_sim", "tau3_sim", "f1_sim", "f2_sim", "f3_sim",
         "tau1_ref", "tau2_ref", "tau3_ref",
     ),
-    "dynamics": ("tau1_dyn", "tau2_dyn", "tau3_dyn", "f1_dyn", "f2_dyn", "f3_dyn"),
+    "dynamics": ("tau1_dyn_mj", "tau2_dyn_mj", "tau3_dyn_mj", "f1_dyn_mj", "f2_dyn_mj", "f3_dyn_mj"),
 }  # fmt: skip
+#: With ``trajectory.timing``: each row's time [s], the platform's twist and acceleration (SI, rad/s), the
+#: rails' rates, and the analytic efforts with inertia (:mod:`prrr.study.timed`); ``f*`` of a leg without
+#: a rail left empty, as ``f*``.
+TIMED_COLUMNS = (
+    "t", "xd", "yd", "phid", "xdd", "ydd", "phidd",
+    "rho1_d", "rho2_d", "rho3_d", "rho1_dd", "rho2_dd", "rho3_dd",
+    "tau1_dyn", "tau2_dyn", "tau3_dyn", "f1_dyn", "f2_dyn", "f3_dyn",
+)  # fmt: skip
 
 
 def fmt(value: Any) -> str:
@@ -91,6 +101,9 @@ def trajectory_rows(result: VariantResult) -> tuple[list[str], list[list[Any]]]:
     feasible = result.feasible
     if feasible is not None:  # a variant with constraints
         header.append("feasible")
+    moving = result.timed
+    if moving is not None:
+        header += TIMED_COLUMNS
     for name in sims:
         header += SIM_COLUMNS[name]
     rows = []
@@ -121,6 +134,8 @@ def trajectory_rows(result: VariantResult) -> tuple[list[str], list[list[Any]]]:
             row[FLAG], row[FLAG + 1] = True, "non-finite"
         if feasible is not None:
             row.append(bool(feasible[p]))
+        if moving is not None:
+            row += _timed_cells(moving, mask, p)
         for name in sims:
             check = getattr(result.sim, name)
             if name == "replay":
@@ -133,6 +148,13 @@ def trajectory_rows(result: VariantResult) -> tuple[list[str], list[list[Any]]]:
                 row += [check.force[p, i] if mask[i] else None for i in range(3)]
         rows.append(row)
     return header, rows
+
+
+def _timed_cells(moving: TimedAnalysis, mask: np.ndarray, p: int) -> list[Any]:
+    """Row ``p``'s cells of :data:`TIMED_COLUMNS`."""
+    m, r, e = moving.motion, moving.rates, moving.efforts
+    cells: list[Any] = [m.t[p], *m.twist[p], *m.accel[p], *r.rho_dot[p], *r.rho_ddot[p], *e.tau[p]]
+    return cells + [e.force[p, i] if mask[i] else None for i in range(3)]
 
 
 def write_csv(path: Path, results: Iterable[VariantResult]) -> None:

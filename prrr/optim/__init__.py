@@ -16,6 +16,7 @@ with ``f`` an :data:`~prrr.optim.base.ObjectiveFn`, the rail box ``lower``/``upp
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
@@ -23,10 +24,10 @@ from typing import Any, Generic, TypeVar
 import numpy as np
 
 from prrr.core.validate import Context
-from prrr.optim import exhaustive, ga, path
+from prrr.optim import dynamic, exhaustive, ga, path
 from prrr.optim.base import RAIL_STEP, MemoryEstimate, ObjectiveFn, OptimProgress, OptimResult
 
-__all__ = ["OPTIMISERS", "Optimiser", "Tradeoff", "Minimiser", "per_pose_methods"]
+__all__ = ["OPTIMISERS", "Optimiser", "Tradeoff", "Minimiser", "per_pose_methods", "timed_methods"]
 
 #: A method's settings dataclass.
 S = TypeVar("S")
@@ -80,6 +81,8 @@ class Optimiser(Generic[S]):
             consecutive points; None: it sets none (see :meth:`followed_step`).
         keeps_sign: its results say where no schedule within its bounds keeps the sign of det J_x
             (:attr:`~prrr.optim.base.OptimResult.sign_lost_at`).
+        timed: it needs ``trajectory.timing``: its ``f`` is a :class:`prrr.optim.dynamic.TimedObjective`
+            (the quasi-static objective and the timed problem), and its schedules are smooth in time.
     """
 
     name: str
@@ -94,6 +97,7 @@ class Optimiser(Generic[S]):
     parse: Callable[[Context, dict[str, Any], int], dict[str, Any]] | None = None
     rail_step: Callable[[S], float] | None = None
     keeps_sign: bool = False
+    timed: bool = False
 
     def followed_step(self, settings: S) -> float:
         """The largest rail step between consecutive points [m] that a rail follows in this method's
@@ -117,6 +121,11 @@ def _path_tradeoff(
 
 def _path_rail_step(settings: path.PathSettings) -> float:
     return settings.max_rail_step
+
+
+def _smooth_rail_step(settings: dynamic.DynamicSettings) -> float:
+    # A schedule smooth in time never jumps: a sign change of det J_x along it is a crossing.
+    return math.inf
 
 
 OPTIMISERS: dict[str, Optimiser[Any]] = {
@@ -147,7 +156,23 @@ OPTIMISERS: dict[str, Optimiser[Any]] = {
         rail_step=_path_rail_step,
         keeps_sign=True,
     ),
+    "dynamic": Optimiser(
+        "dynamic",
+        dynamic.DynamicSettings,
+        dynamic.DynamicSettings(),
+        dynamic.minimise,
+        dynamic.registry_total,
+        dynamic.memory_estimate,
+        per_pose=False,
+        rail_step=_smooth_rail_step,
+        timed=True,
+    ),
 }
+
+
+def timed_methods() -> tuple[str, ...]:
+    """The methods that need ``trajectory.timing`` (:attr:`Optimiser.timed`), in the registry's order."""
+    return tuple(name for name, entry in OPTIMISERS.items() if entry.timed)
 
 
 def per_pose_methods() -> tuple[str, ...]:

@@ -85,6 +85,7 @@ class OptimResult(NamedTuple):
     evaluations: int
     iterations: int
     sign_lost_at: int | None = None
+    rates: tuple[np.ndarray, np.ndarray] | None = None
 
 
 class MemoryEstimate(NamedTuple):

@@ -40,10 +40,21 @@ import numpy as np
 
 from prrr.core.splines import SplineBasis, evaluate, fit_coefficients, interpolant, spline_basis
 from prrr.core.validate import Context, integer, number
-from prrr.optim.base import OptimProgress
+from prrr.optim import ga, path
+from prrr.optim.base import RAIL_STEP, MemoryEstimate, ObjectiveFn, OptimProgress, OptimResult, nbytes
 from prrr.optim.dynamic_terms import DynamicProblem, PointTerms, ScheduleScore, point_terms, ranks, score
 
-__all__ = ["DynamicSettings", "DynamicResult", "dynamic_minimize", "progress_total", "schedule_of"]
+__all__ = [
+    "DynamicSettings",
+    "DynamicResult",
+    "TimedObjective",
+    "dynamic_minimize",
+    "minimise",
+    "progress_total",
+    "registry_total",
+    "memory_estimate",
+    "schedule_of",
+]
 
 _FIELD = Context()
 #: Random values per rail of a screened schedule (:attr:`DynamicSettings.screen`).
@@ -73,6 +84,8 @@ class DynamicSettings:
         restarts: how many of them the solver also starts from (0 ≤ restarts ≤ screen): the best, then
             the best of those unlike every one chosen (:data:`APART`): the objective with inertia has several
             basins, and a quasi-static schedule need not lie in the best.
+        start_resolution: lattice nodes per rail of the path DP whose quasi-static schedule the registry's
+            method starts from (:func:`minimise`; ≥ 2): a start needs no fine lattice, the solver refines it.
     """
 
     coefficients: int = 12
@@ -81,6 +94,7 @@ class DynamicSettings:
     tolerance: float = 1e-9
     screen: int = 64
     restarts: int = 2
+    start_resolution: int = 21
 
     def __post_init__(self) -> None:
         def put(name: str, value: object) -> None:
@@ -95,6 +109,7 @@ class DynamicSettings:
         put("tolerance", number(_FIELD.at("tolerance"), self.tolerance, low=0.0, strict_low=True))
         put("screen", integer(_FIELD.at("screen"), self.screen, low=0))
         put("restarts", integer(_FIELD.at("restarts"), self.restarts, low=0, high=self.screen))
+        put("start_resolution", integer(_FIELD.at("start_resolution"), self.start_resolution, low=2))
 
 
 class DynamicResult(NamedTuple):
@@ -393,4 +408,99 @@ def _as_is(problem: DynamicProblem, rho: np.ndarray, start: int) -> _Candidate:
     schedule = tuple(evaluate(knots, 3, coef, problem.times, d) for d in range(3))
     return _Candidate(
         (rho, schedule[1], schedule[2]), knots, coef, 3, score(problem, rho, *schedule[1:]), start, "as_is"
+    )
+
+
+# The registry's method (:data:`prrr.optim.OPTIMISERS` ``dynamic``): the one signature of every optimiser,
+# with the timed problem carried by the objective it is handed.
+
+#: Quasi-static schedules :func:`minimise` starts from: the path DP's and the GA's.
+QUASI_STATIC_STARTS = 2
+
+
+class TimedObjective:
+    """A variant's quasi-static objective (an :data:`~prrr.optim.base.ObjectiveFn`, with whatever else it
+    gives: ``signed``, ``lattice``) and its timed problem, which the ``dynamic`` method needs.
+
+    Attributes:
+        static: the quasi-static objective at the samples' poses (its starts' problem).
+        problem: the timed problem (:class:`~prrr.optim.dynamic_terms.DynamicProblem`).
+    """
+
+    def __init__(self, static: ObjectiveFn, problem: DynamicProblem) -> None:
+        self.static = static
+        self.problem = problem
+
+    def __call__(self, rho: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        return self.static(rho, idx)
+
+    def __getattr__(self, name: str) -> Any:
+        if name in ("static", "problem"):  # not set yet (unpickling): no recursion
+            raise AttributeError(name)
+        return getattr(self.static, name)
+
+
+def registry_total(settings: DynamicSettings, k: int, n_points: int) -> int:
+    """What :func:`minimise` counts its progress to: the quasi-static starts, then :func:`progress_total`."""
+    return QUASI_STATIC_STARTS + progress_total(settings, QUASI_STATIC_STARTS)
+
+
+def _start_settings(settings: DynamicSettings) -> path.PathSettings:
+    return path.PathSettings(max_rail_step=RAIL_STEP, resolution=settings.start_resolution)
+
+
+def memory_estimate(settings: DynamicSettings, k: int, n_points: int, evaluation_bytes: int) -> MemoryEstimate:
+    """The larger of its starts' peaks (the path DP on its coarse lattice, the GA) and of its screen's
+    temporaries (:data:`SCREEN_POINTS` × 80 arrays of 3·k float64)."""
+    starts = [
+        path.memory_estimate(_start_settings(settings), k, n_points, evaluation_bytes),
+        ga.memory_estimate(ga.GASettings(), k, n_points, evaluation_bytes),
+    ]
+    own = MemoryEstimate(nbytes(SCREEN_POINTS, 80, 3 * max(k, 1)), "screen")
+    return max([*starts, own], key=lambda m: m.bytes)
+
+
+def minimise(
+    f: ObjectiveFn,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    n_points: int,
+    settings: DynamicSettings,
+    rng: np.random.Generator,
+    progress: OptimProgress | None = None,
+) -> OptimResult:
+    """The registry's ``dynamic`` method: the path DP's and the GA's quasi-static schedules of ``f``, then
+    :func:`dynamic_minimize` of ``f.problem`` from them.
+
+    Args:
+        f: a :class:`TimedObjective` (the study makes one where the experiment has ``trajectory.timing``).
+        lower, upper: the rail box, shape (k,) [m]; n_points: P.
+        settings: :class:`DynamicSettings`; rng: the GA's and the restarts' random numbers.
+        progress: ``progress(done, total)`` up to :func:`registry_total`.
+
+    Returns:
+        the :class:`~prrr.optim.base.OptimResult` with the schedule's own ``rates``; ``value`` is the point
+        objective with inertia at each sample.
+
+    Raises:
+        TypeError: ``f`` carries no timed problem.
+    """
+    if not isinstance(f, TimedObjective):
+        raise TypeError("the dynamic method needs a timed problem: a TimedObjective (trajectory.timing)")
+    total = registry_total(settings, len(lower), n_points)
+    tick = (lambda done, _total: progress(done, total)) if progress is not None else None
+    starts = [
+        path.path_minimize(f.static, lower, upper, n_points, _start_settings(settings), rng).rho,
+        ga.ga_minimize(f.static, lower, upper, n_points, ga.GASettings(), rng).rho,
+    ]
+    if tick is not None:
+        tick(QUASI_STATIC_STARTS, total)
+    shifted = (lambda done, _total: tick(QUASI_STATIC_STARTS + done, total)) if tick is not None else None
+    res = dynamic_minimize(f.problem, starts, settings, rng, shifted)
+    return OptimResult(
+        rho=res.rho,
+        value=res.score.point_value,
+        evaluations=res.evaluations,
+        iterations=res.iterations,
+        rates=(res.rho_dot, res.rho_ddot),
     )

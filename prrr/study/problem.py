@@ -17,6 +17,8 @@ from prrr.config.experiment import Variant
 from prrr.core.objective import fast_rail_objective
 from prrr.optim import Optimiser
 from prrr.optim.base import OptimProgress, OptimResult, SignedObjectiveFn
+from prrr.optim.dynamic import TimedObjective
+from prrr.study.timed import Timed, timed_problem
 
 __all__ = ["RailProblem", "rail_problem"]
 
@@ -46,10 +48,21 @@ class RailProblem(NamedTuple):
         return self.entry.minimise(self.f, self.lower, self.upper, self.n_points, self.settings, rng, progress)
 
 
-def rail_problem(variant: Variant, poses: np.ndarray, wrench: np.ndarray) -> RailProblem:
-    """The rail problem of ``variant`` at ``poses`` (shape (P, 3) [m, m, rad]) under ``wrench`` ((3,) or (P, 3))."""
+def rail_problem(variant: Variant, poses: np.ndarray, wrench: np.ndarray, timed: Timed | None = None) -> RailProblem:
+    """The rail problem of ``variant`` at ``poses`` (shape (P, 3) [m, m, rad]) under ``wrench`` ((3,) or (P, 3)).
+
+    A method that needs the timing (:attr:`prrr.optim.Optimiser.timed`) gets its objective with the timed
+    problem (:class:`prrr.optim.dynamic.TimedObjective`) from ``timed`` (the experiment's; the parser
+    refuses such a method without ``trajectory.timing``).
+    """
     manip, spec = variant.manipulator, variant.optimizer
-    f = fast_rail_objective(manip, poses, wrench, spec.objective, spec.characteristic_length, variant.constraints)
+    f: SignedObjectiveFn = fast_rail_objective(
+        manip, poses, wrench, spec.objective, spec.characteristic_length, variant.constraints
+    )
     k = manip.redundant_index
     entry = spec.entry
+    if entry.timed:
+        if timed is None:
+            raise ValueError(f"{variant.name}: the {spec.method} method needs the experiment's timing")
+        f = TimedObjective(f, timed_problem(variant, timed, poses, wrench))
     return RailProblem(f, manip.rho_lower[k], manip.rho_upper[k], len(poses), entry, spec.settings, spec.seed)

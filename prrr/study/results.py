@@ -21,7 +21,9 @@ from prrr.core.rails import rail_motion
 from prrr.core.singularity import TYPE_II, Indicators, sign_changes
 from prrr.core.statics import Efforts
 from prrr.optim.base import OptimResult
+from prrr.optim.dynamic_terms import time_weights
 from prrr.sim.checks import SimChecks
+from prrr.study.timed import TimedAnalysis
 
 __all__ = [
     "Crossings",
@@ -152,6 +154,10 @@ class VariantSummary(NamedTuple):
         evaluations, iterations: the optimiser's.
         sign_reported: the method says where it lost the sign of det J_x; sign_lost_at_x/s/u/phi_deg:
             there (None: it kept the sign).
+        duration: with timing, the time of the traversal [s]; peak_dynamic_torque_norm: max ‖τ‖ with
+            inertia [N·m]; rms_dynamic_torque_norm: its root mean square over time (trapezoid rule) [N·m];
+            max_rail_speed [m/s], max_rail_accel [m/s²], max_dynamic_rail_force [N]: over the actuated rails
+            (None without one). All None without timing.
     """
 
     name: str
@@ -200,6 +206,33 @@ class VariantSummary(NamedTuple):
     sign_lost_at_s: float | None = None
     sign_lost_at_u: float | None = None
     sign_lost_at_phi_deg: float | None = None
+    duration: float | None = None
+    peak_dynamic_torque_norm: float | None = None
+    rms_dynamic_torque_norm: float | None = None
+    max_rail_speed: float | None = None
+    max_rail_accel: float | None = None
+    max_dynamic_rail_force: float | None = None
+
+
+def _timed_figures(res: VariantResult) -> dict[str, float | None]:
+    """The :class:`VariantSummary` fields of the schedule moving (:attr:`VariantResult.timed`); {} without timing."""
+    moving = res.timed
+    if moving is None:
+        return {}
+    tn = moving.torque_norm
+    t = moving.motion.t
+    out: dict[str, float | None] = {
+        "duration": float(t[-1] - t[0]),
+        "peak_dynamic_torque_norm": float(np.nanmax(tn)) if np.any(np.isfinite(tn)) else math.nan,
+        "rms_dynamic_torque_norm": float(np.sqrt(time_weights(t) @ tn**2)),
+    }
+    manip = res.variant.manipulator
+    if manip.dokr:
+        k = manip.redundant_index
+        out["max_rail_speed"] = float(np.nanmax(np.abs(moving.rates.rho_dot[:, k])))
+        out["max_rail_accel"] = float(np.nanmax(np.abs(moving.rates.rho_ddot[:, k])))
+        out["max_dynamic_rail_force"] = float(np.nanmax(np.abs(moving.efforts.force[:, k])))
+    return out
 
 
 class VariantResult(NamedTuple):
@@ -226,7 +259,10 @@ class VariantResult(NamedTuple):
             it are also given by x; otherwise by s, or where the path turns by u, with φ.
         violations: the variant's ``constraints`` at its rails (:func:`prrr.core.constraints.violation`);
             None when it sets no limit. Where no rails in the box keep every limit the point is
-            *infeasible* and the optimiser's rails are the least-violating ones it found.
+            *infeasible* and the optimiser's rails are the least-violating ones it found. With timing,
+            judged on the efforts with inertia and the rails' rates (:attr:`timed`).
+        timed: the schedule moving along the timed trajectory (:class:`prrr.study.timed.TimedAnalysis`:
+            rates, efforts with inertia); None where the experiment has no ``trajectory.timing``.
     """
 
     variant: Variant
@@ -245,6 +281,7 @@ class VariantResult(NamedTuple):
     u: np.ndarray | None = None
     by_x: bool = True
     violations: Violations | None = None
+    timed: TimedAnalysis | None = None
 
     @property
     def path_length(self) -> np.ndarray:
@@ -445,6 +482,7 @@ class VariantResult(NamedTuple):
             sign_lost_at_s=sign_s,
             sign_lost_at_u=sign_u,
             sign_lost_at_phi_deg=sign_phi,
+            **_timed_figures(self),
         )
 
 

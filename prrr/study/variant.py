@@ -28,6 +28,7 @@ from prrr.sim.checks import SimChecks
 from prrr.study.checks import simulate_variant
 from prrr.study.problem import rail_problem
 from prrr.study.results import TradeoffRow, VariantAnalysis, VariantResult
+from prrr.study.timed import Timed, timed_analysis, timed_of
 
 __all__ = ["Log", "optimise_rails", "analyse", "tradeoff_rows", "run_variant", "variant_notes", "to_stderr"]
 
@@ -36,7 +37,7 @@ Log = Callable[[str], None]
 
 
 def optimise_rails(
-    variant: Variant, poses: np.ndarray, wrench: np.ndarray, progress: Tick | None = None
+    variant: Variant, poses: np.ndarray, wrench: np.ndarray, progress: Tick | None = None, timed: Timed | None = None
 ) -> tuple[OptimResult, list[tuple[float, OptimResult]] | None]:
     """Optimal redundant rail positions along the trajectory for one variant, by its method's registry entry.
 
@@ -44,13 +45,14 @@ def optimise_rails(
         variant: the variant (its manipulator's redundant rails and its optimiser settings).
         poses: trajectory poses, shape (P, 3) [m, m, rad]; wrench: applied wrench, shape (3,) or (P, 3).
         progress: ``tick(done, total)``, a running count (see :mod:`prrr.progress`).
+        timed: the experiment's timing (:func:`prrr.study.timed.timed_of`), which a timed method needs.
 
     Returns:
         (result, sweep): the optimiser's result (rho of shape (P, k)); for a method with a trade-off
         sweep (``path``: :data:`prrr.optim.path.TRADEOFF_STEPS` and the experiment's own bound) also
         every swept value's result as (value, result), from one evaluation; None for the others.
     """
-    problem = rail_problem(variant, poses, wrench)
+    problem = rail_problem(variant, poses, wrench, timed)
     entry, settings, rng = problem.entry, problem.settings, np.random.default_rng(problem.seed)
     if entry.tradeoff is None:
         return problem.minimise(rng, progress), None
@@ -134,15 +136,21 @@ def run_variant(
     """
     poses, wrench = exp.poses(), exp.wrench()
     manip = variant.manipulator
+    timed = timed_of(exp)
     t0 = time.perf_counter()
     opt, sweep = None, None
     if manip.dokr:
-        opt, sweep = optimise_rails(variant, poses, wrench, stage(progress, variant.name))
+        opt, sweep = optimise_rails(variant, poses, wrench, stage(progress, variant.name), timed)
         rho = manip.full_rho(opt.rho)
     else:
         rho = np.zeros((len(poses), 3))
     seconds = time.perf_counter() - t0
     analysis = analyse(variant, poses, wrench, rho, exp.thresholds)
+    moving = None
+    if timed is not None:
+        own = None if opt is None else opt.rates
+        moving = timed_analysis(variant, timed, poses, analysis.legs, analysis.indicators, rho, wrench, own)
+        analysis = analysis._replace(violations=moving.violations)
     sim = simulate_variant(exp, analysis, progress) if mujoco else SimChecks()
     res = VariantResult(
         variant=variant,
@@ -161,6 +169,7 @@ def run_variant(
         u=exp.trajectory.places(manip.platform_radius),
         by_x=exp.trajectory.by_x,
         violations=analysis.violations,
+        timed=moving,
     )
     for note in variant_notes(res):
         (log or to_stderr)(note)
