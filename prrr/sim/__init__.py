@@ -5,6 +5,7 @@
 - :mod:`prrr.sim.static_check`: actuator efforts from MuJoCo's equations of motion at rest.
 - :mod:`prrr.sim.replay`: quasi-static forward simulation along a trajectory with position servos.
 - :mod:`prrr.sim.dynamics`: inverse dynamics along a timed trajectory (inertia included).
+- :mod:`prrr.sim.timed`: the moving machine judged: exact states, inverse dynamics there, a forward replay in time.
 - :mod:`prrr.sim.checks`: the checks of one study variant, as typed results.
 
 Importing this package does not import MuJoCo: only the settings are re-exported here; import the

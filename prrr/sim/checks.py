@@ -12,6 +12,9 @@
   computations.
 - :class:`DynamicsCheck` (:func:`dynamics_check`): efforts including inertia along a timed traversal,
   and how far they are from the static ones.
+- :class:`TimedCheck` (:func:`timed_check`): the moving machine judged by MuJoCo: its inverse dynamics at
+  the exact states of the timed motion against the analytic efforts with inertia, and the forward
+  replay in time driven by them (tracking error, the feedback's share of the efforts).
 - :class:`SimChecks` (:func:`prrr.study.checks.simulate_variant`): the checks of one variant, each None
   when it did not run, with the message of a check that failed.
 """
@@ -20,25 +23,30 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import mujoco
 import numpy as np
 
+from prrr.core.dynamics import ActuatorEfforts
 from prrr.core.geometry import Manipulator
 from prrr.core.singularity import Thresholds, indicators
 from prrr.core.statics import Efforts, efforts
 from prrr.sim.dynamics import inverse_dynamics
 from prrr.sim.replay import ReplayResult, reached_legs
-from prrr.sim.settings import REPLAY_TOL, STATIC_TOL, TRACK_TOL, DynamicsSettings
+from prrr.sim.settings import REPLAY_TOL, STATIC_TOL, TIMED_TOL, TRACK_TOL, DynamicsSettings, TimedReplaySettings
 from prrr.sim.static_check import static_efforts
+from prrr.sim.timed import ExactStates, TimedReplay, effort_vector, inverse_dynamics_at, timed_replay
 
 __all__ = [
     "CHECKS",
     "StaticCheck",
     "ReplayCheck",
     "DynamicsCheck",
+    "TimedCheck",
     "SimChecks",
     "static_check",
     "replay_check",
     "dynamics_check",
+    "timed_check",
 ]
 
 #: The checks, in the order they run and are reported.
@@ -355,4 +363,113 @@ def dynamics_check(
         median_rel_difference_from_static=(
             float(np.nanmedian(per_point[regular] / scale[regular])) if regular.any() else None
         ),
+    )
+
+
+class TimedCheck(NamedTuple):
+    """The moving machine judged by MuJoCo (:mod:`prrr.sim.timed`).
+
+    Attributes:
+        tau: MuJoCo's revolute torques at the exact states, shape (P, 3) [N·m].
+        force: its rail forces there, shape (P, 3) [N]; 0 for legs without an actuated rail.
+        rel_error: per sample ‖e_mj − e‖∞ / ‖e‖∞ over the efforts of :func:`prrr.sim.timed.effort_vector`
+            (e the analytic efforts with inertia), shape (P,); NaN where either is not finite.
+        points_compared: samples where both are finite.
+        max_rel_error: largest ``rel_error`` (None when no sample is compared).
+        max_rel_error_at_x: platform x of that sample [m] (None when none is).
+        tolerance: :data:`~prrr.sim.settings.TIMED_TOL`.
+        within_tolerance: some sample was compared and every ``rel_error`` compared is at most ``tolerance``.
+        replay: the forward replay in time.
+        max_tracking_error: its largest tracking error [m] (None when no sample was reached).
+        off_track_points: samples whose tracking error exceeds ``track_tol``.
+        track_tol: that bound [m].
+        rms_feedback_share: the replay's RMS share of the feedback in the efforts (None when none applied).
+        feedback_tol: the largest share that confirms the analytic efforts.
+    """
+
+    tau: np.ndarray
+    force: np.ndarray
+    rel_error: np.ndarray
+    points_compared: int
+    max_rel_error: float | None
+    max_rel_error_at_x: float | None
+    tolerance: float
+    within_tolerance: bool
+    replay: TimedReplay
+    max_tracking_error: float | None
+    off_track_points: int
+    track_tol: float
+    rms_feedback_share: float | None
+    feedback_tol: float
+
+    def problems(self) -> list[str]:
+        """One sentence per disagreement, each starting ``MuJoCo inverse dynamics`` or ``MuJoCo timed replay``."""
+        rr, out = self.replay, []
+        if not self.points_compared:
+            out.append("MuJoCo inverse dynamics compared no sample with the analytic efforts (none finite)")
+        elif not self.within_tolerance:
+            out.append(
+                f"MuJoCo inverse dynamics disagrees with the analytic efforts with inertia: relative error "
+                f"{self.max_rel_error:.3g} at x = {self.max_rel_error_at_x:.4g} m (tolerance {self.tolerance:g})"
+            )
+        if not rr.stable:
+            out.append(f"MuJoCo timed replay went unstable: {'; '.join(rr.warnings) or 'non-finite state'}")
+        if self.off_track_points:
+            first = float(rr.pose[int(np.argmax(rr.tracking_error > self.track_tol)), 0])
+            out.append(
+                f"MuJoCo timed replay left the trajectory by more than {self.track_tol:g} m at "
+                f"{self.off_track_points} sample(s) (first at x = {first:.4g} m, up to {self.max_tracking_error:.3g} m)"
+            )
+        if self.rms_feedback_share is not None and self.rms_feedback_share > self.feedback_tol:
+            out.append(
+                f"MuJoCo timed replay needed the servos' feedback for {100 * self.rms_feedback_share:.3g} % of the "
+                f"efforts (RMS; at most {100 * self.feedback_tol:g} % confirms the analytic efforts)"
+            )
+        return out
+
+
+def timed_check(
+    model: mujoco.MjModel,
+    manip: Manipulator,
+    times: np.ndarray,
+    states: ExactStates,
+    analytic: ActuatorEfforts,
+    wrench: np.ndarray,
+    settings: TimedReplaySettings = TimedReplaySettings(),
+) -> TimedCheck:
+    """MuJoCo's inverse dynamics at the exact states against ``analytic``, and the forward replay driven by it.
+
+    Args:
+        model: the machine's model with the analysis' masses, built with the settings' timestep and gains.
+        times: the samples' times, shape (P,) [s]; states: :func:`prrr.sim.timed.exact_states` there.
+        analytic: the analytic efforts with inertia there (tau, force (P, 3) each), the replay's feed-forward.
+        wrench: load about P, shape (3,) or (P, 3) [N, N, N·m].
+        settings: the replay's.
+    """
+    mj = inverse_dynamics_at(model, manip, states, wrench)
+    with np.errstate(all="ignore"):
+        ours = effort_vector(manip, analytic.tau, analytic.force)
+        diff = np.max(np.abs(effort_vector(manip, mj.tau, mj.force) - ours), axis=1)
+        rel = diff / np.maximum(np.max(np.abs(ours), axis=1), np.finfo(float).tiny)
+    compared = np.isfinite(rel)
+    i = int(np.argmax(np.where(compared, rel, -1.0)))
+    x = states.qpos[:, -3]
+    rr = timed_replay(model, manip, times, states, analytic, wrench, settings)
+    reached = np.isfinite(rr.tracking_error)
+    off = reached & (rr.tracking_error > settings.track_tol)
+    return TimedCheck(
+        tau=mj.tau,
+        force=mj.force,
+        rel_error=rel,
+        points_compared=int(compared.sum()),
+        max_rel_error=float(rel[i]) if compared.any() else None,
+        max_rel_error_at_x=float(x[i]) if compared.any() else None,
+        tolerance=TIMED_TOL,
+        within_tolerance=bool(compared.any() and rel[compared].max() <= TIMED_TOL),
+        replay=rr,
+        max_tracking_error=float(np.max(rr.tracking_error[reached])) if reached.any() else None,
+        off_track_points=int(off.sum()),
+        track_tol=settings.track_tol,
+        rms_feedback_share=rr.rms_feedback_share,
+        feedback_tol=settings.feedback_tol,
     )

@@ -30,9 +30,16 @@ __all__ = [
     "MODE_TOL",
     "STATIC_TOL",
     "REPLAY_TOL",
+    "TIMED_TOL",
+    "TIMED_SERVO_KP",
+    "TIMED_SERVO_KV",
+    "TIMED_RAIL_KP",
+    "TIMED_RAIL_KV",
+    "FEEDBACK_SHARE_TOL",
     "Inertia",
     "ReplaySettings",
     "DynamicsSettings",
+    "TimedReplaySettings",
 ]
 
 #: Integration step [s] of every model unless told otherwise.
@@ -51,6 +58,20 @@ MODE_TOL = 1e-3
 STATIC_TOL = 1e-6
 #: The replay passes when its relative error (see :func:`prrr.sim.checks.replay_check`) is at most this (2 %).
 REPLAY_TOL = 0.02
+#: MuJoCo's inverse dynamics at the exact states of a timed motion agrees with the analytic efforts when
+#: the largest relative disagreement (see :func:`prrr.sim.checks.timed_check`) is at most this.
+TIMED_TOL = 1e-6
+#: The forward replay in time confirms the analytic efforts when the servos' feedback is at most this
+#: share of the applied efforts, in RMS over the run (:class:`prrr.sim.timed.TimedReplay`).
+FEEDBACK_SHARE_TOL = 0.05
+#: Servo gains of the forward replay in time: revolute [N·m/rad], [N·m·s/rad]; rail [N/m], [N·s/m]. Softer
+#: than the quasi-static replay's (measured on the paper's line in 0.25 s, tests/test_timed_judge.py): there
+#: the feed-forward does the work and the feedback only measures what it misses, and with 1e5 N·m/rad the
+#: micro-radian lag of MuJoCo's soft loop closures alone is a feedback of several N·m (25-40 % of the
+#: efforts). These gains keep it near 0.3 % and still leave the line by 5 mm without the feed-forward, and
+#: their damping is slow enough for the explicit RK4 integrator at :data:`DEFAULT_TIMESTEP`.
+TIMED_SERVO_KP, TIMED_SERVO_KV = 3.0e3, 10.0
+TIMED_RAIL_KP, TIMED_RAIL_KV = 3.0e5, 300.0
 
 
 #: Relative key paths of the settings' fields: the experiment loader puts its file and section in front.
@@ -233,3 +254,34 @@ class DynamicsSettings:
     def __post_init__(self) -> None:
         _numbers(self, ("traversal_time",), low=0.0, strict_low=True)
         _inertia(self.inertia)
+
+
+@dataclass(frozen=True)
+class TimedReplaySettings:
+    """Settings of the forward replay in time (:func:`prrr.sim.timed.timed_replay`).
+
+    The model integrates with RK4 (fourth order: the feedback measures the model, not the integrator's
+    error), which is stable at :data:`DEFAULT_TIMESTEP` with the gains :data:`TIMED_SERVO_KP` and the others.
+
+    Attributes:
+        timestep: the longest integration step [s], at most the model's own (its loop closures' time
+            constant is set from that); the steps between two samples are shortened equally so that every
+            sample is reached at its time.
+        kp, kv: revolute servo gains on the position and velocity error [N·m/rad], [N·m·s/rad]
+            (:data:`TIMED_SERVO_KP`, :data:`TIMED_SERVO_KV`); the model's servos must have them.
+        kp_rail, kv_rail: rail servo gains [N/m], [N·s/m] (:data:`TIMED_RAIL_KP`, :data:`TIMED_RAIL_KV`).
+        track_tol: largest tracking error |Δx, Δy| + R·|Δφ| of a sample on the trajectory [m].
+        feedback_tol: largest RMS share of the feedback in the applied efforts (:data:`FEEDBACK_SHARE_TOL`).
+    """
+
+    timestep: float = DEFAULT_TIMESTEP
+    kp: float = TIMED_SERVO_KP
+    kv: float = TIMED_SERVO_KV
+    kp_rail: float = TIMED_RAIL_KP
+    kv_rail: float = TIMED_RAIL_KV
+    track_tol: float = TRACK_TOL
+    feedback_tol: float = FEEDBACK_SHARE_TOL
+
+    def __post_init__(self) -> None:
+        _numbers(self, ("timestep", "kp", "kp_rail", "track_tol", "feedback_tol"), low=0.0, strict_low=True)
+        _numbers(self, ("kv", "kv_rail"), low=0.0)
