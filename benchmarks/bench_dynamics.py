@@ -54,9 +54,8 @@ from prrr.core.geometry import Manipulator
 from prrr.core.inertia import MassModel
 from prrr.core.kinematics import inverse_kinematics
 from prrr.core.schedules import schedule_efforts, timed_path
-from prrr.sim.dynamics import inverse_dynamics
+from prrr.sim.dynamics import equal_steps, inverse_dynamics
 from prrr.sim.model import build_model, joint_names, qpos_from_ik
-from prrr.sim.settings import DynamicsSettings
 from prrr.sim.static_check import efforts_from_actuators, split_efforts
 
 DURATION = 0.25  # [s]
@@ -162,7 +161,7 @@ def bench_variant(name: str, legs: tuple[int, ...], points: int, candidates: int
         out["mujoco"] = efforts_from_actuators(manip, split_efforts(model, data, qpos, qvel, qacc, wrenches)[0])
 
     def mj_prrr() -> None:
-        inverse_dynamics(manip, m["pose"], m["rho"], wrench, DynamicsSettings(traversal_time=DURATION))
+        inverse_dynamics(manip, m["pose"], m["rho"], wrench, *equal_steps(DURATION, len(m["pose"])))
 
     def many() -> None:
         schedule_efforts(manip, path, rails, rails_dot, rails_ddot)

@@ -163,7 +163,13 @@ ROUND_TRIP = [
             "rail_limits": [[0.0, 0.1], [0.02, 0.12], [0.05, 0.1]],
             "working_mode": "++-",
         },
-        "trajectory": {"start": [0.27, 0.15], "end": [0.3, 0.16], "step": 0.002, "phi_deg": 3.7},
+        "trajectory": {
+            "start": [0.27, 0.15],
+            "end": [0.3, 0.16],
+            "step": 0.002,
+            "phi_deg": 3.7,
+            "timing": {"profile": "trapezoidal", "duration": 1.5, "accel": 0.5},
+        },
         "load": {"force": 10.0, "direction": [3.0, -4.0], "moment": 0.25},
         "variants": [
             {"name": "r", "redundant_legs": []},
@@ -180,7 +186,7 @@ ROUND_TRIP = [
         "mujoco": {
             "replay": False,
             "dynamics": True,
-            "dynamics_settings": {"traversal_time": 1.5, "inertia": {"density": 1000.0}},
+            "dynamics_settings": {"inertia": {"density": 1000.0}},
         },
         "video": {"enabled": False, "width": 320, "stride": 2},
     },

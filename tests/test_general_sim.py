@@ -27,7 +27,7 @@ from prrr.core.geometry import Manipulator
 from prrr.core.kinematics import inverse_kinematics
 from prrr.core.statics import efforts
 from prrr.io.video import framing
-from prrr.sim.dynamics import inverse_dynamics, timed_states
+from prrr.sim.dynamics import equal_steps, inverse_dynamics, timed_states
 from prrr.sim.model import build_model, joint_names
 from prrr.sim.replay import replay
 from prrr.sim.settings import DynamicsSettings, Inertia, ReplaySettings
@@ -152,8 +152,9 @@ def test_inverse_dynamics_balances_power():
     wrench = np.array([-20.0, 10.0, 1.0])
     T = 0.5
     inertia = Inertia(armature=1e-4)
-    d = inverse_dynamics(manip, poses, rho, wrench, DynamicsSettings(traversal_time=T, inertia=inertia))
-    st = timed_states(manip, poses, rho, T)
+    t, h = equal_steps(T, n)
+    d = inverse_dynamics(manip, poses, rho, wrench, t, h, DynamicsSettings(inertia=inertia))
+    st = timed_states(manip, poses, rho, t, h)
     names = joint_names(manip)
     model = build_model(manip, rho[0], poses[0], inertia)
     data = mujoco.MjData(model)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 import pytest
@@ -12,7 +10,7 @@ from conftest import PAPER_LINE, PAPER_WRENCH
 from prrr.core.kinematics import inverse_kinematics
 from prrr.core.statics import efforts
 from prrr.errors import ConfigError
-from prrr.sim.dynamics import inverse_dynamics, timed_states
+from prrr.sim.dynamics import _second_difference, equal_steps, inverse_dynamics, timed_states
 from prrr.sim.model import build_model, joint_names, paper_manipulator
 from prrr.sim.settings import DynamicsSettings, Inertia
 
@@ -33,7 +31,7 @@ def test_dynamic_efforts_converge_to_analytic_statics(legs):
     static = efforts(manip, inverse_kinematics(manip, poses, rho), PAPER_WRENCH)  # independent: analytic statics
     gaps = {}
     for T in (1.0, 10.0, 100.0):
-        d = inverse_dynamics(manip, poses, rho, PAPER_WRENCH, DynamicsSettings(traversal_time=T))
+        d = inverse_dynamics(manip, poses, rho, PAPER_WRENCH, *equal_steps(T, len(poses)))
         gaps[T] = np.concatenate([d.tau - static.tau, d.force - static.force], axis=1)
     # The inertial part is a visible effect at T = 1 s and scales exactly as 1/T².
     assert np.max(np.abs(gaps[1.0])) > 1e-3
@@ -54,8 +52,9 @@ def test_power_balance(legs):
     rho = _rails(manip, poses.shape[0])
     T = 0.5
     inertia = Inertia(armature=1e-4)
-    d = inverse_dynamics(manip, poses, rho, PAPER_WRENCH, DynamicsSettings(traversal_time=T, inertia=inertia))
-    st = timed_states(manip, poses, rho, T)
+    t, h = equal_steps(T, len(poses))
+    d = inverse_dynamics(manip, poses, rho, PAPER_WRENCH, t, h, DynamicsSettings(inertia=inertia))
+    st = timed_states(manip, poses, rho, t, h)
     names = joint_names(manip)
     model = build_model(manip, rho[0], poses[0], inertia)
     data = mujoco.MjData(model)
@@ -80,13 +79,36 @@ def test_power_balance(legs):
 
 
 def test_settings_and_inputs_are_checked():
-    with pytest.raises(ConfigError, match=r"^traversal_time: expected a number > 0.0, got 0.0$") as info:
-        DynamicsSettings(traversal_time=0.0)
-    assert info.value.key == "traversal_time"
-    for bad in (True, "1", math.inf):
-        with pytest.raises(ConfigError, match="^traversal_time: expected a"):
-            DynamicsSettings(traversal_time=bad)
+    with pytest.raises(TypeError):
+        DynamicsSettings(traversal_time=2.3)  # the times are the trajectory's (trajectory.timing)
     with pytest.raises(ConfigError, match="^inertia: expected an Inertia"):
         DynamicsSettings(inertia={"density": 1.0})
     with pytest.raises(ConfigError, match="at least 4"):
-        inverse_dynamics(paper_manipulator(()), PAPER_LINE[:3], np.zeros(3), PAPER_WRENCH)
+        inverse_dynamics(paper_manipulator(()), PAPER_LINE[:3], np.zeros(3), PAPER_WRENCH, np.arange(3.0))
+    for bad in (np.arange(4.0)[::-1], np.arange(5.0), np.zeros(4)):
+        with pytest.raises(ValueError, match="increasing times"):
+            timed_states(paper_manipulator(()), PAPER_LINE[:4], np.zeros(3), bad)
+
+
+@pytest.mark.parametrize("legs", [(), (1, 2)])
+def test_unequal_steps_give_the_equal_step_states_where_the_times_are_equal(legs):
+    """The unequal-step differences on equally spaced times are the equal-step ones, to round-off."""
+    manip = paper_manipulator(legs)
+    poses = PAPER_LINE[REGULAR]
+    rho = _rails(manip, poses.shape[0])
+    t, h = equal_steps(0.7, len(poses))
+    equal, unequal = timed_states(manip, poses, rho, t, h), timed_states(manip, poses, rho, t)
+    np.testing.assert_allclose(unequal.qvel, equal.qvel, rtol=1e-9, atol=1e-9 * np.max(np.abs(equal.qvel)))
+    np.testing.assert_allclose(unequal.qacc, equal.qacc, rtol=1e-7, atol=1e-7 * np.max(np.abs(equal.qacc)))
+
+
+def test_unequal_steps_are_second_order():
+    """On unequal times the differences of q(t) = sin(t) meet its rates to second order in the step."""
+    errors = []
+    for n in (40, 80):
+        s = np.linspace(0.0, 1.0, n)
+        t = s + 0.3 * s * s  # unequal steps
+        q = np.sin(t)[:, None]
+        acc = _second_difference(t, q)[:, 0]
+        errors.append(np.max(np.abs(acc + np.sin(t))))
+    assert errors[1] < errors[0] / 3.0  # interior second order, ends (cubic) at least second order

@@ -129,7 +129,10 @@ def test_settings_are_checked():
             "replay_settings.max_settle_time: expected",
         ),
         ({"replay_settings": {"timestep": 0.1}}, "replay_settings.move_time: expected at least one timestep (0.1 s)"),
-        ({"dynamics_settings": {"traversal_time": 0}}, "dynamics_settings.traversal_time: expected a number > 0.0"),
+        (
+            {"dynamics_settings": {"traversal_time": 2.3}},
+            "dynamics_settings.traversal_time: replaced by trajectory.timing",
+        ),
         ({"dynamics_settings": {"inertia": {"armature": -1}}}, "dynamics_settings.inertia.armature: expected a number"),
     ],
 )

@@ -30,6 +30,7 @@ from prrr.core import paper
 from prrr.core.constraints import Constraints
 from prrr.core.geometry import Manipulator
 from prrr.core.singularity import Thresholds
+from prrr.core.timing import Timing, motion
 from prrr.core.trajectory import Arc, Line, Trajectory
 from prrr.core.validate import (
     Context,
@@ -123,11 +124,18 @@ TRAJ_FORM_KEYS = {
     "arc": ("arc", "phi_deg"),
     "file": ("file",),
 }
-TRAJ_SAMPLING_KEYS = ("step", "step_deg")
+TRAJ_SAMPLING_KEYS = ("step", "step_deg", "timing")
 ARC_KEYS = ("center", "radius", "start_deg", "end_deg")
+#: The keys of ``trajectory.timing`` (``times`` for the waypoints form only, one per waypoint).
+TIMING_KEYS = ("profile", "duration", "speed", "accel", "times")
+#: Fewest trajectory points of the MuJoCo dynamics check (its second-order differences need four).
+DYNAMICS_POINTS = 4
 
 
-def _trajectory(ctx: Context, data: Any, source: str = "<memory>", base_dir: str | Path | None = None) -> Trajectory:
+def _trajectory(
+    ctx: Context, data: Any, source: str = "<memory>", base_dir: str | Path | None = None
+) -> tuple[Trajectory, tuple[list[float], Callable[[int], Context]] | None]:
+    """The trajectory, and a ``file``'s ``t`` column with where each row was written (None without one)."""
     keys = list(dict.fromkeys(k for form in TRAJ_FORM_KEYS.values() for k in form)) + list(TRAJ_SAMPLING_KEYS)
     data = check_keys(ctx, data, keys)
     named = [k for k in data if k in ("start", "end", "waypoints", "arc", "file")]
@@ -144,6 +152,7 @@ def _trajectory(ctx: Context, data: Any, source: str = "<memory>", base_dir: str
                 f"does not go with the {form} form of a trajectory (its keys: {', '.join(allowed)})"
             )
     sampling: dict[str, Any] = {}
+    rows = None
     if "step" in data:
         sampling["step"] = data["step"]
     if "step_deg" in data:
@@ -152,7 +161,7 @@ def _trajectory(ctx: Context, data: Any, source: str = "<memory>", base_dir: str
         kw = {key: data[key] for key in ("start", "end") if key in data}
         if "phi_deg" in data:
             kw["phi"] = math.radians(number(ctx.at("phi_deg"), data["phi_deg"]))
-        return build(ctx, Trajectory.line, **kw, **sampling)
+        return build(ctx, Trajectory.line, **kw, **sampling), None
     segments: tuple[Line | Arc, ...]
     where: Callable[[int], Context]  # where the segment after waypoint i was written
     if form == "arc":
@@ -181,14 +190,17 @@ def _trajectory(ctx: Context, data: Any, source: str = "<memory>", base_dir: str
         segments, where = _polyline(points), lambda i: c.at(i + 1)
     else:
         c = ctx.at("file")
-        points, lines, name = read_pose_file(c, data["file"], source, base_dir)
+        points, lines, name, times = read_pose_file(c, data["file"], source, base_dir)
         segments = _polyline(points)
 
         def where(i: int) -> Context:
             return Context(c.file, f"{c.path}: {name} line {lines[i + 1]}")
 
+        if times is not None:
+            rows = (times, lambda i: Context(c.file, f"{c.path}: {name} line {lines[i]}: column t"))
+
     try:
-        return Trajectory(segments, form=form, **sampling)
+        return Trajectory(segments, form=form, **sampling), rows
     except ConfigError as exc:
         match = re.fullmatch(r"segments\[(\d+)\]", exc.key or "")
         if match:  # a segment that neither moves nor turns: name the waypoint, CSV line or arc key
@@ -224,6 +236,68 @@ def _waypoints(ctx: Context, value: Any) -> list[tuple[float, float, float]]:
 def _polyline(points: list[tuple[float, float, float]]) -> tuple[Line, ...]:
     """The line segments through consecutive points."""
     return tuple(Line(points[i - 1], points[i]) for i in range(1, len(points)))
+
+
+def _timing(
+    ctx: Context,
+    data: Any,
+    trajectory: Trajectory,
+    rows: tuple[list[float], Callable[[int], Context]] | None,
+    length: float,
+) -> Timing | None:
+    """``trajectory.timing`` (or a file's ``t`` column), checked on the path: a trapezoid ``accel`` can meet,
+    times whose interpolant runs forwards. None where the trajectory is not timed (everything quasi-static)."""
+    given = data.get("timing") if isinstance(data, dict) else None
+    c = ctx.at("timing")
+    where: Callable[[int], Context]
+    if rows is not None:
+        if given is not None:
+            raise c.error("the file's t column times the trajectory already: give timing or a t column, not both")
+        times, where = tuple(rows[0]), rows[1]
+        timing = Timing(times=times)  # read_pose_file checked the rows' order and count
+    elif given is None:
+        return None
+    else:
+        section = check_keys(c, given, TIMING_KEYS)
+        if "times" in section and trajectory.form != "waypoints":
+            raise c.at("times").error(
+                "times go with the waypoints form (one per waypoint) or a file's t column, "
+                f"not the {trajectory.form} form"
+            )
+        if "times" in section:
+            section["times"] = plain(section["times"])
+            if not isinstance(section["times"], list | tuple) or len(section["times"]) != len(trajectory.segments) + 1:
+                got = len(section["times"]) if isinstance(section["times"], list | tuple) else show(section["times"])
+                raise c.at("times").error(f"expected one time per waypoint ({len(trajectory.segments) + 1}), got {got}")
+            section["times"] = tuple(section["times"])
+        timing = build(c, Timing, **section)
+
+        def where(i: int) -> Context:
+            return c.at("times").at(i)
+
+    try:
+        motion(trajectory, timing, length)  # refuses what the path makes impossible, before anything runs
+    except ConfigError as exc:
+        match = re.fullmatch(r"times\[(\d+)\]", exc.key or "")
+        raise (where(int(match[1])).error(exc.reason) if match else c.within(exc)) from None
+    return timing
+
+
+def _check_dynamics(root: Context, mujoco: MujocoSpec, timing: Timing | None, trajectory: Trajectory) -> None:
+    """``mujoco.dynamics`` needs a timed trajectory of enough points for its differences."""
+    if not mujoco.dynamics:
+        return
+    where = root.at("mujoco").at("dynamics")
+    if timing is None:
+        raise where.error(
+            "the inverse dynamics needs the trajectory's times: give trajectory.timing (e.g. "
+            "{duration: 2.3, profile: constant}) or a file's t column"
+        )
+    if trajectory.count < DYNAMICS_POINTS:
+        raise where.error(
+            f"the inverse dynamics needs at least {DYNAMICS_POINTS} trajectory points for its rates, got "
+            f"{trajectory.count}: give a smaller trajectory.step"
+        )
 
 
 #: How far from 1 the length of a given load direction may be before its normalisation is noted.
@@ -328,6 +402,16 @@ def _variants(
 
 def _mujoco(ctx: Context, data: Any) -> MujocoSpec:
     data = check_keys(ctx, data, ("static_check", "replay", "dynamics", "replay_settings", "dynamics_settings"))
+    old = data.get("dynamics_settings")
+    if isinstance(old, dict) and "traversal_time" in old:
+        raise (
+            ctx.at("dynamics_settings")
+            .at("traversal_time")
+            .error(
+                "replaced by trajectory.timing: give trajectory: {timing: {duration: T, profile: constant}} "
+                "for a traversal in T seconds at equal time steps"
+            )
+        )
     d = MujocoSpec()
     return MujocoSpec(
         static_check=boolean(ctx.at("static_check"), data.get("static_check", d.static_check)),
@@ -363,7 +447,8 @@ def parse_experiment(data: Any, source: str = "<memory>", base_dir: str | Path |
     if "description" in data:
         string(root.at("description"), data["description"])
     manipulator = _manipulator(root.at("manipulator"), data.get("manipulator"))
-    trajectory = _trajectory(root.at("trajectory"), data.get("trajectory"), source, base_dir)
+    trajectory, rows = _trajectory(root.at("trajectory"), data.get("trajectory"), source, base_dir)
+    timing = _timing(root.at("trajectory"), data.get("trajectory"), trajectory, rows, manipulator.platform_radius)
     load, load_notes = _load(root.at("load"), data.get("load"))
     _check_direction_of_travel(root.at("load"), load, trajectory)
     optimizer = _optimizer(root.at("optimizer"), data.get("optimizer"), n_points=trajectory.count)
@@ -374,6 +459,7 @@ def parse_experiment(data: Any, source: str = "<memory>", base_dir: str | Path |
     check_memory(root, data.get("variants"), variants, trajectory.count)
     thresholds = from_mapping(root.at("singularity"), Thresholds, data.get("singularity"))
     mujoco = _mujoco(root.at("mujoco"), data.get("mujoco"))
+    _check_dynamics(root, mujoco, timing, trajectory)
     video = _video(root.at("video"), data.get("video"))
     workspace = None
     if "workspace" in data:
@@ -384,6 +470,7 @@ def parse_experiment(data: Any, source: str = "<memory>", base_dir: str | Path |
         name=name,
         manipulator=manipulator,
         trajectory=trajectory,
+        timing=timing,
         load=load,
         variants=variants,
         optimizer=optimizer,

@@ -12,6 +12,7 @@ from typing import Any
 
 from prrr.config.parser import TOP_KEYS
 from prrr.config.specs import Experiment, OptimizerSpec
+from prrr.core.timing import Timing
 from prrr.core.trajectory import Arc, Line, Trajectory
 from prrr.optim import OPTIMISERS
 
@@ -98,6 +99,17 @@ def _trajectory_settings(t: Trajectory) -> dict:
     return {**out, "step": t.step, "step_deg": _degrees(t.step_phi)}
 
 
+def _timing_settings(timing: Timing) -> dict:
+    """A timing as the mapping of ``trajectory.timing`` (a file's t column as the waypoints' ``times``)."""
+    if timing.times is not None:
+        return {"times": list(timing.times)}
+    out: dict[str, Any] = {"profile": timing.profile}
+    for name in ("duration", "speed", "accel"):
+        if getattr(timing, name) is not None:
+            out[name] = getattr(timing, name)
+    return out
+
+
 def resolved_settings(exp: Experiment) -> dict:
     """Every setting of ``exp``, defaults filled in, as the mapping of an experiment file.
 
@@ -125,6 +137,8 @@ def resolved_settings(exp: Experiment) -> dict:
         "rail_limits": _one_or_three(m.rail_limits),
     }
     out["trajectory"] = _trajectory_settings(t)
+    if exp.timing is not None:
+        out["trajectory"]["timing"] = _timing_settings(exp.timing)
     out["load"] = {
         "force": load.force,
         "direction": load.direction if isinstance(load.direction, str) else list(load.direction),

@@ -57,6 +57,7 @@ from prrr.core.constraints import Constraints
 from prrr.core.geometry import WORKING_MODES, Manipulator
 from prrr.core.objective import OBJECTIVES
 from prrr.core.singularity import Thresholds
+from prrr.core.timing import MIN_ROWS, PROFILES, Timing
 from prrr.core.trajectory import DEFAULT_STEP_DEG, Trajectory
 from prrr.optim import OPTIMISERS
 
@@ -167,6 +168,7 @@ class _Sections:
         b.add(self._trajectory())
         arc = "A circular arc, counter-clockwise where end_deg > start_deg."
         b.add(Section("trajectory.arc", arc, _ARC, nullable=False))
+        b.add(_timing())
         b.add(_load())
         b.add(_variant())
         b.add(self._optimizer())
@@ -302,7 +304,34 @@ _TRAJECTORY = (
     desc("file", Text(), "file: a CSV of poses with columns x, y, phi_deg, relative to this file", form="file"),
     desc("step", POSITIVE, "largest distance between two points", "m", default=_field_default(Trajectory, "step")),
     desc("step_deg", POSITIVE, "largest turn between two points", "deg", default=DEFAULT_STEP_DEG),
+    desc("timing", Ref("trajectory.timing"), "when each point is passed; without it everything is quasi-static"),
 )
+
+
+def _timing() -> Section:
+    """``trajectory.timing``: how the place u along the path runs in time (:mod:`prrr.core.timing`)."""
+    d = Timing(duration=1.0)
+    keys = (
+        desc("profile", Choice(PROFILES), "how u runs: at constant speed, or from rest to rest", default=d.profile),
+        desc("duration", POSITIVE, "time T to run through the whole path (or give speed)", "s", nullable=True),
+        desc("speed", POSITIVE, "the largest speed of u (constant, cruise, minimum-jerk peak)", "m/s", nullable=True),
+        desc("accel", POSITIVE, "trapezoidal: the ramps' acceleration of u (required there)", "m/s²", nullable=True),
+        desc(
+            "times",
+            ListOf(Num(), least=MIN_ROWS),
+            "waypoints: the time of each waypoint, increasing, instead of profile, duration and speed",
+            "s",
+            nullable=True,
+        ),
+    )
+    meaning = (
+        "When each trajectory point is passed: u, the arc length along the path in (x, y, R·φ), runs from 0 to "
+        "its end in `duration` (or at `speed`) by the `profile`; trapezoidal needs `accel`. A `file` trajectory "
+        "may carry a `t` column instead."
+    )
+    pairs = (("duration", "speed"), *(("times", k) for k in ("profile", "duration", "speed", "accel")))
+    return Section("trajectory.timing", meaning, keys, exclusive=pairs, nullable=False)
+
 
 _ARC = (
     desc("center", _POINT, "the centre", "m", required=True),

@@ -111,10 +111,7 @@ FIELDS: dict[type, tuple[Key, ...]] = {
         desc("track_tol", POSITIVE, "largest tracking error |Δx, Δy| + R·|Δφ| of a point on the path", "m"),
         desc("inertia", Ref("inertia"), "masses and inertias of the moving parts"),
     ),
-    DynamicsSettings: (
-        desc("traversal_time", POSITIVE, "time to run through the whole trajectory", "s"),
-        desc("inertia", Ref("inertia"), "masses and inertias of the moving parts"),
-    ),
+    DynamicsSettings: (desc("inertia", Ref("inertia"), "masses and inertias of the moving parts"),),
     Inertia: (
         desc("density", POSITIVE, "material density of the links and the platform", "kg/m³"),
         desc("link_width", POSITIVE, "in-plane width of the links", "m"),

@@ -22,6 +22,7 @@ from prrr.core.constraints import Constraints
 from prrr.core.geometry import Manipulator
 from prrr.core.objective import OBJECTIVES
 from prrr.core.singularity import Thresholds
+from prrr.core.timing import Motion, Timing, motion
 from prrr.core.trajectory import Trajectory
 from prrr.core.validate import Context, boolean, choice, integer, number, number_list, plain, show
 from prrr.optim import OPTIMISERS, Optimiser
@@ -224,6 +225,7 @@ class Experiment:
     mujoco: MujocoSpec
     video: VideoSpec
     constraints: Constraints = field(default_factory=Constraints)
+    timing: Timing | None = None
     source: str = "<memory>"
     raw: Any = None
     notes: tuple[str, ...] = ()
@@ -232,6 +234,13 @@ class Experiment:
     def poses(self) -> np.ndarray:
         """Trajectory poses, shape (P, 3)."""
         return self.trajectory.poses()
+
+    def motion(self) -> Motion | None:
+        """The platform's motion at the trajectory's samples (:func:`prrr.core.timing.motion`, L the platform's
+        size R), or None where the trajectory is not timed."""
+        if self.timing is None:
+            return None
+        return motion(self.trajectory, self.timing, self.manipulator.platform_radius)
 
     def wrench(self) -> np.ndarray:
         """Applied wrench, shape (3,) or, where it changes along the path, (P, 3) (:meth:`Load.wrench`)."""

@@ -9,6 +9,8 @@ name: paper_constrained
 description: >
   The paper's study (Section 5) with the rails chosen under limits: elbow angles within [5°, 175°],
   cond J_x at most 50, rail forces at most 300 N.
+trajectory:
+  timing: {duration: 2.3, profile: constant}   # s for the whole line, at equal time steps
 variants:
   - {name: 3-RRR,  redundant_legs: []}
   - {name: 1-DOKR, redundant_legs: [1]}
@@ -27,7 +29,5 @@ mujoco:
   static_check: true
   replay: false
   dynamics: true
-  dynamics_settings:
-    traversal_time: 2.3     # s for the whole line
 video:
   enabled: false

@@ -4,6 +4,8 @@
 # How far are the torques including inertia from the static ones, and what does a per-point rail schedule
 # (the GA's, whose rails jump) cost dynamically compared with a path-continuous one?
 name: paper-dynamics
+trajectory:
+  timing: {duration: 2.3, profile: constant}   # s for the whole line, at equal time steps
 variants:
   - {name: 3-RRR,  redundant_legs: []}
   - {name: 2-DOKR, redundant_legs: [1, 2]}
@@ -17,5 +19,3 @@ mujoco:
   static_check: false
   replay: false
   dynamics: true
-  dynamics_settings:
-    traversal_time: 2.3     # s for the whole line

@@ -330,6 +330,8 @@ def dynamics_check(
     analytic: Efforts,
     singular: np.ndarray,
     settings: DynamicsSettings,
+    t: np.ndarray,
+    step: float | None = None,
 ) -> DynamicsCheck:
     """Inverse dynamics along the timed traversal against the ``analytic`` static efforts.
 
@@ -337,9 +339,11 @@ def dynamics_check(
         poses: shape (P, 3); rho: shape (P, 3) [m]; wrench: shape (3,) or (P, 3).
         analytic: the static efforts there; singular: near-singular points, shape (P,) bool, left out
             of the relative median.
-        settings: the traversal time and inertia.
+        settings: the inertia.
+        t, step: the samples' times (P,) [s] and their equal step or None
+            (:func:`prrr.sim.dynamics.timed_states`); the traversal time is t[-1] − t[0].
     """
-    dyn = inverse_dynamics(manip, poses, rho, np.broadcast_to(wrench, poses.shape), settings)
+    dyn = inverse_dynamics(manip, poses, rho, np.broadcast_to(wrench, poses.shape), t, step, settings)
     per_point = np.nanmax(np.abs(dyn.tau - analytic.tau), axis=1)
     scale = np.nanmax(np.abs(analytic.tau), axis=1)
     regular = ~singular & np.isfinite(per_point)
@@ -348,7 +352,7 @@ def dynamics_check(
         tau=dyn.tau,
         force=dyn.force,
         difference=per_point,
-        traversal_time=settings.traversal_time,
+        traversal_time=float(t[-1] - t[0]),
         max_abs_difference_from_static=float(per_point[i]),
         max_abs_difference_at_x=float(poses[i, 0]),
         median_abs_difference_from_static=float(np.nanmedian(per_point)),

@@ -219,17 +219,14 @@ class ReplaySettings:
 
 @dataclass(frozen=True)
 class DynamicsSettings:
-    """Settings of the inverse-dynamics run (:func:`prrr.sim.dynamics.inverse_dynamics`).
+    """Settings of the inverse-dynamics run (:func:`prrr.sim.dynamics.inverse_dynamics`); its times are the
+    trajectory's (``trajectory.timing``, :func:`prrr.core.timing.motion`).
 
     Attributes:
-        traversal_time: time to run through the whole trajectory [s]; the default 2.3 s is 0.1 m/s on
-            the paper's 0.23 m line.
         inertia: masses and inertias of the moving parts (aluminium defaults, see :class:`Inertia`).
     """
 
-    traversal_time: float = 2.3
     inertia: Inertia = field(default_factory=Inertia)
 
     def __post_init__(self) -> None:
-        _numbers(self, ("traversal_time",), low=0.0, strict_low=True)
         _inertia(self.inertia)

@@ -87,4 +87,8 @@ def _replay(exp: Experiment, a: VariantAnalysis, progress: Progress | None = Non
 
 def _dynamics(exp: Experiment, a: VariantAnalysis, progress: Progress | None = None) -> DynamicsCheck:
     settings = exp.mujoco.dynamics_settings
-    return dynamics_check(a.variant.manipulator, a.poses, a.rho, a.wrench, a.efforts, a.singular, settings)
+    motion = exp.motion()
+    if motion is None:
+        raise ValueError("the MuJoCo dynamics check needs a timed trajectory (the parser refuses one without)")
+    manip = a.variant.manipulator
+    return dynamics_check(manip, a.poses, a.rho, a.wrench, a.efforts, a.singular, settings, motion.t, motion.step)
