@@ -21,6 +21,7 @@ import jsonschema
 import test_experiment
 import test_fuzz
 import test_sweep
+import test_timing
 import test_workspace_maps
 import yaml
 from hypothesis import given, settings
@@ -136,6 +137,8 @@ def corpus() -> list[tuple[str, Any]]:
     base = {**test_workspace_maps.BASE, "workspace": {"x": [0, 0.5], "y": [0, 0.5], "step": 0.1}}
     for change, where in _cases(test_workspace_maps.test_bad_workspace_files_are_refused_at_their_key_path):
         out.append((where.removeprefix("ws.yaml: "), {**base, **change}))
+    for trajectory, extra, where, what in _cases(test_timing.test_refusals_name_the_key_path):
+        out.append((f"{where}: {what}", {"name": "x", "trajectory": trajectory, "load": test_timing.FIXED, **extra}))
     for section, where, what in _cases(test_sweep.test_a_bad_sweep_is_refused_with_exit_2_naming_the_key_path):
         out.append((f"sweep {where}: {what}", {**copy.deepcopy(test_sweep.BASE), "sweep": section}))
     return out + EXTRA
@@ -298,6 +301,19 @@ LOADER_ONLY_CASES = {
     "no pose file": "files",
     "too much memory": "files",
     "optimizer.ga.population = its bound": "cross-key",  # 2, and elite is 2
+    "trajectory.timing: expected a duration [s] or a speed": "cross-key",
+    "trajectory.timing.accel: needs accel": "cross-key",
+    "trajectory.timing.accel: takes at least 1.35647 s, more than the duration 1 s: expected accel >= 0.92 m/s²": (
+        "physics"
+    ),
+    "trajectory.timing.accel: reaches at most 0.678233 m/s over the path's 0.23 m, not the speed 1 m/s: expected "
+    "accel >= 4.34783": "physics",
+    "trajectory.timing.accel: trapezoidal profile only": "cross-key",
+    "trajectory.timing.times: go with the waypoints form": "cross-key",
+    "trajectory.timing.times[2]: times must increase": "order",
+    "trajectory.timing.times[2]: run backwards": "physics",
+    "mujoco.dynamics: give trajectory.timing": "cross-key",
+    "mujoco.dynamics: at least 4 trajectory points": "size",
 }
 
 

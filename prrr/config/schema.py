@@ -69,11 +69,13 @@ KINDS = ("experiment", "workspace", "sweep")
 #: What only the loader refuses, by the reason a schema cannot: tests/test_schema.py names, for every refusal
 #: of its corpus that the schema lets through, one of these.
 LOADER_ONLY = {
-    "physics": "reachability and the other physics of the machine and the path need the kinematics",
+    "physics": "reachability and the other physics of the machine and the path need the kinematics (a "
+    "trapezoid's accel against the path's length, times that would run the path backwards)",
     "order": "an order between values (rho_min <= rho_max, min < max, a step no longer than the path, a "
     "segment that moves, a platform with a size) compares numbers, which JSON Schema does not",
     "cross-key": "a rule between keys that the schema does not state: elite and tournament_size against "
-    "population, a variant's name used twice, the per-pose methods of a workspace map",
+    "population, a variant's name used twice, the per-pose methods of a workspace map, a timing's duration "
+    "or speed and the accel of its profile, the times of the waypoints form, mujoco.dynamics and the timing",
     "non-finite": "YAML has .nan and .inf and integers beyond a float; JSON, which a schema describes, does not",
     "whole-float": "an integer written with a decimal point (30.0): JSON does not tell it from 30",
     "size": "the number of trajectory points, grid poses or designs follows from several values (lengths and "
@@ -330,7 +332,7 @@ def _timing() -> Section:
         "may carry a `t` column instead."
     )
     pairs = (("duration", "speed"), *(("times", k) for k in ("profile", "duration", "speed", "accel")))
-    return Section("trajectory.timing", meaning, keys, exclusive=pairs, nullable=False)
+    return Section("trajectory.timing", meaning, keys, exclusive=pairs)
 
 
 _ARC = (
