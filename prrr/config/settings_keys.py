@@ -132,10 +132,7 @@ FIELDS: dict[type, tuple[Key, ...]] = {
         desc("restarts", Int(0), "of them, how many the solver also starts from (at most screen)"),
         desc("start_resolution", Int(2), "lattice nodes per rail of the path DP that gives a start"),
     ),
-    DynamicsSettings: (
-        desc("traversal_time", POSITIVE, "time to run through the whole trajectory", "s"),
-        desc("inertia", Ref("inertia"), "masses and inertias of the moving parts"),
-    ),
+    DynamicsSettings: (desc("inertia", Ref("inertia"), "masses and inertias of the moving parts"),),
     Inertia: (
         desc("density", POSITIVE, "material density of the links and the platform", "kg/m³"),
         desc("link_width", POSITIVE, "in-plane width of the links", "m"),
