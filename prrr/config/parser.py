@@ -27,7 +27,7 @@ from prrr.config.poses import read_pose_file
 from prrr.config.specs import Experiment, Load, MujocoSpec, OptimizerSpec, Variant, VideoSpec
 from prrr.config.workspace import CHUNK_POSES, parse_workspace
 from prrr.core import paper
-from prrr.core.constraints import Constraints
+from prrr.core.constraints import RATE_LIMIT_NAMES, Constraints
 from prrr.core.geometry import Manipulator
 from prrr.core.singularity import Thresholds
 from prrr.core.timing import Timing, motion
@@ -283,6 +283,34 @@ def _timing(
     return timing
 
 
+def _own(raw_variants: Any, j: int, section: str, key: str) -> bool:
+    """Variant ``j`` of the file gives ``section.key`` itself (else it comes from the file's section)."""
+    item = raw_variants[j] if isinstance(raw_variants, list) and j < len(raw_variants) else None
+    own = (item or {}).get(section) if isinstance(item, dict) else None
+    return isinstance(own, dict) and key in own
+
+
+def _check_timed(root: Context, raw_variants: Any, variants: tuple[Variant, ...], timing: Timing | None) -> None:
+    """What exists only in time needs ``trajectory.timing``: a timed method (:attr:`prrr.optim.Optimiser.timed`)
+    and the limits on the rails' rates (:data:`prrr.core.constraints.RATE_LIMIT_NAMES`)."""
+    if timing is not None:
+        return
+    how = "give trajectory.timing (e.g. {duration: 0.25, profile: minimum_jerk}) or a file's t column"
+    for j, v in enumerate(variants):
+        if v.manipulator.dokr and v.optimizer.entry.timed:
+            where = root.at("variants").at(j) if _own(raw_variants, j, "optimizer", "method") else root
+            raise where.at("optimizer").at("method").error(
+                f"variant {v.name!r}: the {v.optimizer.method} method chooses rails moving in time, which needs the "
+                f"trajectory's times: {how}"
+            )
+        for key in RATE_LIMIT_NAMES:
+            if getattr(v.constraints, key) is not None:
+                where = root.at("variants").at(j) if _own(raw_variants, j, "constraints", key) else root
+                raise where.at("constraints").at(key).error(
+                    f"variant {v.name!r}: a limit on the rails' rates needs the trajectory's times: {how}"
+                )
+
+
 def _check_dynamics(root: Context, mujoco: MujocoSpec, timing: Timing | None, trajectory: Trajectory) -> None:
     """``mujoco.dynamics`` needs a timed trajectory of enough points for its differences."""
     if not mujoco.dynamics:
@@ -456,6 +484,7 @@ def parse_experiment(data: Any, source: str = "<memory>", base_dir: str | Path |
     variants = _variants(
         root.at("variants"), data.get("variants"), manipulator, optimizer, trajectory.count, constraints
     )
+    _check_timed(root, data.get("variants"), variants, timing)
     check_memory(root, data.get("variants"), variants, trajectory.count)
     thresholds = from_mapping(root.at("singularity"), Thresholds, data.get("singularity"))
     mujoco = _mujoco(root.at("mujoco"), data.get("mujoco"))

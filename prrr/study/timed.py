@@ -29,7 +29,7 @@ from prrr.core.singularity import Indicators
 from prrr.core.splines import evaluate, interpolant
 from prrr.core.statics import Efforts
 from prrr.core.schedules import timed_path
-from prrr.core.timing import Motion, motion
+from prrr.core.timing import Motion
 from prrr.optim.dynamic_terms import DynamicProblem
 
 __all__ = ["Timed", "TimedAnalysis", "timed_of", "rail_rates", "timed_analysis", "timed_problem"]
@@ -51,12 +51,11 @@ class Timed(NamedTuple):
 
 def timed_of(exp: Experiment) -> Timed | None:
     """The experiment's :class:`Timed`, or None where it has no ``trajectory.timing`` (quasi-static)."""
-    if exp.timing is None:
+    m = exp.motion()
+    if m is None:
         return None
-    manip = exp.manipulator
-    m = motion(exp.trajectory, exp.timing, manip.platform_radius)
     rest = bool(m.u_dot[0] == 0.0 and m.u_dot[-1] == 0.0)
-    return Timed(m, exp.inertia.model(manip), rest)
+    return Timed(m, exp.inertia.model(exp.manipulator), rest)
 
 
 def timed_problem(variant: Variant, timed: Timed, poses: np.ndarray, wrench: np.ndarray) -> DynamicProblem:
@@ -150,6 +149,6 @@ def timed_analysis(
     found = None
     if limits.any or limits.rates_any:
         moving = Efforts(eff.tau, eff.force, eff.tension, eff.singular | eff.leg_singular, eff.unreachable)
-        poses = violation(manip, legs, moving, indicators, limits)
-        found = merged(poses, rate_excess(manip, rho_dot, rho_ddot, limits))
+        at_poses = violation(manip, legs, moving, indicators, limits)
+        found = merged(at_poses, rate_excess(manip, rho_dot, rho_ddot, limits))
     return TimedAnalysis(m, rates, eff, found, own is not None)
