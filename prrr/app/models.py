@@ -23,7 +23,10 @@ def models(experiment: Path | None, out: Path | None) -> list[Path]:
         return write_paper_models(out or Path("models"))
     exp = load_experiment(experiment)
     return write_models(
-        {slug(v.name): v.manipulator for v in exp.variants}, out or Path("models") / exp.name, exp.poses()[0]
+        {slug(v.name): v.manipulator for v in exp.variants},
+        out or Path("models") / exp.name,
+        exp.poses()[0],
+        exp.inertia,
     )
 
 

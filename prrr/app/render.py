@@ -109,7 +109,7 @@ def _render(
     gl_backend()
     for v, target in targets:
         res = run_variant(sim_exp, v, progress, mujoco=True, log=log)
-        written.append(render_variant(res, target, exp.video, progress))
+        written.append(render_variant(res, target, exp.video, progress, exp.inertia))
 
 
 def render_command(path: Path | None, variant: str | None, out: Path | None, quiet: bool, force: bool) -> None:

@@ -16,6 +16,7 @@ from pathlib import Path
 from prrr.app.console import default_experiment, note
 from prrr.app.progress import TqdmProgress
 from prrr.config.experiment import Experiment, VideoSpec, load_experiment
+from prrr.core.inertia import MassDescription
 from prrr.errors import RenderError
 from prrr.io.figures import figure_names, write_figure, write_variant_figures
 from prrr.io.folders import Contents, atomic_folder
@@ -40,11 +41,13 @@ class VariantOutputs:
         folder: the results folder being written.
         figures: write the variant's own figures (:func:`prrr.io.figures.write_variant_figures`).
         video: the video settings, or None for no video (``<variant>.mp4``).
+        inertia: the machine's masses (``manipulator.inertia``; its section sets the drawings' sizes).
     """
 
     folder: Path
     figures: bool
     video: VideoSpec | None
+    inertia: MassDescription = MassDescription()
 
     @property
     def label(self) -> str:
@@ -55,7 +58,7 @@ class VariantOutputs:
             write_variant_figures(res, self.folder)
         if self.video is not None:
             try:
-                render_variant(res, self.folder / f"{slug(res.variant.name)}.mp4", self.video, progress)
+                render_variant(res, self.folder / f"{slug(res.variant.name)}.mp4", self.video, progress, self.inertia)
             except RenderError as exc:
                 return f"video skipped: {exc}"
         return None
@@ -95,7 +98,7 @@ def run_experiment(
         _folder(exp, out, force, mujoco, figures, want_video) as tmp,
         make_executor(workers, preload=[__name__]) as executor,
     ):
-        finish = VariantOutputs(tmp, figures, exp.video if want_video else None)
+        finish = VariantOutputs(tmp, figures, exp.video if want_video else None, exp.inertia)
         study = run_study(exp, shown, mujoco=mujoco, log=log, executor=executor, finish=finish)
         _write_study(study, tmp, executor, figures, shown)
     return study
@@ -125,7 +128,7 @@ def write_study(
         _folder(exp, out, force, mujoco, figures, want_video) as tmp,
         make_executor(workers, preload=[__name__]) as executor,
     ):
-        finish = VariantOutputs(tmp, figures, exp.video if want_video else None)
+        finish = VariantOutputs(tmp, figures, exp.video if want_video else None, exp.inertia)
         here = isinstance(executor, Serial)  # as in a study: a task in this process draws its own stages
         tasks = [(res, progress if here else None) for res in study.variants]
         finished = gather(executor, finish, tasks, finish.label, None if here else progress)

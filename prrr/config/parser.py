@@ -29,6 +29,7 @@ from prrr.config.workspace import CHUNK_POSES, parse_workspace
 from prrr.core import paper
 from prrr.core.constraints import Constraints
 from prrr.core.geometry import Manipulator
+from prrr.core.inertia import MassDescription, Material
 from prrr.core.singularity import Thresholds
 from prrr.core.trajectory import Arc, Line, Trajectory
 from prrr.core.validate import (
@@ -77,7 +78,12 @@ MANIP_KEYS = (
     "working_mode",
     "rail_angles_deg",
     "rail_limits",
+    "inertia",
 )
+#: The keys of ``manipulator.inertia``: the material's, then the parts' own values.
+MATERIAL_KEYS = tuple(f.name for f in dataclasses.fields(Material))
+INERTIA_KEYS = (*MATERIAL_KEYS, "links", "platform", "carriage_mass")
+INERTIA_PART_KEYS = {"links": ("mass", "inertia"), "platform": ("mass", "inertia", "com")}
 #: The keys of a ``load:`` section and of an entry of ``variants:``.
 LOAD_KEYS = ("force", "direction", "moment")
 VARIANT_KEYS = ("name", "redundant_legs", "optimizer", "constraints")
@@ -108,7 +114,7 @@ def _manipulator(ctx: Context, data: Any) -> Manipulator:
     for side_key, points_key in (("base_side", "base_points"), ("platform_side", "platform_points")):
         if side_key in data and points_key in data:
             raise ctx.at(points_key).error(f"give {points_key} or {side_key}, not both")
-    kw = {key: data[key] for key in MANIP_KEYS if key in data and key != "rail_angles_deg"}
+    kw = {key: data[key] for key in MANIP_KEYS if key in data and key not in ("rail_angles_deg", "inertia")}
     if "rail_angles_deg" in data:
         kw["rail_angles"] = [
             math.radians(a) for a in number_list(ctx.at("rail_angles_deg"), data["rail_angles_deg"], 3)
@@ -326,8 +332,34 @@ def _variants(
     return tuple(out)
 
 
+def _inertia(ctx: Context, data: Any) -> MassDescription:
+    """``manipulator.inertia``: the material's keys, and the values a user knows of the links, the
+    platform and the carriages (:class:`~prrr.core.inertia.MassDescription`)."""
+    data = check_keys(ctx, data, INERTIA_KEYS)
+    if "carriage_mass" in data and "slider_mass" in data:
+        raise ctx.at("carriage_mass").error("give carriage_mass or slider_mass, not both")
+    material = from_mapping(ctx, Material, {k: data[k] for k in MATERIAL_KEYS if k in data})
+    parts = {name: check_keys(ctx.at(name), data.get(name), keys) for name, keys in INERTIA_PART_KEYS.items()}
+    links, platform = parts["links"], parts["platform"]
+    return build(
+        ctx,
+        MassDescription,
+        material=material,
+        link_mass=links.get("mass"),
+        link_inertia=links.get("inertia"),
+        platform_mass=platform.get("mass"),
+        platform_inertia=platform.get("inertia"),
+        platform_com=platform.get("com"),
+        carriage_mass=data.get("carriage_mass"),
+    )
+
+
 def _mujoco(ctx: Context, data: Any) -> MujocoSpec:
     data = check_keys(ctx, data, ("static_check", "replay", "dynamics", "replay_settings", "dynamics_settings"))
+    for name in ("replay_settings", "dynamics_settings"):
+        if isinstance(data.get(name), dict) and "inertia" in data[name]:
+            where = ctx.at(name).at("inertia")
+            raise where.error("the masses are the machine's, one description for every check: give manipulator.inertia")
     d = MujocoSpec()
     return MujocoSpec(
         static_check=boolean(ctx.at("static_check"), data.get("static_check", d.static_check)),
@@ -363,6 +395,7 @@ def parse_experiment(data: Any, source: str = "<memory>", base_dir: str | Path |
     if "description" in data:
         string(root.at("description"), data["description"])
     manipulator = _manipulator(root.at("manipulator"), data.get("manipulator"))
+    inertia = _inertia(root.at("manipulator").at("inertia"), (data.get("manipulator") or {}).get("inertia"))
     trajectory = _trajectory(root.at("trajectory"), data.get("trajectory"), source, base_dir)
     load, load_notes = _load(root.at("load"), data.get("load"))
     _check_direction_of_travel(root.at("load"), load, trajectory)
@@ -389,6 +422,7 @@ def parse_experiment(data: Any, source: str = "<memory>", base_dir: str | Path |
         optimizer=optimizer,
         thresholds=thresholds,
         constraints=constraints,
+        inertia=inertia,
         mujoco=mujoco,
         video=video,
         source=source,

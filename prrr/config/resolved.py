@@ -12,6 +12,7 @@ from typing import Any
 
 from prrr.config.parser import TOP_KEYS
 from prrr.config.specs import Experiment, OptimizerSpec
+from prrr.core.inertia import MassDescription
 from prrr.core.trajectory import Arc, Line, Trajectory
 from prrr.optim import OPTIMISERS
 
@@ -44,6 +45,26 @@ def _fields(obj: Any) -> dict:
             elif isinstance(value, tuple):
                 value = list(value)
             out[f.name] = value
+    return out
+
+
+def _inertia_settings(d: MassDescription) -> dict:
+    """``manipulator.inertia``: every key of the material, and the parts' values the file gave (per-leg
+    values as one where the legs agree)."""
+
+    def legs(values: Any) -> Any:
+        return _one_or_three(tuple(values.tolist()))
+
+    out: dict[str, Any] = _fields(d.material)
+    links = {k: legs(v) for k, v in (("mass", d.link_mass), ("inertia", d.link_inertia)) if v is not None}
+    plate = (("mass", d.platform_mass), ("inertia", d.platform_inertia), ("com", d.platform_com))
+    platform = {k: v.tolist() if k == "com" else v for k, v in plate if v is not None}
+    if links:
+        out["links"] = links
+    if platform:
+        out["platform"] = platform
+    if d.carriage_mass is not None:
+        out["carriage_mass"] = legs(d.carriage_mass)
     return out
 
 
@@ -123,6 +144,7 @@ def resolved_settings(exp: Experiment) -> dict:
         "working_mode": m.working_mode,
         "rail_angles_deg": [_degrees(a) for a in m.rail_angles],
         "rail_limits": _one_or_three(m.rail_limits),
+        "inertia": _inertia_settings(exp.inertia),
     }
     out["trajectory"] = _trajectory_settings(t)
     out["load"] = {

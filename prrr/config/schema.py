@@ -55,6 +55,7 @@ from prrr.config.types import (
 from prrr.core import paper
 from prrr.core.constraints import Constraints
 from prrr.core.geometry import WORKING_MODES, Manipulator
+from prrr.core.inertia import Material
 from prrr.core.objective import OBJECTIVES
 from prrr.core.singularity import Thresholds
 from prrr.core.trajectory import DEFAULT_STEP_DEG, Trajectory
@@ -164,6 +165,10 @@ class _Sections:
         """The top level of an experiment file, registering the sections it refers to."""
         b = self
         b.add(self._manipulator())
+        extra = parser.INERTIA_KEYS[len(parser.MATERIAL_KEYS) :]
+        b.add(b.dataclass("manipulator.inertia", Material, Material(), _INERTIA, extra))
+        b.add(_inertia_links())
+        b.add(_inertia_platform())
         b.add(self._trajectory())
         arc = "A circular arc, counter-clockwise where end_deg > start_deg."
         b.add(Section("trajectory.arc", arc, _ARC, nullable=False))
@@ -258,6 +263,7 @@ _MANIPULATOR = (
         shown="from platform_side",
         nullable=True,
     ),
+    desc("inertia", Ref("manipulator.inertia"), "the masses of the moving parts"),
     desc(
         "proximal",
         Union((POSITIVE, Vec(("l1", "l2", "l3"), POSITIVE))),
@@ -310,6 +316,38 @@ _ARC = (
     desc("start_deg", Num(), "polar angle of the first point about the centre", "deg", required=True),
     desc("end_deg", Num(), "polar angle of the last point", "deg", required=True),
 )
+
+
+_INERTIA = (
+    "The masses of the moving parts, one description for the analytic dynamics and every MuJoCo model: by "
+    "default aluminium bars and plate of the material's section and 0.2 kg carriages; a part's own values, where "
+    "known, replace the material's for that part."
+)
+_LINK_PAIR = Vec(("proximal", "distal"), POSITIVE)
+
+
+def _inertia_links() -> Section:
+    per_leg = Union((_LINK_PAIR, Vec(("leg 1", "leg 2", "leg 3"), _LINK_PAIR)))
+    keys = {
+        "mass": desc("mass", per_leg, "masses [proximal, distal], one pair for all legs or one per leg", "kg"),
+        "inertia": desc("inertia", per_leg, "moments about z through each link's centre of mass, likewise", "kg·m²"),
+    }
+    meaning = (
+        "The links' own values: a link keeps its centre of mass at mid-length; given a mass alone it is a uniform "
+        "bar of the material's section with that mass."
+    )
+    return Section("manipulator.inertia.links", meaning, tuple(keys[n] for n in parser.INERTIA_PART_KEYS["links"]))
+
+
+def _inertia_platform() -> Section:
+    keys = {
+        "mass": desc("mass", POSITIVE, "the platform's mass (its moment in proportion where not given)", "kg"),
+        "inertia": desc("inertia", POSITIVE, "its moment about z through its centre of mass", "kg·m²"),
+        "com": desc("com", _POINT, "its centre of mass in the platform frame (about P, at φ = 0)", "m"),
+    }
+    meaning = "The platform's own values, where known; the others are the material's plate."
+    names = parser.INERTIA_PART_KEYS["platform"]
+    return Section("manipulator.inertia.platform", meaning, tuple(keys[n] for n in names))
 
 
 def _load() -> Section:

@@ -12,9 +12,10 @@ from __future__ import annotations
 from prrr.config import specs
 from prrr.config.types import POSITIVE, Bool, Choice, Int, Key, Num, Ref, Union, Vec, desc
 from prrr.core.constraints import Constraints
+from prrr.core.inertia import Material
 from prrr.core.singularity import Thresholds
 from prrr.optim import exhaustive, ga, path
-from prrr.sim.settings import DynamicsSettings, Inertia, ReplaySettings
+from prrr.sim.settings import DynamicsSettings, ReplaySettings
 
 __all__ = ["FIELDS", "RULES"]
 
@@ -109,13 +110,10 @@ FIELDS: dict[type, tuple[Key, ...]] = {
         desc("settle_tol", POSITIVE, "largest joint speed at recording for a point to count as settled", "rad/s, m/s"),
         desc("frame_interval", POSITIVE, "simulated time between two frames kept for the video", "s"),
         desc("track_tol", POSITIVE, "largest tracking error |Δx, Δy| + R·|Δφ| of a point on the path", "m"),
-        desc("inertia", Ref("inertia"), "masses and inertias of the moving parts"),
     ),
-    DynamicsSettings: (
-        desc("traversal_time", POSITIVE, "time to run through the whole trajectory", "s"),
-        desc("inertia", Ref("inertia"), "masses and inertias of the moving parts"),
-    ),
-    Inertia: (
+    DynamicsSettings: (desc("traversal_time", POSITIVE, "time to run through the whole trajectory", "s"),),
+    # manipulator.inertia: the material's fields, then the parts' own values (prrr.config.parser._inertia).
+    Material: (
         desc("density", POSITIVE, "material density of the links and the platform", "kg/m³"),
         desc("link_width", POSITIVE, "in-plane width of the links", "m"),
         desc("link_thickness", POSITIVE, "out-of-plane thickness of the links", "m"),
@@ -123,6 +121,14 @@ FIELDS: dict[type, tuple[Key, ...]] = {
         desc("slider_mass", POSITIVE, "mass of each rail carriage", "kg"),
         desc("slider_size", POSITIVE, "edge of the cubic carriage", "m"),
         desc("armature", Num(0.0), "reflected rotor inertia added to every actuated joint", "kg·m², kg"),
+        desc("links", Ref("manipulator.inertia.links"), "the links' own masses and moments, where known"),
+        desc("platform", Ref("manipulator.inertia.platform"), "the platform's own mass, moment and centre"),
+        desc(
+            "carriage_mass",
+            Union((POSITIVE, _PER_LEG)),
+            "mass of the rail carriages, one for all or one per leg (instead of slider_mass)",
+            "kg",
+        ),
     ),
     specs.VideoSpec: (
         desc("enabled", Bool(), "write the videos during prrr run"),
@@ -137,4 +143,5 @@ FIELDS: dict[type, tuple[Key, ...]] = {
 # Rules between the keys of a settings section: (exclusive pairs, keys given together).
 RULES: dict[type, tuple[tuple[tuple[str, str], ...], tuple[str, ...]]] = {
     path.PathSettings: ((("max_rail_step", "rail_speed"), ("max_rail_step", "traversal_time")), path.SPEED_KEYS),
+    Material: ((("slider_mass", "carriage_mass"),), ()),
 }

@@ -20,6 +20,7 @@ from prrr.config.workspace import WorkspaceSpec
 from prrr.core import paper
 from prrr.core.constraints import Constraints
 from prrr.core.geometry import Manipulator
+from prrr.core.inertia import MassDescription
 from prrr.core.objective import OBJECTIVES
 from prrr.core.singularity import Thresholds
 from prrr.core.trajectory import Trajectory
@@ -211,7 +212,9 @@ class Experiment:
     """A whole experiment file, checked.
 
     ``notes`` are one-line remarks about a valid but unusual set-up (e.g. a zero load), found by
-    :func:`check_feasible`; the CLI prints them on stderr as ``prrr: note: ...``.
+    :func:`check_feasible`; the CLI prints them on stderr as ``prrr: note: ...``. ``inertia`` is the
+    machine's masses (``manipulator.inertia``), the same for every variant (they share the bodies) and
+    for every MuJoCo model of the experiment.
     """
 
     name: str
@@ -224,6 +227,7 @@ class Experiment:
     mujoco: MujocoSpec
     video: VideoSpec
     constraints: Constraints = field(default_factory=Constraints)
+    inertia: MassDescription = field(default_factory=MassDescription)
     source: str = "<memory>"
     raw: Any = None
     notes: tuple[str, ...] = ()

@@ -28,16 +28,48 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from prrr.core.geometry import Manipulator
 from prrr.core.validate import Context, number, number_list, plain, show
 
-__all__ = ["Material", "MassModel"]
+__all__ = ["Body", "Bodies", "Material", "MassModel", "MassDescription"]
 
 _FIELD = Context()
+
+
+class Body(NamedTuple):
+    """One moving body's inertial, in its own frame (module docstring).
+
+    Attributes:
+        mass: [kg].
+        com: centre of mass in the body frame's plane, shape (2,) [m] (z = 0).
+        inertia: the full inertia about the centre of mass in the body's axes, (ixx, iyy, izz, ixy, ixz,
+            iyz), shape (6,) [kg·m²]; only izz reaches an actuator, MuJoCo needs all of it.
+    """
+
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+
+class Bodies(NamedTuple):
+    """Every moving body of a machine (:meth:`MassDescription.bodies`), what MuJoCo's model is built from.
+
+    Attributes:
+        proximal, distal: the links of legs 1..3 (frames: origin A_i resp. B_i, x along the link).
+        carriage: the rail carriages of legs 1..3 (only the redundant legs' move).
+        platform: the platform (frame: origin P, turned by φ).
+        armature: reflected rotor inertia of every actuated joint, [kg·m²] on hinges and [kg] on rails.
+    """
+
+    proximal: tuple[Body, Body, Body]
+    distal: tuple[Body, Body, Body]
+    carriage: tuple[Body, Body, Body]
+    platform: Body
+    armature: float
 
 
 @dataclass(frozen=True)
@@ -74,19 +106,39 @@ class Material:
         m = self.density * length * w * t
         return m, m / 12.0 * (length**2 + w**2)
 
+    def bar(self, length: float, mass: float | None = None) -> Body:
+        """A uniform bar of the links' section and the given length [m] (its own mass [kg] where given,
+        the material's otherwise): centre at (l/2, 0), principal axes along the bar, in-plane normal, z."""
+        w, t = self.link_width, self.link_thickness
+        m = self.density * length * w * t if mass is None else mass
+        diag = m / 12.0 * np.array([w**2 + t**2, length**2 + t**2, length**2 + w**2])
+        return Body(float(m), np.array([0.5 * length, 0.0]), np.concatenate([diag, np.zeros(3)]))
+
+    def carriage(self, mass: float | None = None) -> Body:
+        """A rail carriage, a uniform cube of edge ``slider_size`` and mass ``slider_mass`` (or ``mass``) [kg]."""
+        m = self.slider_mass if mass is None else mass
+        return Body(float(m), np.zeros(2), np.concatenate([np.full(3, m * self.slider_size**2 / 6.0), np.zeros(3)]))
+
     def plate(self, manip: Manipulator) -> tuple[float, np.ndarray, float]:
         """Mass [kg], centre of mass in the platform frame (2,) [m] and z-inertia about it [kg·m²] of the
-        platform plate through C1, C2, C3.
+        platform plate through C1, C2, C3 (:meth:`plate_body`)."""
+        body = self.plate_body(manip)
+        return body.mass, body.com, float(body.inertia[2])
 
-        The shorthand's equilateral plate of side a: polar moment m·a²/12 about its centre P. Any other
-        triangle of area A: second moments about its centroid G are A/12·Σ v_i v_iᵀ over v_i = C_i − G;
-        a degenerate (collinear) platform is taken as three bars of the links' section along its edges.
+    def plate_body(self, manip: Manipulator) -> Body:
+        """The platform plate through C1, C2, C3 with its full inertia.
+
+        The shorthand's equilateral plate of side a: polar moment m·a²/12 about its centre P, each in-plane
+        moment half of it (perpendicular-axis theorem) plus the thickness term m·t²/12. Any other triangle
+        of area A: second moments about its centroid G are A/12·Σ v_i v_iᵀ over v_i = C_i − G; a degenerate
+        (collinear) platform is taken as three bars of the links' section along its edges.
         """
         t, rho = self.platform_thickness, self.density
         if manip.platform_side is not None:
             side = manip.platform_side
             m = rho * (math.sqrt(3.0) / 4.0) * side**2 * t
-            return m, np.zeros(2), m * side**2 / 12.0
+            inplane = m * side**2 / 24.0 + m * t**2 / 12.0
+            return Body(m, np.zeros(2), np.array([inplane, inplane, m * side**2 / 12.0, 0.0, 0.0, 0.0]))
         c = manip.platform_points
         e1, e2 = c[1] - c[0], c[2] - c[0]
         area = 0.5 * abs(float(e1[0] * e2[1] - e1[1] * e2[0]))
@@ -106,7 +158,9 @@ class Material:
             for mi, (a, b) in zip(masses, edges, strict=True):
                 d, mid = b - a, 0.5 * (a + b) - g
                 s += mi * (np.outer(d, d) / 12.0 + np.outer(mid, mid))
-        return float(m), np.array([g[0], g[1]]), float(s[0, 0] + s[1, 1])
+        thick = m * t**2 / 12.0
+        full = np.array([s[1, 1] + thick, s[0, 0] + thick, s[0, 0] + s[1, 1], -s[0, 1], 0.0, 0.0])
+        return Body(float(m), np.array([g[0], g[1]]), full)
 
 
 def _per_leg(ctx: Context, value: Any, *, positive: bool) -> np.ndarray:
@@ -241,4 +295,140 @@ class MassModel:
             carriage_mass=material.slider_mass,
             hinge_armature=material.armature,
             rail_armature=material.armature,
+        )
+
+
+def _per_link(ctx: Context, value: Any) -> np.ndarray | None:
+    """``[proximal, distal]`` for every leg or one such pair per leg, each > 0, as a read-only (3, 2) array."""
+    value = plain(value)
+    if value is None:
+        return None
+    if isinstance(value, list | tuple) and len(value) == 3 and all(isinstance(p, list | tuple) for p in value):
+        arr = np.array([number_list(ctx.at(i), p, 2, low=0.0, strict_low=True) for i, p in enumerate(value)])
+    elif isinstance(value, list | tuple) and len(value) == 2:
+        arr = np.tile(number_list(ctx, value, 2, low=0.0, strict_low=True), (3, 1))
+    else:
+        raise ctx.error(f"expected [proximal, distal] or three such pairs, one per leg, got {show(value)}")
+    arr.flags.writeable = False
+    return arr
+
+
+def _explicit(izz: float) -> np.ndarray:
+    """The full inertia (6,) [kg·m²] of a body whose z-moment alone is known: ixx = iyy = izz, no products.
+
+    The out-of-plane moments do no work in the plane (module docstring); MuJoCo needs them positive and
+    within the triangle inequality, which equal principal moments are, by a margin, whatever izz is.
+    """
+    return np.array([izz, izz, izz, 0.0, 0.0, 0.0])
+
+
+@dataclass(frozen=True, eq=False)
+class MassDescription:
+    """The machine's masses, one source for the analytic model (:meth:`model`) and MuJoCo's (:meth:`bodies`).
+
+    The :class:`Material` gives every part by default; a value a user knows replaces the material's for
+    that part. A link's centre of mass stays at mid-length (a bar's, which the analytic model and MuJoCo
+    share); given a mass alone, a link is a uniform bar of the links' section with that mass, and the
+    platform is the material's plate scaled to that mass (its z-moment in proportion); given a z-moment,
+    the out-of-plane moments are taken equal to it (:func:`_explicit`). A :class:`~prrr.errors.ConfigError`
+    names the key of ``manipulator.inertia`` (``links.mass[2][0]: expected a number > 0.0, got -1.0``).
+
+    Attributes:
+        material: the material and section of the parts.
+        link_mass: masses of the (proximal, distal) links, shape (3, 2) [kg]; given as one pair or one
+            per leg (``links.mass``); None: the material's bars.
+        link_inertia: their moments about z through the centre of mass, likewise (``links.inertia``) [kg·m²].
+        platform_mass: [kg] (``platform.mass``); None: the material's plate.
+        platform_inertia: about z through its centre of mass [kg·m²] (``platform.inertia``).
+        platform_com: centre of mass in the platform frame, shape (2,) [m] (``platform.com``).
+        carriage_mass: the rail carriages' masses, shape (3,) [kg], one for all or one per leg; None:
+            the material's ``slider_mass``.
+    """
+
+    material: Material = Material()
+    link_mass: Any = None
+    link_inertia: Any = None
+    platform_mass: Any = None
+    platform_inertia: Any = None
+    platform_com: Any = None
+    carriage_mass: Any = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.material, Material):
+            raise TypeError(f"material must be a Material, got {type(self.material).__name__}")
+        links, platform = _FIELD.at("links"), _FIELD.at("platform")
+
+        def put(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        put("link_mass", _per_link(links.at("mass"), self.link_mass))
+        put("link_inertia", _per_link(links.at("inertia"), self.link_inertia))
+        for name in ("mass", "inertia"):
+            value = getattr(self, f"platform_{name}")
+            if value is not None:
+                put(f"platform_{name}", number(platform.at(name), value, low=0.0, strict_low=True))
+        if self.platform_com is not None:
+            put("platform_com", _point(platform.at("com"), self.platform_com))
+        if self.carriage_mass is not None:
+            put("carriage_mass", _per_leg(_FIELD.at("carriage_mass"), self.carriage_mass, positive=True))
+
+    def _key(self) -> tuple:
+        values = (self.link_mass, self.link_inertia, self.platform_mass, self.platform_inertia, self.platform_com)
+        arrays = tuple(v.tobytes() if isinstance(v, np.ndarray) else v for v in (*values, self.carriage_mass))
+        return (self.material, *arrays)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, MassDescription):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def _link(self, length: float, leg: int, which: int) -> Body:
+        mass = None if self.link_mass is None else float(self.link_mass[leg, which])
+        body = self.material.bar(length, mass)
+        if self.link_inertia is None:
+            return body
+        return body._replace(inertia=_explicit(float(self.link_inertia[leg, which])))
+
+    def _platform(self, manip: Manipulator) -> Body:
+        body = self.material.plate_body(manip)
+        if self.platform_mass is not None:
+            body = Body(self.platform_mass, body.com, body.inertia * (self.platform_mass / body.mass))
+        if self.platform_inertia is not None:
+            body = body._replace(inertia=_explicit(self.platform_inertia))
+        if self.platform_com is not None:
+            body = body._replace(com=np.array(self.platform_com))
+        return body
+
+    def bodies(self, manip: Manipulator) -> Bodies:
+        """Every moving body of ``manip`` with its full inertia (for MuJoCo's model, :mod:`prrr.sim.model`)."""
+        carriage = (None,) * 3 if self.carriage_mass is None else tuple(float(m) for m in self.carriage_mass)
+        a, b, c = (self._link(float(manip.l1[i]), i, 0) for i in range(3))
+        d, e, f = (self._link(float(manip.l2[i]), i, 1) for i in range(3))
+        g, h, k = (self.material.carriage(m) for m in carriage)
+        return Bodies((a, b, c), (d, e, f), (g, h, k), self._platform(manip), self.material.armature)
+
+    def model(self, manip: Manipulator) -> MassModel:
+        """The planar mass model of ``manip`` (:class:`MassModel`): the masses, centres and z-moments of
+        :meth:`bodies`, the same numbers MuJoCo's model is built from."""
+        bodies = self.bodies(manip)
+
+        def column(parts: tuple[Body, ...], field: str) -> np.ndarray:
+            return np.array([getattr(p, field) if field != "inertia" else p.inertia[2] for p in parts])
+
+        return MassModel(
+            proximal_mass=column(bodies.proximal, "mass"),
+            proximal_com=column(bodies.proximal, "com"),
+            proximal_inertia=column(bodies.proximal, "inertia"),
+            distal_mass=column(bodies.distal, "mass"),
+            distal_com=column(bodies.distal, "com"),
+            distal_inertia=column(bodies.distal, "inertia"),
+            platform_mass=bodies.platform.mass,
+            platform_com=bodies.platform.com,
+            platform_inertia=float(bodies.platform.inertia[2]),
+            carriage_mass=column(bodies.carriage, "mass"),
+            hinge_armature=bodies.armature,
+            rail_armature=bodies.armature,
         )

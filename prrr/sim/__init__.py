@@ -11,6 +11,6 @@ Importing this package does not import MuJoCo: only the settings are re-exported
 modules above for the rest.
 """
 
-from prrr.sim.settings import DynamicsSettings, Inertia, ReplaySettings
+from prrr.sim.settings import DynamicsSettings, ReplaySettings
 
-__all__ = ["Inertia", "ReplaySettings", "DynamicsSettings"]
+__all__ = ["ReplaySettings", "DynamicsSettings"]

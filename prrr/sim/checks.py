@@ -23,6 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from prrr.core.geometry import Manipulator
+from prrr.core.inertia import MassDescription
 from prrr.core.singularity import Thresholds, indicators
 from prrr.core.statics import Efforts, efforts
 from prrr.sim.dynamics import inverse_dynamics
@@ -223,7 +224,12 @@ class SimChecks(NamedTuple):
 
 
 def static_check(
-    manip: Manipulator, poses: np.ndarray, rho: np.ndarray, wrench: np.ndarray, analytic: Efforts
+    manip: Manipulator,
+    poses: np.ndarray,
+    rho: np.ndarray,
+    wrench: np.ndarray,
+    analytic: Efforts,
+    inertia: MassDescription = MassDescription(),
 ) -> StaticCheck:
     """MuJoCo's static efforts at (poses, rho) under ``wrench`` against the ``analytic`` ones.
 
@@ -231,11 +237,12 @@ def static_check(
         poses: shape (P, 3) [m, m, rad]; rho: full rail vectors, shape (P, 3) [m].
         wrench: shape (3,) or (P, 3) [N, N, N·m].
         analytic: :func:`prrr.core.statics.efforts` at the same configuration.
+        inertia: the model's masses (the experiment's ``manipulator.inertia``; statics must not depend on it).
 
     Returns:
         :class:`StaticCheck`.
     """
-    mj = static_efforts(manip, poses, rho, np.broadcast_to(wrench, poses.shape))
+    mj = static_efforts(manip, poses, rho, np.broadcast_to(wrench, poses.shape), inertia=inertia)
     x = poses[:, 0]
     err = np.concatenate(
         [
@@ -330,6 +337,7 @@ def dynamics_check(
     analytic: Efforts,
     singular: np.ndarray,
     settings: DynamicsSettings,
+    inertia: MassDescription = MassDescription(),
 ) -> DynamicsCheck:
     """Inverse dynamics along the timed traversal against the ``analytic`` static efforts.
 
@@ -337,9 +345,9 @@ def dynamics_check(
         poses: shape (P, 3); rho: shape (P, 3) [m]; wrench: shape (3,) or (P, 3).
         analytic: the static efforts there; singular: near-singular points, shape (P,) bool, left out
             of the relative median.
-        settings: the traversal time and inertia.
+        settings: the traversal time. inertia: the masses (the experiment's ``manipulator.inertia``).
     """
-    dyn = inverse_dynamics(manip, poses, rho, np.broadcast_to(wrench, poses.shape), settings)
+    dyn = inverse_dynamics(manip, poses, rho, np.broadcast_to(wrench, poses.shape), settings, inertia)
     per_point = np.nanmax(np.abs(dyn.tau - analytic.tau), axis=1)
     scale = np.nanmax(np.abs(analytic.tau), axis=1)
     regular = ~singular & np.isfinite(per_point)

@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from prrr.core.geometry import Manipulator
+from prrr.core.inertia import MassDescription
 from prrr.core.kinematics import inverse_kinematics
 from prrr.errors import ConfigError
 from prrr.sim.model import build_model, joint_names, qpos_from_ik
@@ -90,6 +91,7 @@ def inverse_dynamics(
     rho: np.ndarray,
     wrench: np.ndarray,
     settings: DynamicsSettings = DynamicsSettings(),
+    inertia: MassDescription = MassDescription(),
 ) -> DynamicEfforts:
     """Efforts along the timed trajectory from MuJoCo's inverse dynamics and the constraint-force split.
 
@@ -99,13 +101,14 @@ def inverse_dynamics(
         rho: full rail vectors, shape (P, 3) or (3,) [m].
         wrench: load applied to the platform, shape (P, 3) or (3,) [N, N, N·m].
         settings: :class:`DynamicsSettings`.
+        inertia: the masses of the moving parts (the experiment's ``manipulator.inertia``).
 
     Returns:
         :class:`DynamicEfforts`; NaN where MuJoCo's system is singular to working precision.
     """
     poses, rho, wrench = check_inputs(manip, poses, rho, wrench)
     states = timed_states(manip, poses, rho, settings.traversal_time)
-    model = build_model(manip, rho[0], poses[0], settings.inertia)
+    model = build_model(manip, rho[0], poses[0], inertia)
     data = mujoco.MjData(model)
     e, _, _ = split_efforts(model, data, states.qpos, states.qvel, states.qacc, wrench)
     eff = efforts_from_actuators(manip, e)

@@ -11,8 +11,8 @@ Structure (every body moves in the xy plane; all hinge axes are +z):
   is the relative angle between distal and proximal link [rad]; site ``distal{i}_end`` at (l2_i, 0, 0).
 - ``platform``: its own body with planar joints ``platform_x``, ``platform_y`` (slides) and
   ``platform_phi`` (hinge z), so its coordinates are the pose (x [m], y [m], φ [rad]) exactly. Its
-  centre of mass is the plate's (:meth:`prrr.sim.settings.Inertia.platform`): P for the equilateral shorthand, the
-  triangle's centroid otherwise; loads are applied about P (:func:`platform_load`).
+  centre of mass is the description's (:meth:`prrr.core.inertia.MassDescription.bodies`): by default the plate's,
+  P for the equilateral shorthand, the triangle's centroid otherwise; loads are applied about P (:func:`platform_load`).
   Sites ``platform_C{i}`` at the vertices C_i.
 - One ``connect`` equality per leg between ``distal{i}_end`` (site1, the distal link end) and
   ``platform_C{i}`` (site2, the platform vertex) closes the loop. Sites are used rather than bodies so
@@ -40,13 +40,13 @@ from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
-from numpy.typing import ArrayLike
 
 from prrr.core import paper
 from prrr.core.geometry import Manipulator
+from prrr.core.inertia import Bodies, Body, MassDescription
 from prrr.core.kinematics import LegSolution, inverse_kinematics
 from prrr.errors import ConfigError, SimulationError
-from prrr.sim.settings import DEFAULT_TIMESTEP, RAIL_KP, RAIL_KV, SERVO_KP, SERVO_KV, Inertia
+from prrr.sim.settings import DEFAULT_TIMESTEP, RAIL_KP, RAIL_KV, SERVO_KP, SERVO_KV
 
 __all__ = [
     "PAPER_HOME_POSE",
@@ -298,7 +298,7 @@ def build_spec(
     manip: Manipulator,
     rho: np.ndarray | None = None,
     home_pose: np.ndarray | None = None,
-    inertia: Inertia = Inertia(),
+    inertia: MassDescription = MassDescription(),
     timestep: float = DEFAULT_TIMESTEP,
     *,
     kp: float = SERVO_KP,
@@ -315,7 +315,8 @@ def build_spec(
             O_i + ρ_i·u_i (normally ρ_i = 0).
         home_pose: pose of the ``home`` keyframe, shape (3,) [m, m, rad]; ``None`` is the paper's first
             pose (:data:`PAPER_HOME_POSE`).
-        inertia: masses and inertias of the moving parts.
+        inertia: the masses of the moving parts (the experiment's ``manipulator.inertia``); the links'
+            width and the carriages' size also set the drawings.
         timestep: integration step [s].
         kp, kv: gains of the revolute position servos [N·m/rad], [N·m·s/rad].
         kp_rail, kv_rail: gains of the rail position servos [N/m], [N·s/m].
@@ -330,9 +331,10 @@ def build_spec(
     # Time constant 4 timesteps, critical damping: the stiffest setting MuJoCo integrates safely.
     solref = (4.0 * timestep, 1.0)
     spec = _new_spec(manip, timestep, solref)
+    bodies = inertia.bodies(manip)
     for i in range(3):
-        _add_leg(spec.worldbody, manip, i, float(rho[i]), inertia)
-    _add_platform(spec.worldbody, manip, inertia)
+        _add_leg(spec.worldbody, manip, i, float(rho[i]), inertia, bodies)
+    _add_platform(spec.worldbody, manip, inertia, bodies.platform)
     _add_loops(spec, solref)
     _add_actuators(spec, manip, gains)
     _add_home(spec, manip, legs, home_pose, rho)
@@ -398,16 +400,21 @@ def _drawing(body: mujoco.MjsBody, part: str, number: int, **kw: Any) -> mujoco.
     return body.add_geom(name=name, contype=0, conaffinity=0, group=1, rgba=_RGBA[part], **kw)
 
 
-def _set_inertial(body: mujoco.MjsBody, mass_inertia: tuple[float, np.ndarray], ipos: ArrayLike) -> None:
-    """Explicit mass [kg], principal inertia (3,) [kg·m²] and centre of mass (3,) [m] of a body."""
-    mass, diag = mass_inertia
+def _set_inertial(body: mujoco.MjsBody, part: Body) -> None:
+    """The explicit inertial of a body: its principal moments where the products vanish, else the full
+    tensor (MuJoCo finds the principal axes)."""
     body.explicitinertial = True
-    body.mass = float(mass)
-    body.inertia = [float(v) for v in diag]
-    body.ipos = [float(v) for v in np.asarray(ipos)]
+    body.mass = float(part.mass)
+    if np.any(part.inertia[3:]):
+        body.fullinertia = [float(v) for v in part.inertia]
+    else:
+        body.inertia = [float(v) for v in part.inertia[:3]]
+    body.ipos = [float(part.com[0]), float(part.com[1]), 0.0]
 
 
-def _add_leg(world: mujoco.MjsBody, manip: Manipulator, i: int, rho_i: float, inertia: Inertia) -> None:
+def _add_leg(
+    world: mujoco.MjsBody, manip: Manipulator, i: int, rho_i: float, inertia: MassDescription, bodies: Bodies
+) -> None:
     """Leg i (0-based): its rail drawing, its carriage if the rail is actuated, the proximal and distal links."""
     leg = i + 1
     o = np.array([manip.base_points[i, 0], manip.base_points[i, 1], 0.0])
@@ -422,16 +429,16 @@ def _add_leg(world: mujoco.MjsBody, manip: Manipulator, i: int, rho_i: float, in
         size=[0.004, 0, 0],
     )
     if leg in manip.redundant_legs:
-        parent = _add_slider(world, leg, o, u, inertia)
+        parent = _add_slider(world, leg, o, u, inertia, bodies)
         prox_pos = [0.0, 0.0, 0.0]
     else:  # the base joint is fixed where the rail would hold it
         parent = world
         prox_pos = list(o + rho_i * u)
-    link_r = 0.5 * inertia.link_width
+    link_r = 0.5 * inertia.material.link_width
     l1, l2 = manip.l1[i], manip.l2[i]
     prox = parent.add_body(name=f"proximal{leg}", pos=prox_pos)
-    _set_inertial(prox, inertia.bar(l1), [0.5 * l1, 0.0, 0.0])
-    prox.add_joint(name=f"theta{leg}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(_Z), armature=inertia.armature)
+    _set_inertial(prox, bodies.proximal[i])
+    prox.add_joint(name=f"theta{leg}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(_Z), armature=bodies.armature)
     _drawing(
         prox,
         "proximal",
@@ -441,7 +448,7 @@ def _add_leg(world: mujoco.MjsBody, manip: Manipulator, i: int, rho_i: float, in
         size=[link_r, 0, 0],
     )
     dist = prox.add_body(name=f"distal{leg}", pos=[l1, 0.0, 0.0])
-    _set_inertial(dist, inertia.bar(l2), [0.5 * l2, 0.0, 0.0])
+    _set_inertial(dist, bodies.distal[i])
     dist.add_joint(name=f"beta{leg}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(_Z))
     _drawing(
         dist,
@@ -454,32 +461,27 @@ def _add_leg(world: mujoco.MjsBody, manip: Manipulator, i: int, rho_i: float, in
     dist.add_site(name=f"distal{leg}_end", pos=[l2, 0.0, 0.0])
 
 
-def _add_slider(world: mujoco.MjsBody, leg: int, o: np.ndarray, u: np.ndarray, inertia: Inertia) -> mujoco.MjsBody:
+def _add_slider(
+    world: mujoco.MjsBody, leg: int, o: np.ndarray, u: np.ndarray, inertia: MassDescription, bodies: Bodies
+) -> mujoco.MjsBody:
     """The carriage of an actuated rail at O_i, sliding along u_i (both (3,) [m]), with its drawing."""
     slider = world.add_body(name=f"slider{leg}", pos=list(o))
-    _set_inertial(slider, inertia.slider(), [0.0, 0.0, 0.0])
-    slider.add_joint(name=f"rho{leg}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(u), armature=inertia.armature)
-    half = 0.5 * inertia.slider_size
+    _set_inertial(slider, bodies.carriage[leg - 1])
+    slider.add_joint(name=f"rho{leg}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(u), armature=bodies.armature)
+    half = 0.5 * inertia.material.slider_size
     _drawing(slider, "slider", leg, type=mujoco.mjtGeom.mjGEOM_BOX, size=[half, half, 0.3 * half])
     return slider
 
 
-def _add_platform(world: mujoco.MjsBody, manip: Manipulator, inertia: Inertia) -> None:
+def _add_platform(world: mujoco.MjsBody, manip: Manipulator, inertia: MassDescription, part: Body) -> None:
     """The platform body with its planar joints (x, y, φ), its edges drawn and its vertex sites C_i."""
     plat = world.add_body(name="platform", pos=[0.0, 0.0, 0.0])
-    mass, full, com = inertia.platform(manip)
-    if np.any(full[3:]):  # products of inertia: MuJoCo finds the principal axes
-        plat.explicitinertial = True
-        plat.mass = mass
-        plat.fullinertia = [float(v) for v in full]
-        plat.ipos = [float(v) for v in com]
-    else:
-        _set_inertial(plat, (mass, full[:3]), com)
+    _set_inertial(plat, part)
     plat.add_joint(name="platform_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1.0, 0.0, 0.0])
     plat.add_joint(name="platform_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 1.0, 0.0])
     plat.add_joint(name="platform_phi", type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(_Z))
     corners = manip.platform_points
-    link_r = 0.5 * inertia.link_width
+    link_r = 0.5 * inertia.material.link_width
     for i in range(3):
         a, b = corners[i], corners[(i + 1) % 3]
         _drawing(
@@ -533,7 +535,7 @@ def build_model(
     manip: Manipulator,
     rho: np.ndarray | None = None,
     home_pose: np.ndarray | None = None,
-    inertia: Inertia = Inertia(),
+    inertia: MassDescription = MassDescription(),
     timestep: float = DEFAULT_TIMESTEP,
     **gains: float,
 ) -> mujoco.MjModel:
@@ -553,12 +555,16 @@ def build_model(
 
 
 def write_models(
-    manipulators: dict[str, Manipulator], directory: str | os.PathLike[str], home_pose: np.ndarray | None = None
+    manipulators: dict[str, Manipulator],
+    directory: str | os.PathLike[str],
+    home_pose: np.ndarray | None = None,
+    inertia: MassDescription = MassDescription(),
 ) -> list[Path]:
     """Write the MJCF of each manipulator as ``<directory>/<stem>.xml`` (deterministic text).
 
     Base joints of legs without a rail sit at the rail origins; the redundant rails at the middle of
-    their limits (:func:`default_rho`). The ``home`` keyframe is ``home_pose`` (None: the paper's).
+    their limits (:func:`default_rho`). The ``home`` keyframe is ``home_pose`` (None: the paper's);
+    ``inertia`` the masses (the experiment's ``manipulator.inertia``).
 
     Returns:
         The paths written, in the order given.
@@ -567,7 +573,7 @@ def write_models(
     directory.mkdir(parents=True, exist_ok=True)
     paths = []
     for stem, manip in manipulators.items():
-        spec = build_spec(manip, home_pose=home_pose)
+        spec = build_spec(manip, home_pose=home_pose, inertia=inertia)
         try:
             spec.compile()
         except ValueError as err:

@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 
 from prrr.core.geometry import Manipulator
+from prrr.core.inertia import MassDescription
 from prrr.core.kinematics import LegSolution, inverse_kinematics, platform_points
 from prrr.errors import ConfigError
 from prrr.sim.model import build_model, joint_names, platform_load
@@ -89,6 +90,7 @@ def replay(
     wrench: np.ndarray,
     settings: ReplaySettings = ReplaySettings(),
     progress: Callable[[int, int], None] | None = None,
+    inertia: MassDescription = MassDescription(),
 ) -> ReplayResult:
     """Follow the trajectory in MuJoCo with position servos, slowly, under the load.
 
@@ -100,6 +102,7 @@ def replay(
             point's wrench acts while moving towards it and settling there.
         settings: :class:`ReplaySettings`.
         progress: called as ``progress(done, total)`` after each point.
+        inertia: the masses of the moving parts (the experiment's ``manipulator.inertia``).
 
     Returns:
         :class:`ReplayResult`.
@@ -114,7 +117,7 @@ def replay(
     legs = inverse_kinematics(manip, poses, rho)
     if not np.all(legs.ok):
         raise ConfigError(f"replay: trajectory points {np.nonzero(~legs.ok)[0].tolist()} are unreachable")
-    sim = _Simulation(manip, poses[0], rho[0], settings)
+    sim = _Simulation(manip, poses[0], rho[0], settings, inertia)
     # Targets: actuated angles unwrapped along the trajectory so that no servo is asked to turn by 2π.
     theta = np.unwrap(legs.theta, axis=0)
     theta += sim.data.ctrl[:3] - theta[0]  # start exactly at the keyframe's angles (differ by 2π·k at most)
@@ -214,9 +217,11 @@ class _Simulation:
         warnings: MuJoCo warnings and failures, in words.
     """
 
-    def __init__(self, manip: Manipulator, pose0: np.ndarray, rho0: np.ndarray, s: ReplaySettings) -> None:
+    def __init__(
+        self, manip: Manipulator, pose0: np.ndarray, rho0: np.ndarray, s: ReplaySettings, inertia: MassDescription
+    ) -> None:
         kw = {"kp": s.kp, "kv": s.kv, "kp_rail": s.kp_rail, "kv_rail": s.kv_rail}
-        self.model = build_model(manip, rho0, pose0, s.inertia, s.timestep, **kw)
+        self.model = build_model(manip, rho0, pose0, inertia, s.timestep, **kw)
         self.data = mujoco.MjData(self.model)
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
         self.body = self.model.body("platform").id

@@ -11,14 +11,10 @@ experiment loader prefixes with the file and the section (``exp.yaml: mujoco.rep
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
-from prrr.core.geometry import Manipulator
-from prrr.core.validate import Context, number, show
+from prrr.core.validate import Context, number
 
 __all__ = [
     "DEFAULT_TIMESTEP",
@@ -30,7 +26,6 @@ __all__ = [
     "MODE_TOL",
     "STATIC_TOL",
     "REPLAY_TOL",
-    "Inertia",
     "ReplaySettings",
     "DynamicsSettings",
 ]
@@ -66,104 +61,6 @@ def _numbers(owner: object, names: tuple[str, ...], **bounds: Any) -> None:
         object.__setattr__(owner, name, number(_FIELD.at(name), getattr(owner, name), **bounds))
 
 
-def _inertia(value: object) -> None:
-    """Refuse an ``inertia`` field that is not an :class:`Inertia`."""
-    if not isinstance(value, Inertia):
-        raise _FIELD.at("inertia").error(f"expected an Inertia, got {show(value)}")
-
-
-@dataclass(frozen=True)
-class Inertia:
-    """Masses and inertias of the moving parts, from a material density and cross-sections.
-
-    Defaults describe aluminium (2700 kg/m³) bars of 20 mm × 10 mm section, a 10 mm thick triangular
-    aluminium platform plate, and 0.2 kg rail carriages. Inertias are about each part's centre of
-    mass, principal axes along the body axes. None of this matters for statics (q̇ = q̈ = 0 and gravity
-    does no work in the plane); it sets the inertial torques of :mod:`prrr.sim.dynamics` and the
-    dynamics of the replay.
-
-    Attributes:
-        density: material density [kg/m³].
-        link_width: in-plane width of the proximal and distal bars [m].
-        link_thickness: out-of-plane thickness of the bars [m].
-        platform_thickness: thickness of the platform plate [m].
-        slider_mass: mass of each rail carriage [kg].
-        slider_size: edge of the (cubic) carriage [m], for its inertia and its drawing.
-        armature: reflected rotor inertia added to every actuated joint [kg·m²] for hinges
-            and [kg] for rails (MuJoCo ``armature``); 0 by default.
-    """
-
-    density: float = 2700.0
-    link_width: float = 0.02
-    link_thickness: float = 0.01
-    platform_thickness: float = 0.01
-    slider_mass: float = 0.2
-    slider_size: float = 0.03
-    armature: float = 0.0
-
-    def __post_init__(self) -> None:
-        sizes = ("density", "link_width", "link_thickness", "platform_thickness", "slider_mass", "slider_size")
-        _numbers(self, sizes, low=0.0, strict_low=True)
-        _numbers(self, ("armature",), low=0.0)
-
-    def bar(self, length: float) -> tuple[float, np.ndarray]:
-        """Mass [kg] and principal inertia (about the bar axis x, in-plane normal y, z) [kg·m²]."""
-        w, t = self.link_width, self.link_thickness
-        m = self.density * length * w * t
-        return m, m / 12.0 * np.array([w**2 + t**2, length**2 + t**2, length**2 + w**2])
-
-    def plate(self, side: float) -> tuple[float, np.ndarray]:
-        """Mass [kg] and inertia about the centroid of an equilateral plate of the given side [kg·m²].
-
-        The polar moment of an equilateral triangle of side a about its centroid is m·a²/12; the two
-        in-plane moments are half of it (perpendicular-axis theorem) plus the thickness term.
-        """
-        t = self.platform_thickness
-        m = self.density * (math.sqrt(3.0) / 4.0) * side**2 * t
-        inplane = m * side**2 / 24.0 + m * t**2 / 12.0
-        return m, np.array([inplane, inplane, m * side**2 / 12.0])
-
-    def platform(self, manip: Manipulator) -> tuple[float, np.ndarray, np.ndarray]:
-        """Mass [kg], full inertia about the centre of mass (ixx, iyy, izz, ixy, ixz, iyz) [kg·m²] and
-        the centre of mass in the platform frame (3,) [m] of the platform plate through C1, C2, C3.
-
-        The shorthand's equilateral plate is :meth:`plate` (centre of mass at P). Any other triangle of
-        area a: second moments about its centroid G are a/12·Σ v_i v_iᵀ over the vertices v_i = C_i − G;
-        a degenerate (collinear) platform is taken as three bars along its edges instead.
-        """
-        if manip.platform_side is not None:
-            m, diag = self.plate(manip.platform_side)
-            return m, np.array([*diag, 0.0, 0.0, 0.0]), np.zeros(3)
-        c = manip.platform_points
-        t, rho = self.platform_thickness, self.density
-        e1, e2 = c[1] - c[0], c[2] - c[0]
-        area = 0.5 * abs(float(e1[0] * e2[1] - e1[1] * e2[0]))
-        if area > 1e-9 * manip.platform_radius**2:
-            g = c.mean(axis=0)
-            v = c - g
-            second = area / 12.0 * (v.T @ v)  # [[∫x², ∫xy], [∫xy, ∫y²]] [m⁴]
-            m = rho * area * t
-            s = rho * t * second
-        else:  # three bars of the links' cross-section along the edges
-            edges = [(c[i], c[(i + 1) % 3]) for i in range(3)]
-            section = self.link_width * self.link_thickness
-            masses = [self.density * float(np.linalg.norm(b - a)) * section for a, b in edges]
-            m = float(sum(masses))
-            g = sum(mi * 0.5 * (a + b) for mi, (a, b) in zip(masses, edges, strict=True)) / m
-            s = np.zeros((2, 2))
-            for mi, (a, b) in zip(masses, edges, strict=True):
-                d, mid = b - a, 0.5 * (a + b) - g
-                s += mi * (np.outer(d, d) / 12.0 + np.outer(mid, mid))
-        thick = m * t**2 / 12.0
-        full = np.array([s[1, 1] + thick, s[0, 0] + thick, s[0, 0] + s[1, 1], -s[0, 1], 0.0, 0.0])
-        return float(m), full, np.array([g[0], g[1], 0.0])
-
-    def slider(self) -> tuple[float, np.ndarray]:
-        """Mass [kg] and inertia of a rail carriage (uniform cube) [kg·m²]."""
-        m = self.slider_mass
-        return m, np.full(3, m * self.slider_size**2 / 6.0)
-
-
 @dataclass(frozen=True)
 class ReplaySettings:
     """Settings of the quasi-static replay (:func:`prrr.sim.replay.replay`).
@@ -181,7 +78,8 @@ class ReplaySettings:
         frame_interval: simulated time between two qpos frames kept in ``frames_qpos`` [s].
         track_tol: largest tracking error |Δx, Δy| + R·|Δφ| between reached and commanded pose (R the
             platform size R = max |C_i − P|) for a point to count as on the line [m] (:data:`TRACK_TOL`).
-        inertia: masses and inertias of the model.
+
+    The model's masses are the machine's (``manipulator.inertia``, :class:`prrr.core.inertia.MassDescription`).
     """
 
     timestep: float = DEFAULT_TIMESTEP
@@ -196,7 +94,6 @@ class ReplaySettings:
     settle_tol: float = 1e-6
     frame_interval: float = 0.01
     track_tol: float = TRACK_TOL
-    inertia: Inertia = field(default_factory=Inertia)
 
     def __post_init__(self) -> None:
         positive = ("timestep", "kp", "kp_rail", "settle_time", "initial_settle_time", "move_time", "settle_tol")
@@ -214,7 +111,6 @@ class ReplaySettings:
                     f"expected at least one timestep ({self.timestep} s), got {getattr(self, name)}"
                 )
         _numbers(self, ("frame_interval", "track_tol"), low=0.0, strict_low=True)
-        _inertia(self.inertia)
 
 
 @dataclass(frozen=True)
@@ -224,12 +120,11 @@ class DynamicsSettings:
     Attributes:
         traversal_time: time to run through the whole trajectory [s]; the default 2.3 s is 0.1 m/s on
             the paper's 0.23 m line.
-        inertia: masses and inertias of the moving parts (aluminium defaults, see :class:`Inertia`).
+
+    The masses are the machine's (``manipulator.inertia``, :class:`prrr.core.inertia.MassDescription`).
     """
 
     traversal_time: float = 2.3
-    inertia: Inertia = field(default_factory=Inertia)
 
     def __post_init__(self) -> None:
         _numbers(self, ("traversal_time",), low=0.0, strict_low=True)
-        _inertia(self.inertia)

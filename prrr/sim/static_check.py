@@ -27,10 +27,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from prrr.core.geometry import Manipulator
+from prrr.core.inertia import MassDescription
 from prrr.core.kinematics import inverse_kinematics
 from prrr.errors import SimulationError
 from prrr.sim.model import actuator_names, build_model, qpos_from_ik
-from prrr.sim.settings import Inertia
 
 __all__ = ["MjEfforts", "static_efforts", "split_efforts", "check_inputs"]
 
@@ -177,7 +177,7 @@ def static_efforts(
     rho: np.ndarray,
     wrench: np.ndarray,
     *,
-    inertia: Inertia | None = None,
+    inertia: MassDescription = MassDescription(),
 ) -> MjEfforts:
     """Efforts that hold the platform against the wrench, from MuJoCo's equations at q̇ = q̈ = 0.
 
@@ -187,7 +187,7 @@ def static_efforts(
         rho: full rail vectors, shape (P, 3) or (3,) [m]; entries of legs without a rail must be
             constant (normally 0).
         wrench: load applied to the platform [F_x, F_y, M_z], shape (P, 3) or (3,) [N, N, N·m].
-        inertia: masses of the model, default :class:`Inertia` (irrelevant to statics; kept to check exactly that).
+        inertia: masses of the model (irrelevant to statics; kept to check exactly that).
 
     Returns:
         :class:`MjEfforts` (tau (P, 3) [N·m], force (P, 3) [N]), same sign convention as
@@ -201,7 +201,7 @@ def static_efforts(
     legs = inverse_kinematics(manip, poses, rho)
     ok = legs.ok
     home = int(np.argmax(ok)) if np.any(ok) else 0
-    model = build_model(manip, rho[home], poses[home] if np.any(ok) else None, inertia or Inertia())
+    model = build_model(manip, rho[home], poses[home] if np.any(ok) else None, inertia)
     data = mujoco.MjData(model)
     qpos = qpos_from_ik(manip, legs, poses, rho)
     qpos = np.where(ok[:, None], qpos, model.qpos0)

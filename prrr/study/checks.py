@@ -73,18 +73,26 @@ def _attempt(
 
 
 def _static(exp: Experiment, a: VariantAnalysis, progress: Progress | None = None) -> StaticCheck:
-    return static_check(a.variant.manipulator, a.poses, a.rho, a.wrench, a.efforts)
+    return static_check(a.variant.manipulator, a.poses, a.rho, a.wrench, a.efforts, exp.inertia)
 
 
 def _replay(exp: Experiment, a: VariantAnalysis, progress: Progress | None = None) -> ReplayCheck:
     manip = a.variant.manipulator
     settings = exp.mujoco.replay_settings
     wrench = np.broadcast_to(a.wrench, a.poses.shape)
-    rr = replay(manip, a.poses, a.rho, wrench, settings, progress=stage(progress, f"{a.variant.name} replay"))
+    rr = replay(
+        manip,
+        a.poses,
+        a.rho,
+        wrench,
+        settings,
+        progress=stage(progress, f"{a.variant.name} replay"),
+        inertia=exp.inertia,
+    )
     length = a.variant.optimizer.characteristic_length
     return replay_check(manip, rr, a.poses, a.wrench, exp.thresholds, length, settings.track_tol)
 
 
 def _dynamics(exp: Experiment, a: VariantAnalysis, progress: Progress | None = None) -> DynamicsCheck:
     settings = exp.mujoco.dynamics_settings
-    return dynamics_check(a.variant.manipulator, a.poses, a.rho, a.wrench, a.efforts, a.singular, settings)
+    return dynamics_check(a.variant.manipulator, a.poses, a.rho, a.wrench, a.efforts, a.singular, settings, exp.inertia)

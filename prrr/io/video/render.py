@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from prrr.config.experiment import VideoSpec
+from prrr.core.inertia import MassDescription
 from prrr.errors import ConfigError
 from prrr.io.video.encode import mp4_writer
 from prrr.io.video.overlay import Overlay
@@ -19,7 +20,13 @@ __all__ = ["render_variant", "ARROW"]
 ARROW = 0.12
 
 
-def render_variant(res: VariantResult, path: Path, video: VideoSpec, progress: Progress | None = None) -> Path:
+def render_variant(
+    res: VariantResult,
+    path: Path,
+    video: VideoSpec,
+    progress: Progress | None = None,
+    inertia: MassDescription = MassDescription(),
+) -> Path:
     """Render one variant along its trajectory to an H.264 MP4.
 
     Args:
@@ -30,6 +37,7 @@ def render_variant(res: VariantResult, path: Path, video: VideoSpec, progress: P
             ``stride`` trajectory points) and camera (``top``).
         progress: ``progress(label, done, total)`` of the frames written, the stage ``<variant> video``
             (from 0 when it starts); None reports nothing.
+        inertia: the machine's masses, whose section sizes the links and carriages drawn.
 
     The view is :func:`prrr.io.video.view.framing` of the planned poses, so every variant of one
     geometry and trajectory is framed alike; the panel's efforts are the statics at the planned pose
@@ -55,7 +63,7 @@ def render_variant(res: VariantResult, path: Path, video: VideoSpec, progress: P
     manip = res.variant.manipulator
     qpos, pose, from_replay = frame_qpos(res)
     frame = framing(manip, res.poses, width, height, arrow=ARROW)
-    scene = Scene(render_model(manip, res.rho[0], res.poses[0], frame), frame)
+    scene = Scene(render_model(manip, res.rho[0], res.poses[0], frame, inertia), frame)
     try:
         overlay = Overlay(res, frame, pose, from_replay, ARROW)
         with mp4_writer(path, width, height, video.fps) as write:

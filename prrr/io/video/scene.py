@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from prrr.core.geometry import Manipulator
+from prrr.core.inertia import MassDescription
 from prrr.errors import RenderError, SimulationError
 from prrr.io.video.colours import ALERT, FLOOR, JOINT, LEG_COLOURS, LEG_LIGHT, PLATFORM, RAIL
 from prrr.io.video.gl import gl_backend, gl_context, unavailable
@@ -198,14 +199,20 @@ def _add_view(spec: mujoco.MjSpec, frame: Framing) -> None:
     spec.stat.extent = 1.0
 
 
-def render_model(manip: Manipulator, rho0: np.ndarray, pose0: np.ndarray, frame: Framing) -> mujoco.MjModel:
+def render_model(
+    manip: Manipulator,
+    rho0: np.ndarray,
+    pose0: np.ndarray,
+    frame: Framing,
+    inertia: MassDescription = MassDescription(),
+) -> mujoco.MjModel:
     """The render model of ``manip`` (see the module docstring), its ``home`` keyframe at rails ``rho0``,
-    shape (3,) [m], and pose ``pose0``, shape (3,) [m, m, rad].
+    shape (3,) [m], and pose ``pose0``, shape (3,) [m, m, rad], its bodies those of ``inertia``.
 
     Raises:
         SimulationError: MuJoCo cannot compile it.
     """
-    spec = build_spec(manip, rho0, pose0)
+    spec = build_spec(manip, rho0, pose0, inertia)
     _restyle(spec, manip)
     _add_markers(spec, manip)
     _add_view(spec, frame)
