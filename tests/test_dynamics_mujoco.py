@@ -30,10 +30,9 @@ from random_machines import Motion, random_machine, random_mass, random_motion
 
 from prrr.core.dynamics import body_motion, dynamic_efforts, joint_rates, kinetic_energy
 from prrr.core.geometry import Manipulator
-from prrr.core.inertia import MassModel, Material
+from prrr.core.inertia import MassDescription, MassModel, Material
 from prrr.core.kinematics import inverse_kinematics
 from prrr.sim.model import build_model, build_spec, qpos_from_ik
-from prrr.sim.settings import Inertia
 from prrr.sim.static_check import efforts_from_actuators, split_efforts
 
 SETTINGS = settings(max_examples=40, deadline=None, derandomize=True)
@@ -60,7 +59,7 @@ def tilted_inertia(rng: np.random.Generator, izz: float) -> list[float]:
 
 def mujoco_model(manip: Manipulator, mass: MassModel, rho, pose, rng, **kw) -> mujoco.MjModel:
     """prrr.sim.model's model of ``manip`` with the bodies' inertials and the armatures of ``mass``."""
-    spec = build_spec(manip, rho, pose, Inertia(), **kw)
+    spec = build_spec(manip, rho, pose, MassDescription(), **kw)
 
     def put(body: str, m: float, com, izz: float) -> None:
         b = spec.body(body)
@@ -134,14 +133,14 @@ def test_kinetic_energy_is_mujocos(legs, rng):
 
 @pytest.mark.parametrize("legs", [(), (1, 2, 3)])
 def test_the_material_model_is_mujocos_default(legs, rng):
-    """Without touching the model: prrr.sim.model's inertials from Inertia and MassModel.from_material agree."""
+    """Without touching the model: prrr.sim.model's inertials from the material and MassModel.from_material agree."""
     manip = Manipulator(redundant_legs=legs)
     pose = np.array([[0.3, 0.15, 0.05], [0.33, 0.14, -0.1], [0.28, 0.16, 0.2]])
     rho = manip.full_rho(np.full((3, manip.dokr), 0.07))
     legs_sol = inverse_kinematics(manip, pose, rho)
     motion = random_motion(rng, manip, 3)
     material = Material(armature=2e-4)
-    model = build_model(manip, rho[0], pose[0], Inertia(**dataclasses.asdict(material)))
+    model = build_model(manip, rho[0], pose[0], MassDescription(material))
     qpos, qvel, qacc, _ = states(manip, legs_sol, pose, rho, motion)
     e, _, _ = split_efforts(model, mujoco.MjData(model), qpos, qvel, qacc, motion.wrench)
     mj = efforts_from_actuators(manip, e)

@@ -23,9 +23,10 @@ from prrr.config.experiment import (
 from prrr.config.parser import TOP_KEYS
 from prrr.config.sweep import load_sweep
 from prrr.core import paper
+from prrr.core.inertia import MassDescription, Material
 from prrr.core.trajectory import Trajectory
 from prrr.errors import ConfigError
-from prrr.sim.settings import TRACK_TOL, DynamicsSettings, Inertia, ReplaySettings
+from prrr.sim.settings import TRACK_TOL, DynamicsSettings, ReplaySettings
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "experiments" / "paper.yaml"
@@ -269,6 +270,49 @@ def test_variant_optimizer_override_merges():
             "give base_points or base_side, not both",
         ),
         ({"name": "x", "manipulator": {"working_mode": "++"}}, "manipulator.working_mode", "three characters"),
+        ({"name": "x", "manipulator": {"inertia": {"density": -1}}}, "manipulator.inertia.density", "> 0"),
+        ({"name": "x", "manipulator": {"inertia": {"dencity": 1}}}, "manipulator.inertia.dencity", "'density'"),
+        (
+            {"name": "x", "manipulator": {"inertia": {"links": {"mass": [0.1, -0.1]}}}},
+            "manipulator.inertia.links.mass[1]",
+            "> 0.0",
+        ),
+        (
+            {"name": "x", "manipulator": {"inertia": {"links": {"inertia": [[1e-3, 1e-3], [1e-3, 1e-3], [1e-3, 0]]}}}},
+            "manipulator.inertia.links.inertia[2][1]",
+            "> 0.0",
+        ),
+        (
+            {"name": "x", "manipulator": {"inertia": {"links": {"mass": [0.1]}}}},
+            "manipulator.inertia.links.mass",
+            "[proximal, distal]",
+        ),
+        ({"name": "x", "manipulator": {"inertia": {"links": {"masses": 1}}}}, "manipulator.inertia.links", "'mass'"),
+        (
+            {"name": "x", "manipulator": {"inertia": {"platform": {"mass": 0}}}},
+            "manipulator.inertia.platform.mass",
+            "> 0",
+        ),
+        (
+            {"name": "x", "manipulator": {"inertia": {"platform": {"com": [0.0, math.nan]}}}},
+            "manipulator.inertia.platform.com[1]",
+            "finite number",
+        ),
+        (
+            {"name": "x", "manipulator": {"inertia": {"carriage_mass": [0.2, 0.2, math.inf]}}},
+            "manipulator.inertia.carriage_mass[2]",
+            "finite number",
+        ),
+        (
+            {"name": "x", "manipulator": {"inertia": {"carriage_mass": 0.3, "slider_mass": 0.2}}},
+            "manipulator.inertia.carriage_mass",
+            "not both",
+        ),
+        (
+            {"name": "x", "mujoco": {"replay_settings": {"inertia": {"density": 8000}}}},
+            "mujoco.replay_settings.inertia",
+            "give manipulator.inertia",
+        ),
         ({"name": "x", "trajectory": {"step": 0}}, "trajectory.step", "> 0"),
         ({"name": "x", "trajectory": {"step": 1.0}}, "trajectory", "longer than the path"),
         ({"name": "x", "load": {"direction": [0, 0]}}, "load.direction", "expected a non-zero vector"),
@@ -508,6 +552,7 @@ def test_mujoco_settings_are_typed_without_importing_mujoco():
     assert spec.dynamics_settings == DynamicsSettings() == MujocoSpec().dynamics_settings
     assert spec.replay_settings.track_tol == TRACK_TOL == 1e-3  # the documented 1 mm
     custom = parse_experiment(
-        {"name": "x", "mujoco": {"replay_settings": {"kp": 2e5, "inertia": {"density": 8000.0}}}}
-    ).mujoco.replay_settings
-    assert custom == ReplaySettings(kp=2e5, inertia=Inertia(density=8000.0))
+        {"name": "x", "manipulator": {"inertia": {"density": 8000.0}}, "mujoco": {"replay_settings": {"kp": 2e5}}}
+    )
+    assert custom.mujoco.replay_settings == ReplaySettings(kp=2e5)
+    assert custom.inertia == MassDescription(Material(density=8000.0)) != MassDescription()

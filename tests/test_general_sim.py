@@ -24,13 +24,14 @@ import pytest
 from prrr.app.cli import main
 from prrr.config.experiment import load_experiment
 from prrr.core.geometry import Manipulator
+from prrr.core.inertia import MassDescription, Material
 from prrr.core.kinematics import inverse_kinematics
 from prrr.core.statics import efforts
 from prrr.io.video import framing
 from prrr.sim.dynamics import inverse_dynamics, timed_states
 from prrr.sim.model import build_model, joint_names
 from prrr.sim.replay import replay
-from prrr.sim.settings import DynamicsSettings, Inertia, ReplaySettings
+from prrr.sim.settings import DynamicsSettings, ReplaySettings
 from prrr.sim.static_check import static_efforts
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -90,11 +91,11 @@ def green_moments(c: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
 
 def test_platform_inertia_and_geometry_of_the_compiled_model():
     manip = EXP.variants[3].manipulator
-    inertia = Inertia()
+    inertia = MassDescription()
     model = build_model(manip, None, EXP.poses()[0], inertia)
     body = model.body("platform").id
     area, centroid, second = green_moments(manip.platform_points)
-    t, rho = inertia.platform_thickness, inertia.density
+    t, rho = inertia.material.platform_thickness, inertia.material.density
     mass = rho * t * area
     assert model.body_mass[body] == pytest.approx(mass, rel=1e-12)
     np.testing.assert_allclose(model.body_ipos[body][:2], centroid, atol=1e-15)
@@ -119,11 +120,11 @@ def test_platform_inertia_and_geometry_of_the_compiled_model():
 
 
 def test_the_equilateral_plate_is_the_general_formula():
-    inertia = Inertia()
+    material = Material()
     short = Manipulator()
     explicit = Manipulator(base_points=short.base_points, platform_points=short.platform_points + [1e-3, 0.0])
-    m1, full1, com1 = inertia.platform(short)
-    m2, full2, com2 = inertia.platform(explicit)
+    m1, com1, full1 = material.plate_body(short)
+    m2, com2, full2 = material.plate_body(explicit)
     assert m2 == pytest.approx(m1, rel=1e-12)
     np.testing.assert_allclose(full2, full1, rtol=1e-9, atol=1e-12 * full1[2])
     np.testing.assert_allclose(com2[:2], [1e-3, 0.0], atol=1e-15)
@@ -151,8 +152,8 @@ def test_inverse_dynamics_balances_power():
     rho = manip.full_rho(np.linspace(manip.rho_lower[0], manip.rho_upper[0], n)[:, None])
     wrench = np.array([-20.0, 10.0, 1.0])
     T = 0.5
-    inertia = Inertia(armature=1e-4)
-    d = inverse_dynamics(manip, poses, rho, wrench, DynamicsSettings(traversal_time=T, inertia=inertia))
+    inertia = MassDescription(Material(armature=1e-4))
+    d = inverse_dynamics(manip, poses, rho, wrench, DynamicsSettings(traversal_time=T), inertia)
     st = timed_states(manip, poses, rho, T)
     names = joint_names(manip)
     model = build_model(manip, rho[0], poses[0], inertia)

@@ -1,7 +1,7 @@
 """The mass model: checked fields with key paths, and the material constructor against the MuJoCo model's masses.
 
-``MassModel.from_material`` must give, bit for bit, the masses, centres of mass and z-inertias that
-``prrr.sim.settings.Inertia`` gives MuJoCo's model today (``bar``, ``plate``, ``platform``, ``slider``), for the
+``MassModel.from_material`` must give, bit for bit, the masses, centres of mass and z-inertias that MuJoCo's
+model is built from (the inertials of ``prrr.sim.model.build_spec``'s bodies, read back from the spec), for the
 shorthand platform, a general triangle and a collinear one, and for any material.
 """
 
@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from prrr.core.geometry import Manipulator
-from prrr.core.inertia import MassModel, Material
+from prrr.core.inertia import MassDescription, MassModel, Material
 from prrr.core.validate import Context, build
 from prrr.errors import ConfigError
-from prrr.sim.settings import Inertia
+from prrr.sim.model import build_spec
 
 PLATFORMS = {
     "shorthand": Manipulator(proximal=[0.2, 0.25, 0.18], distal=[0.21, 0.19, 0.2]),
@@ -48,20 +48,23 @@ def valid() -> dict:
 @pytest.mark.parametrize("platform", list(PLATFORMS))
 @pytest.mark.parametrize("material", list(MATERIALS))
 def test_from_material_is_the_mujoco_models_inertia_bit_for_bit(platform, material):
-    manip = PLATFORMS[platform]
-    old = Inertia(**MATERIALS[material])
-    mass = MassModel.from_material(manip, Material(**MATERIALS[material]))
+    manip = PLATFORMS[platform].replace(redundant_legs=(1, 2, 3))
+    mat = Material(**MATERIALS[material])
+    spec = build_spec(manip, inertia=MassDescription(mat))
+    mass = MassModel.from_material(manip, mat)
     for i in range(3):
-        for part, length in (("proximal", manip.l1[i]), ("distal", manip.l2[i])):
-            m, diag = old.bar(length)  # as prrr.sim.model.build_spec calls it: ipos (l/2, 0, 0)
-            assert getattr(mass, f"{part}_mass")[i] == m
-            assert getattr(mass, f"{part}_inertia")[i] == diag[2]
-            assert np.array_equal(getattr(mass, f"{part}_com")[i], [0.5 * length, 0.0])
-        assert mass.carriage_mass[i] == old.slider()[0]
-    m, full, com = old.platform(manip)
-    assert mass.platform_mass == m and mass.platform_inertia == full[2]
-    assert np.array_equal(mass.platform_com, com[:2]) and com[2] == 0.0
-    assert np.all(mass.hinge_armature == old.armature) and np.all(mass.rail_armature == old.armature)
+        for part in ("proximal", "distal"):
+            body = spec.body(f"{part}{i + 1}")
+            assert getattr(mass, f"{part}_mass")[i] == body.mass
+            assert getattr(mass, f"{part}_inertia")[i] == body.inertia[2]
+            assert np.array_equal(getattr(mass, f"{part}_com")[i], body.ipos[:2]) and body.ipos[2] == 0.0
+        assert mass.carriage_mass[i] == spec.body(f"slider{i + 1}").mass
+        for joint in (f"theta{i + 1}", f"rho{i + 1}"):
+            assert spec.joint(joint).armature == mat.armature == mass.hinge_armature[i] == mass.rail_armature[i]
+    plate = spec.body("platform")
+    izz = plate.fullinertia[2] if np.any(plate.fullinertia[3:]) else plate.inertia[2]
+    assert mass.platform_mass == plate.mass and mass.platform_inertia == izz
+    assert np.array_equal(mass.platform_com, plate.ipos[:2]) and plate.ipos[2] == 0.0
 
 
 def test_plate_inertia_by_hand():
@@ -80,10 +83,17 @@ def test_plate_inertia_by_hand():
     assert math.isclose(bar.proximal_inertia[0], m * (0.3**2 + 0.02**2) / 12.0, rel_tol=1e-14)
 
 
-def test_material_defaults_are_todays():
-    """The core's material description keeps the fields and defaults of prrr.sim.settings.Inertia."""
-    assert [f.name for f in dataclasses.fields(Material)] == [f.name for f in dataclasses.fields(Inertia)]
-    assert dataclasses.asdict(Material()) == dataclasses.asdict(Inertia())
+def test_material_defaults_are_the_documented_ones():
+    """Aluminium bars of 20 mm x 10 mm, a 10 mm plate, 0.2 kg carriages of 30 mm, no armature."""
+    assert dataclasses.asdict(Material()) == {
+        "density": 2700.0,
+        "link_width": 0.02,
+        "link_thickness": 0.01,
+        "platform_thickness": 0.01,
+        "slider_mass": 0.2,
+        "slider_size": 0.03,
+        "armature": 0.0,
+    }
 
 
 def test_broadcast_and_equality():

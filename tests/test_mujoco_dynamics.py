@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 from conftest import PAPER_LINE, PAPER_WRENCH
 
+from prrr.core.inertia import MassDescription, Material
 from prrr.core.kinematics import inverse_kinematics
 from prrr.core.statics import efforts
 from prrr.errors import ConfigError
 from prrr.sim.dynamics import inverse_dynamics, timed_states
 from prrr.sim.model import build_model, joint_names, paper_manipulator
-from prrr.sim.settings import DynamicsSettings, Inertia
+from prrr.sim.settings import DynamicsSettings
 
 REGULAR = slice(0, 101)  # x in [0.25, 0.35] m, far from the singular region
 
@@ -53,8 +54,8 @@ def test_power_balance(legs):
     poses = PAPER_LINE[REGULAR]
     rho = _rails(manip, poses.shape[0])
     T = 0.5
-    inertia = Inertia(armature=1e-4)
-    d = inverse_dynamics(manip, poses, rho, PAPER_WRENCH, DynamicsSettings(traversal_time=T, inertia=inertia))
+    inertia = MassDescription(Material(armature=1e-4))
+    d = inverse_dynamics(manip, poses, rho, PAPER_WRENCH, DynamicsSettings(traversal_time=T), inertia)
     st = timed_states(manip, poses, rho, T)
     names = joint_names(manip)
     model = build_model(manip, rho[0], poses[0], inertia)
@@ -86,7 +87,7 @@ def test_settings_and_inputs_are_checked():
     for bad in (True, "1", math.inf):
         with pytest.raises(ConfigError, match="^traversal_time: expected a"):
             DynamicsSettings(traversal_time=bad)
-    with pytest.raises(ConfigError, match="^inertia: expected an Inertia"):
-        DynamicsSettings(inertia={"density": 1.0})
+    with pytest.raises(TypeError, match="inertia"):  # the masses are the machine's, not the check's
+        DynamicsSettings(inertia={"density": 1.0})  # type: ignore[call-arg]
     with pytest.raises(ConfigError, match="at least 4"):
         inverse_dynamics(paper_manipulator(()), PAPER_LINE[:3], np.zeros(3), PAPER_WRENCH)

@@ -10,12 +10,13 @@ import numpy as np
 import pytest
 from conftest import PAPER_WRENCH
 
+from prrr.core.geometry import Manipulator
+from prrr.core.inertia import MassDescription, Material
 from prrr.core.kinematics import inverse_kinematics
 from prrr.errors import ConfigError, SimulationError
 from prrr.sim.model import (
     PAPER_HOME_POSE,
     PAPER_VARIANTS,
-    Inertia,
     actuator_names,
     build_model,
     build_spec,
@@ -65,8 +66,7 @@ def test_committed_model_compiles_and_steps_without_warnings(stem):
 @pytest.mark.parametrize("legs", list(PAPER_VARIANTS.values()))
 def test_built_model_layout_keyframe_and_masses(legs):
     manip = paper_manipulator(legs)
-    inertia = Inertia()
-    model = build_model(manip, inertia=inertia)
+    model = build_model(manip, inertia=MassDescription())
     assert [model.joint(j).name for j in range(model.njnt)] == joint_names(manip)
     assert [model.actuator(a).name for a in range(model.nu)] == actuator_names(manip)
     assert model.nq == model.nv == 9 + manip.dokr and model.neq == 3
@@ -83,7 +83,7 @@ def test_built_model_layout_keyframe_and_masses(legs):
     # Everything in the plane; gravity does no work at rest (bias forces vanish).
     assert np.all(data.xpos[:, 2] == 0.0)
     assert np.max(np.abs(data.qfrc_bias)) < 1e-12
-    # Masses from the Inertia description, computed again here by hand (aluminium bar, plate, carriage).
+    # Masses from the default description, computed again here by hand (aluminium bar, plate, carriage).
     bar = 2700.0 * 0.2 * 0.02 * 0.01
     plate = 2700.0 * math.sqrt(3.0) / 4.0 * 0.2**2 * 0.01
     expected = 6 * bar + plate + 0.2 * manip.dokr
@@ -97,10 +97,10 @@ def test_built_model_layout_keyframe_and_masses(legs):
 
 
 def test_inertia_formulas_against_numerical_integration():
-    inertia = Inertia()
+    material = Material()
     # Plate: integrate over a fine grid of the triangle (midpoint rule on sub-triangles' centroids).
-    side, t = 0.2, inertia.platform_thickness
-    m, diag = inertia.plate(side)
+    side, t = 0.2, material.platform_thickness
+    m, _, diag = material.plate_body(Manipulator(platform_side=side))
     n = 400
     i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     keep = i + j < n
@@ -118,7 +118,7 @@ def test_inertia_formulas_against_numerical_integration():
     assert math.isclose(diag[2], izz, rel_tol=1e-4)
     assert math.isclose(diag[0], ixx, rel_tol=1e-4)
     # Bar: polar moment about its centre by the 1-D integral m/L ∫ s² ds plus the width term.
-    mb, db = inertia.bar(0.2)
+    mb, _, db = material.bar(0.2)
     s = (np.arange(10000) + 0.5) / 10000 * 0.2 - 0.1
     assert math.isclose(db[2], mb * np.mean(s**2) + mb * 0.02**2 / 12, rel_tol=1e-6)
 
@@ -143,14 +143,14 @@ def test_bad_arguments_raise():
         build_spec(manip, home_pose=np.array([2.0, 2.0, 0.0]))
     # A setting's refusal names its field's key path, for the experiment loader to prefix.
     with pytest.raises(ConfigError, match=r"^density: expected a number > 0.0, got -1.0$") as info:
-        Inertia(density=-1.0)
+        Material(density=-1.0)
     assert info.value.key == "density"
     with pytest.raises(ConfigError, match=r"^armature: expected a number >= 0.0, got -1.0$") as info:
-        Inertia(armature=-1.0)
+        Material(armature=-1.0)
     assert info.value.key == "armature"
     # MuJoCo's own compile failure surfaces as SimulationError (a massless moving carriage).
     with pytest.raises(SimulationError, match="compile"):
-        build_model(manip, inertia=Inertia(slider_mass=1e-30))
+        build_model(manip, inertia=MassDescription(Material(slider_mass=1e-30)))
 
 
 @pytest.mark.parametrize("legs", [(), (2,), (1, 3), (1, 2, 3)])

@@ -113,8 +113,8 @@ def test_settings_are_checked():
             ReplaySettings(**{name: 0.0})
         with pytest.raises(ConfigError, match=rf"^{name}: expected a number, got True$"):
             ReplaySettings(**{name: True})
-    with pytest.raises(ConfigError, match=r"^inertia: expected an Inertia, got 3$"):
-        ReplaySettings(inertia=3)
+    with pytest.raises(TypeError, match="inertia"):  # the masses are the machine's, not the replay's
+        ReplaySettings(inertia=3)  # type: ignore[call-arg]
     assert ReplaySettings(kv=0, kv_rail=0.0).kv == 0.0  # undamped servos are allowed
     with pytest.raises(ConfigError, match="unreachable"):
         replay(paper_manipulator(()), np.array([[2.0, 2.0, 0.0]] * 2), np.zeros(3), PAPER_WRENCH)
@@ -123,14 +123,14 @@ def test_settings_are_checked():
 @pytest.mark.parametrize(
     "section, expect",
     [
-        ({"replay_settings": {"inertia": {"density": -1}}}, "replay_settings.inertia.density: expected a number > 0.0"),
+        ({"replay_settings": {"inertia": {"density": 1}}}, "replay_settings.inertia: the masses are the machine's"),
         (
             {"replay_settings": {"settle_time": 0.5, "max_settle_time": 0.1}},
             "replay_settings.max_settle_time: expected",
         ),
         ({"replay_settings": {"timestep": 0.1}}, "replay_settings.move_time: expected at least one timestep (0.1 s)"),
         ({"dynamics_settings": {"traversal_time": 0}}, "dynamics_settings.traversal_time: expected a number > 0.0"),
-        ({"dynamics_settings": {"inertia": {"armature": -1}}}, "dynamics_settings.inertia.armature: expected a number"),
+        ({"dynamics_settings": {"inertia": {}}}, "dynamics_settings.inertia: the masses are the machine's"),
     ],
 )
 def test_an_experiment_files_refusal_names_the_full_key_path(section, expect):

@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 from conftest import PAPER_LINE, PAPER_WRENCH
 
+from prrr.core.inertia import MassDescription, Material
 from prrr.core.kinematics import inverse_kinematics
 from prrr.core.singularity import indicators
 from prrr.core.statics import efforts
 from prrr.errors import ConfigError
 from prrr.sim.model import PAPER_VARIANTS, build_model, paper_manipulator, qpos_from_ik
-from prrr.sim.settings import STATIC_TOL, Inertia
+from prrr.sim.settings import STATIC_TOL
 from prrr.sim.static_check import split_efforts, static_efforts
 
 
@@ -73,9 +74,8 @@ def test_result_does_not_depend_on_inertia_and_qfrc_inverse_alone_is_not_it():
     manip = paper_manipulator((1, 2, 3))
     rho = _rails(manip, 3)[:20]
     a = static_efforts(manip, PAPER_LINE[:20], rho, PAPER_WRENCH)
-    b = static_efforts(
-        manip, PAPER_LINE[:20], rho, PAPER_WRENCH, inertia=Inertia(density=8000.0, slider_mass=3.0, armature=0.5)
-    )
+    heavy = MassDescription(Material(density=8000.0, slider_mass=3.0, armature=0.5))
+    b = static_efforts(manip, PAPER_LINE[:20], rho, PAPER_WRENCH, inertia=heavy)
     np.testing.assert_allclose(a.tau, b.tau, rtol=1e-10, atol=1e-10)
     # MuJoCo's qfrc_inverse at rest, with the load as xfrc_applied, says ~nothing about the actuators:
     # the soft loop constraints carry the load in the inverse model. The split is what recovers it.

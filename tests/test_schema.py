@@ -223,9 +223,8 @@ def generated() -> list[tuple[str, Any]]:
             places[""] = places["line"]
         elif name in PLACES:
             places = {"": PLACES[name]}
-        elif name.startswith(("optimizer", "constraints", "singularity", "mujoco", "video", "inertia")):
-            where = {"inertia": "mujoco.replay_settings.inertia"}.get(name, name)
-            places = {"": (tuple(where.split(".")), BASE)}
+        elif name.startswith(("optimizer", "constraints", "singularity", "mujoco", "video", "manipulator.")):
+            places = {"": (tuple(name.split(".")), BASE)}
         for key in section.keys:
             at, base = places[key.form or ""]
             values = [("its default", json.loads(json.dumps(key.default)))] if key.default is not UNSET else []
@@ -278,6 +277,8 @@ LOADER_ONLY_CASES = {
         "order"
     ),
     "manipulator.base_side: finite number": "non-finite",
+    "manipulator.inertia.platform.com[1]: finite number": "non-finite",
+    "manipulator.inertia.carriage_mass[2]: finite number": "non-finite",
     "manipulator.base_side: finite number (2)": "non-finite",
     "trajectory.end: other than the start": "order",
     "trajectory.step: no longer than the path (0.23 m), got 1.0": "order",

@@ -50,7 +50,7 @@ def _fields(obj: Any) -> dict:
 
 def _inertia_settings(d: MassDescription) -> dict:
     """``manipulator.inertia``: every key of the material, and the parts' values the file gave (per-leg
-    values as one where the legs agree)."""
+    values as one where the legs agree; ``carriage_mass`` instead of ``slider_mass``)."""
 
     def legs(values: Any) -> Any:
         return _one_or_three(tuple(values.tolist()))
@@ -63,7 +63,8 @@ def _inertia_settings(d: MassDescription) -> dict:
         out["links"] = links
     if platform:
         out["platform"] = platform
-    if d.carriage_mass is not None:
+    if d.carriage_mass is not None:  # in place of the material's slider_mass, as a file gives it
+        del out["slider_mass"]
         out["carriage_mass"] = legs(d.carriage_mass)
     return out
 
