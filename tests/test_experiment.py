@@ -163,6 +163,12 @@ ROUND_TRIP = [
             "rail_angles_deg": [1.5, 120.25, 237.3],
             "rail_limits": [[0.0, 0.1], [0.02, 0.12], [0.05, 0.1]],
             "working_mode": "++-",
+            "inertia": {
+                "density": 1000.0,
+                "links": {"mass": [0.1, 0.2], "inertia": [[1e-3, 2e-3], [1e-3, 2e-3], [1.5e-3, 2e-3]]},
+                "platform": {"com": [0.0, 0.01]},
+                "carriage_mass": [0.3, 0.3, 0.4],
+            },
         },
         "trajectory": {"start": [0.27, 0.15], "end": [0.3, 0.16], "step": 0.002, "phi_deg": 3.7},
         "load": {"force": 10.0, "direction": [3.0, -4.0], "moment": 0.25},
@@ -181,7 +187,7 @@ ROUND_TRIP = [
         "mujoco": {
             "replay": False,
             "dynamics": True,
-            "dynamics_settings": {"traversal_time": 1.5, "inertia": {"density": 1000.0}},
+            "dynamics_settings": {"traversal_time": 1.5},
         },
         "video": {"enabled": False, "width": 320, "stride": 2},
     },
@@ -207,7 +213,8 @@ def test_resolved_settings_parse_back_to_the_same_experiment(doc):
         assert set(again.notes) <= set(exp.notes)  # a direction noted as normalised is written normalised
     # Every key is filled in: the sections hold every field of their settings, written or not.
     assert set(settings["video"]) == {"enabled", "width", "height", "fps", "stride", "camera"}
-    assert set(settings["mujoco"]["replay_settings"]) >= {"timestep", "kp", "settle_tol", "inertia"}
+    assert set(settings["mujoco"]["replay_settings"]) >= {"timestep", "kp", "settle_tol"}
+    assert set(settings["manipulator"]["inertia"]) >= {"density", "link_width", "platform_thickness", "armature"}
     assert set(settings["optimizer"]["ga"]) >= {"bits", "population", "generations", "mutation_rate"}
 
 

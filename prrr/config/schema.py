@@ -329,8 +329,12 @@ _LINK_PAIR = Vec(("proximal", "distal"), POSITIVE)
 def _inertia_links() -> Section:
     per_leg = Union((_LINK_PAIR, Vec(("leg 1", "leg 2", "leg 3"), _LINK_PAIR)))
     keys = {
-        "mass": desc("mass", per_leg, "masses [proximal, distal], one pair for all legs or one per leg", "kg"),
-        "inertia": desc("inertia", per_leg, "moments about z through each link's centre of mass, likewise", "kg·m²"),
+        "mass": desc(
+            "mass", per_leg, "masses [proximal, distal], one pair for all legs or one per leg", "kg", nullable=True
+        ),
+        "inertia": desc(
+            "inertia", per_leg, "moments about z through each link's centre of mass, likewise", "kg·m²", nullable=True
+        ),
     }
     meaning = (
         "The links' own values: a link keeps its centre of mass at mid-length; given a mass alone it is a uniform "
@@ -341,9 +345,11 @@ def _inertia_links() -> Section:
 
 def _inertia_platform() -> Section:
     keys = {
-        "mass": desc("mass", POSITIVE, "the platform's mass (its moment in proportion where not given)", "kg"),
-        "inertia": desc("inertia", POSITIVE, "its moment about z through its centre of mass", "kg·m²"),
-        "com": desc("com", _POINT, "its centre of mass in the platform frame (about P, at φ = 0)", "m"),
+        "mass": desc(
+            "mass", POSITIVE, "the platform's mass (its moment in proportion where not given)", "kg", nullable=True
+        ),
+        "inertia": desc("inertia", POSITIVE, "its moment about z through its centre of mass", "kg·m²", nullable=True),
+        "com": desc("com", _POINT, "its centre of mass in the platform frame (about P, at φ = 0)", "m", nullable=True),
     }
     meaning = "The platform's own values, where known; the others are the material's plate."
     names = parser.INERTIA_PART_KEYS["platform"]

@@ -121,13 +121,18 @@ FIELDS: dict[type, tuple[Key, ...]] = {
         desc("slider_mass", POSITIVE, "mass of each rail carriage", "kg"),
         desc("slider_size", POSITIVE, "edge of the cubic carriage", "m"),
         desc("armature", Num(0.0), "reflected rotor inertia added to every actuated joint", "kg·m², kg"),
-        desc("links", Ref("manipulator.inertia.links"), "the links' own masses and moments, where known"),
-        desc("platform", Ref("manipulator.inertia.platform"), "the platform's own mass, moment and centre"),
+        desc(
+            "links", Ref("manipulator.inertia.links"), "the links' own masses and moments, where known", nullable=True
+        ),
+        desc(
+            "platform", Ref("manipulator.inertia.platform"), "the platform's own mass, moment and centre", nullable=True
+        ),
         desc(
             "carriage_mass",
             Union((POSITIVE, _PER_LEG)),
-            "mass of the rail carriages, one for all or one per leg (instead of slider_mass)",
+            "mass of the rail carriages, one for all or one per leg (instead of slider_mass); null: slider_mass",
             "kg",
+            nullable=True,
         ),
     ),
     specs.VideoSpec: (

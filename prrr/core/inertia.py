@@ -18,10 +18,13 @@ Frames (those of :mod:`prrr.core.geometry` and :mod:`prrr.sim.model`):
 Armature (the reflected rotor inertia, MuJoCo's ``armature``) is added on the actuated joints: on θ_i
 [kg·m²] and on ρ_i [kg].
 
-:class:`Material` is today's material description (the fields and defaults of
-``prrr.sim.settings.Inertia``: aluminium bars, plate and 0.2 kg carriages), and
-:meth:`MassModel.from_material` gives bit for bit the masses, centres and z-inertias that MuJoCo's model
-is built from (``Inertia.bar``, ``plate``, ``platform``, ``slider``); tests/test_inertia.py checks it.
+:class:`Material` describes the parts by a material density and sections (aluminium bars, plate and 0.2 kg
+carriages by default), with the full 3-D inertias MuJoCo needs (:meth:`Material.bar`, :meth:`Material.carriage`,
+:meth:`Material.plate_body`); :meth:`MassModel.from_material` gives its planar model directly.
+:class:`MassDescription` (``manipulator.inertia``) is the material plus the values a user knows of each part,
+the one source of the analytic :class:`MassModel` (:meth:`MassDescription.model`) and of MuJoCo's bodies
+(:meth:`MassDescription.bodies`, read by :mod:`prrr.sim.model`); tests/test_inertia.py and
+tests/test_mass_description.py check that both carry the same numbers, bit for bit.
 """
 
 from __future__ import annotations
@@ -273,7 +276,7 @@ class MassModel:
     @classmethod
     def from_material(cls, manip: Manipulator, material: Material = Material()) -> MassModel:
         """The mass model of uniform bars, a uniform plate and the material's carriages: the numbers
-        MuJoCo's model of ``manip`` is built from (``prrr.sim.settings.Inertia``), bit for bit.
+        MuJoCo's model of ``manip`` is built from by default (:meth:`MassDescription.bodies`), bit for bit.
 
         Bars of length l have their centre at (l/2, 0) in the link frame; the plate's centre is P for
         the equilateral shorthand, the triangle's centroid otherwise (:meth:`Material.plate`).

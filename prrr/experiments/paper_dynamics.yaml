@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../schemas/experiment.schema.json
 # Beyond statics: MuJoCo inverse dynamics along the paper's line traversed in 2.3 s (0.1 m/s), with the
-# links' masses and inertias (aluminium bars 20 mm x 10 mm, density 2700 kg/m^3; see prrr.sim.model.Inertia).
+# links' masses and inertias (aluminium bars 20 mm x 10 mm, density 2700 kg/m^3; the default manipulator.inertia).
 # How far are the torques including inertia from the static ones, and what does a per-point rail schedule
 # (the GA's, whose rails jump) cost dynamically compared with a path-continuous one?
 name: paper-dynamics
