@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 from conftest import PAPER_LINE, PAPER_WRENCH
 
+from prrr.core.inertia import MassDescription, Material
 from prrr.core.kinematics import inverse_kinematics
 from prrr.core.statics import efforts
 from prrr.errors import ConfigError
 from prrr.sim.dynamics import _second_difference, equal_steps, inverse_dynamics, timed_states
 from prrr.sim.model import build_model, joint_names, paper_manipulator
-from prrr.sim.settings import DynamicsSettings, Inertia
+from prrr.sim.settings import DynamicsSettings
 
 REGULAR = slice(0, 101)  # x in [0.25, 0.35] m, far from the singular region
 
@@ -51,9 +52,9 @@ def test_power_balance(legs):
     poses = PAPER_LINE[REGULAR]
     rho = _rails(manip, poses.shape[0])
     T = 0.5
-    inertia = Inertia(armature=1e-4)
+    inertia = MassDescription(Material(armature=1e-4))
     t, h = equal_steps(T, len(poses))
-    d = inverse_dynamics(manip, poses, rho, PAPER_WRENCH, t, h, DynamicsSettings(inertia=inertia))
+    d = inverse_dynamics(manip, poses, rho, PAPER_WRENCH, t, h, DynamicsSettings(), inertia)
     st = timed_states(manip, poses, rho, t, h)
     names = joint_names(manip)
     model = build_model(manip, rho[0], poses[0], inertia)
@@ -80,9 +81,9 @@ def test_power_balance(legs):
 
 def test_settings_and_inputs_are_checked():
     with pytest.raises(TypeError):
-        DynamicsSettings(traversal_time=2.3)  # the times are the trajectory's (trajectory.timing)
-    with pytest.raises(ConfigError, match="^inertia: expected an Inertia"):
-        DynamicsSettings(inertia={"density": 1.0})
+        DynamicsSettings(traversal_time=2.3)  # type: ignore[call-arg]  # the times are the trajectory's
+    with pytest.raises(TypeError, match="inertia"):  # the masses are the machine's, not the check's
+        DynamicsSettings(inertia={"density": 1.0})  # type: ignore[call-arg]
     with pytest.raises(ConfigError, match="at least 4"):
         inverse_dynamics(paper_manipulator(()), PAPER_LINE[:3], np.zeros(3), PAPER_WRENCH, np.arange(3.0))
     for bad in (np.arange(4.0)[::-1], np.arange(5.0), np.zeros(4)):

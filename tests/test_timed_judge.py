@@ -26,12 +26,12 @@ from test_dynamics_mujoco import mujoco_model
 from prrr.core import paper
 from prrr.core.dynamics import ActuatorEfforts, dynamic_efforts
 from prrr.core.geometry import Manipulator
-from prrr.core.inertia import MassModel, Material
+from prrr.core.inertia import MassDescription, MassModel, Material
 from prrr.core.kinematics import inverse_kinematics
 from prrr.errors import ConfigError
 from prrr.sim.checks import timed_check
 from prrr.sim.model import build_model
-from prrr.sim.settings import FEEDBACK_SHARE_TOL, TIMED_TOL, TRACK_TOL, Inertia, TimedReplaySettings
+from prrr.sim.settings import FEEDBACK_SHARE_TOL, TIMED_TOL, TRACK_TOL, TimedReplaySettings
 from prrr.sim.timed import effort_vector, exact_states, inverse_dynamics_at, timed_replay
 
 WRENCH = np.array(paper.WRENCH)
@@ -108,7 +108,7 @@ def paper_case(legs, n: int = 26, duration: float = 0.25, s: TimedReplaySettings
     t, poses, twist, accel, rho, rd, rdd = line(manip, duration, n)
     material = Material()
     mass = MassModel.from_material(manip, material)
-    inertia = Inertia(**dataclasses.asdict(material))
+    inertia = MassDescription(material)
     model = build_model(manip, rho[0], poses[0], inertia, kp=s.kp, kv=s.kv, kp_rail=s.kp_rail, kv_rail=s.kv_rail)
     states = exact_states(manip, poses, twist, accel, rho, rd, rdd)
     legs_sol = inverse_kinematics(manip, poses, rho)
@@ -183,7 +183,7 @@ def test_bad_settings_and_mismatched_models_are_refused():
     with pytest.raises(ValueError, match="gains"):
         timed_replay(stiff, manip, t, states, an, WRENCH)
     s = TimedReplaySettings()
-    model = build_model(manip, np.zeros(3), states.qpos[0, -3:], Inertia(), 1e-4, kp=s.kp, kv=s.kv)
+    model = build_model(manip, np.zeros(3), states.qpos[0, -3:], MassDescription(), 1e-4, kp=s.kp, kv=s.kv)
     with pytest.raises(ValueError, match="timestep"):
         timed_replay(model, manip, t, states, an, WRENCH)
     with pytest.raises(ValueError, match="times"):
