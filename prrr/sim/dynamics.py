@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from prrr.core.geometry import Manipulator
+from prrr.core.inertia import MassDescription
 from prrr.core.kinematics import inverse_kinematics
 from prrr.errors import ConfigError
 from prrr.sim.model import build_model, joint_names, qpos_from_ik
@@ -127,6 +128,7 @@ def inverse_dynamics(
     t: np.ndarray,
     step: float | None = None,
     settings: DynamicsSettings = DynamicsSettings(),
+    inertia: MassDescription = MassDescription(),
 ) -> DynamicEfforts:
     """Efforts along the timed trajectory from MuJoCo's inverse dynamics and the constraint-force split.
 
@@ -137,13 +139,14 @@ def inverse_dynamics(
         wrench: load applied to the platform, shape (P, 3) or (3,) [N, N, N·m].
         t, step: the samples' times (P,) [s] and their equal step or None (:func:`timed_states`).
         settings: :class:`DynamicsSettings`.
+        inertia: the masses of the moving parts (the experiment's ``manipulator.inertia``).
 
     Returns:
         :class:`DynamicEfforts`; NaN where MuJoCo's system is singular to working precision.
     """
     poses, rho, wrench = check_inputs(manip, poses, rho, wrench)
     states = timed_states(manip, poses, rho, t, step)
-    model = build_model(manip, rho[0], poses[0], settings.inertia)
+    model = build_model(manip, rho[0], poses[0], inertia)
     data = mujoco.MjData(model)
     e, _, _ = split_efforts(model, data, states.qpos, states.qvel, states.qacc, wrench)
     eff = efforts_from_actuators(manip, e)

@@ -73,14 +73,22 @@ def _attempt(
 
 
 def _static(exp: Experiment, a: VariantAnalysis, progress: Progress | None = None) -> StaticCheck:
-    return static_check(a.variant.manipulator, a.poses, a.rho, a.wrench, a.efforts)
+    return static_check(a.variant.manipulator, a.poses, a.rho, a.wrench, a.efforts, exp.inertia)
 
 
 def _replay(exp: Experiment, a: VariantAnalysis, progress: Progress | None = None) -> ReplayCheck:
     manip = a.variant.manipulator
     settings = exp.mujoco.replay_settings
     wrench = np.broadcast_to(a.wrench, a.poses.shape)
-    rr = replay(manip, a.poses, a.rho, wrench, settings, progress=stage(progress, f"{a.variant.name} replay"))
+    rr = replay(
+        manip,
+        a.poses,
+        a.rho,
+        wrench,
+        settings,
+        progress=stage(progress, f"{a.variant.name} replay"),
+        inertia=exp.inertia,
+    )
     length = a.variant.optimizer.characteristic_length
     return replay_check(manip, rr, a.poses, a.wrench, exp.thresholds, length, settings.track_tol)
 
@@ -91,4 +99,6 @@ def _dynamics(exp: Experiment, a: VariantAnalysis, progress: Progress | None = N
     if motion is None:
         raise ValueError("the MuJoCo dynamics check needs a timed trajectory (the parser refuses one without)")
     manip = a.variant.manipulator
-    return dynamics_check(manip, a.poses, a.rho, a.wrench, a.efforts, a.singular, settings, motion.t, motion.step)
+    return dynamics_check(
+        manip, a.poses, a.rho, a.wrench, a.efforts, a.singular, settings, motion.t, motion.step, exp.inertia
+    )
