@@ -241,7 +241,7 @@ def fake_render(monkeypatch):
     def run_variant(exp, variant, progress=None, mujoco=False, log=None):
         return variant
 
-    def render_variant(res, path, video, progress=None):
+    def render_variant(res, path, video, progress=None, inertia=None):
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         Path(path).write_bytes(b"new video")
         written.append(Path(path))
