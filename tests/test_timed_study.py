@@ -21,6 +21,7 @@ from prrr.core.dynamics import body_motion, kinetic_energy
 from prrr.errors import ConfigError
 from prrr.io.tables import TIMED_COLUMNS, trajectory_csv
 from prrr.optim.dynamic_terms import score
+from prrr.study.executor import make_executor
 from prrr.study.study import run_study
 from prrr.study.timed import rail_rates, timed_of, timed_problem
 from prrr.study.variant import run_variant
@@ -49,8 +50,11 @@ def test_without_timing_nothing_moves():
 
 @pytest.mark.parametrize("legs", [[], [2], [1, 3], [1, 2, 3]])
 def test_the_efforts_with_inertia_balance_the_power(legs):
-    """Σ τ θ̇ + Σ f ρ̇ + F·ẋ = dE/dt along the timed line, dE/dt by central differences of E in time."""
-    exp = parse_experiment(_doc(FAST, [{"name": "v", "redundant_legs": legs, "optimizer": PATH}]))
+    """Σ τ θ̇ + Σ f ρ̇ + F·ẋ = dE/dt along the timed line, dE/dt by central differences of E in time (at
+    constant speed, so that the samples are equally spaced in time too: 201 of them, 1 ms apart)."""
+    doc = _doc({"duration": 0.2, "profile": "constant"}, [{"name": "v", "redundant_legs": legs, "optimizer": PATH}])
+    doc["trajectory"]["step"] = 0.0002
+    exp = parse_experiment(doc)
     res = run_variant(exp, exp.variants[0], log=lambda _: None)
     moving, manip = res.timed, res.variant.manipulator
     timed = timed_of(exp)
@@ -59,12 +63,22 @@ def test_the_efforts_with_inertia_balance_the_power(legs):
     t = moving.motion.t
     power = np.sum(e.tau * r.theta_dot, axis=-1) + np.sum(np.where(manip.redundant_mask, e.force * r.rho_dot, 0.0), -1)
     power += r.twist @ np.asarray(res.wrench)
-    gain = np.gradient(energy, t)
-    inner = slice(2, -2)
-    scale = np.max(np.abs(power)) + 1e-12
-    assert np.max(np.abs(power[inner] - gain[inner])) / scale < 2e-3
-    # At rest at both ends (minimum jerk): the efforts there are the statics of the load.
-    np.testing.assert_allclose(e.tau[[0, -1]], res.efforts.tau[[0, -1]], rtol=1e-9, atol=1e-9)
+    h = t[1] - t[0]
+    np.testing.assert_allclose(np.diff(t), h, rtol=1e-9)
+    gain = (energy[:-4] - 8.0 * energy[1:-3] + 8.0 * energy[3:-1] - energy[4:]) / (12.0 * h)  # fourth order
+    error = np.max(np.abs(power[2:-2] - gain)) / np.max(np.abs(power))
+    assert 0.0 < error < 1e-4, error
+
+
+def test_at_rest_the_efforts_with_inertia_are_the_statics():
+    """Minimum jerk starts and ends at rest, platform and rails: there the efforts are the statics (to the rails' round-off)."""
+    exp = parse_experiment(_doc(FAST, [{"name": "v", "redundant_legs": [1, 2], "optimizer": PATH}]))
+    res = run_variant(exp, exp.variants[0], log=lambda _: None)
+    r = res.timed.rates
+    assert np.all(r.twist[[0, -1]] == 0.0) and np.all(r.accel[[0, -1]] == 0.0)
+    assert np.max(np.abs(r.rho_dot[[0, -1]])) < 1e-12 and np.max(np.abs(r.rho_ddot[[0, -1]])) < 1e-9
+    np.testing.assert_allclose(res.timed.efforts.tau[[0, -1]], res.efforts.tau[[0, -1]], rtol=1e-9, atol=1e-9)
+    assert not np.allclose(res.timed.efforts.tau[len(res.poses) // 2], res.efforts.tau[len(res.poses) // 2])
 
 
 def test_the_rails_rates_are_the_cubics_through_the_samples():
@@ -80,7 +94,7 @@ def test_the_rails_rates_are_the_cubics_through_the_samples():
 def test_the_summary_and_the_table_come_from_the_csv():
     variants = [{"name": "3-RRR", "redundant_legs": []}, {"name": "2-DOKR", "redundant_legs": [1, 2], "optimizer": PATH}]
     exp = parse_experiment(_doc(FAST, variants))
-    study = run_study(exp, workers=1, log=lambda _: None)
+    study = run_study(exp, mujoco=False, log=lambda _: None)
     rows = list(csv.DictReader(io.StringIO(trajectory_csv(study.variants))))
     for res in study.variants:
         mine = [r for r in rows if r["variant"] == res.variant.name]
@@ -128,7 +142,7 @@ def test_the_dynamic_method_beats_the_quasi_static_schedules_moving():
         {"name": "ga", "redundant_legs": legs},
     ]
     exp = parse_experiment(_doc({"duration": 0.15, "profile": "minimum_jerk"}, variants))
-    study = run_study(exp, workers=1, log=lambda _: None)
+    study = run_study(exp, mujoco=False, log=lambda _: None)
     dyn = study.variant("dynamic")
     assert dyn.timed.own_rates and dyn.optim.rates is not None
     problem = timed_problem(dyn.variant, timed_of(exp), dyn.poses, dyn.wrench)
@@ -140,7 +154,8 @@ def test_the_dynamic_method_beats_the_quasi_static_schedules_moving():
     # The study's efforts with inertia are the optimiser's own score's.
     np.testing.assert_allclose(dyn.timed.efforts.tau, mine.efforts.tau, rtol=1e-12, atol=1e-12)
     # The same bytes on two workers.
-    two = run_study(exp, workers=2, log=lambda _: None)
+    with make_executor(2) as pool:
+        two = run_study(exp, mujoco=False, log=lambda _: None, executor=pool)
     assert trajectory_csv(two.variants) == trajectory_csv(study.variants)
 
 
