@@ -92,7 +92,10 @@ def test_the_rails_rates_are_the_cubics_through_the_samples():
 
 
 def test_the_summary_and_the_table_come_from_the_csv():
-    variants = [{"name": "3-RRR", "redundant_legs": []}, {"name": "2-DOKR", "redundant_legs": [1, 2], "optimizer": PATH}]
+    variants = [
+        {"name": "3-RRR", "redundant_legs": []},
+        {"name": "2-DOKR", "redundant_legs": [1, 2], "optimizer": PATH},
+    ]
     exp = parse_experiment(_doc(FAST, variants))
     study = run_study(exp, mujoco=False, log=lambda _: None)
     rows = list(csv.DictReader(io.StringIO(trajectory_csv(study.variants))))
@@ -164,7 +167,10 @@ def test_the_dynamic_method_beats_the_quasi_static_schedules_moving():
     [
         (_doc(None, [{"name": "d", "redundant_legs": [1], "optimizer": {"method": "dynamic"}}]), "trajectory.timing"),
         (_doc(None, [{"name": "d", "redundant_legs": [1]}], constraints={"rail_speed_max": 1.0}), "trajectory.timing"),
-        (_doc(None, [{"name": "d", "redundant_legs": [1], "constraints": {"rail_accel_max": 9.0}}]), "trajectory.timing"),
+        (
+            _doc(None, [{"name": "d", "redundant_legs": [1], "constraints": {"rail_accel_max": 9.0}}]),
+            "trajectory.timing",
+        ),
         (_doc(FAST, [{"name": "d", "redundant_legs": [1]}], constraints={"rail_speed_max": -1.0}), "rail_speed_max"),
     ],
 )

@@ -305,15 +305,21 @@ def _check_timed(root: Context, raw_variants: Any, variants: tuple[Variant, ...]
     for j, v in enumerate(variants):
         if v.manipulator.dokr and v.optimizer.entry.timed:
             where = root.at("variants").at(j) if _own(raw_variants, j, "optimizer", "method") else root
-            raise where.at("optimizer").at("method").error(
-                f"variant {v.name!r}: the {v.optimizer.method} method chooses rails moving in time, which needs the "
-                f"trajectory's times: {how}"
+            raise (
+                where.at("optimizer")
+                .at("method")
+                .error(
+                    f"variant {v.name!r}: the {v.optimizer.method} method chooses rails moving in time, which needs the "
+                    f"trajectory's times: {how}"
+                )
             )
         for key in RATE_LIMIT_NAMES:
             if getattr(v.constraints, key) is not None:
                 where = root.at("variants").at(j) if _own(raw_variants, j, "constraints", key) else root
-                raise where.at("constraints").at(key).error(
-                    f"variant {v.name!r}: a limit on the rails' rates needs the trajectory's times: {how}"
+                raise (
+                    where.at("constraints")
+                    .at(key)
+                    .error(f"variant {v.name!r}: a limit on the rails' rates needs the trajectory's times: {how}")
                 )
 
 

@@ -194,7 +194,9 @@ def violation(manip: Manipulator, legs: LegSolution, eff: Efforts, ind: Indicato
     return Violations(parts, np.where(bad | ~np.isfinite(total), np.inf, total))
 
 
-def rate_excess(manip: Manipulator, rho_dot: np.ndarray, rho_ddot: np.ndarray, limits: Constraints) -> dict[str, np.ndarray]:
+def rate_excess(
+    manip: Manipulator, rho_dot: np.ndarray, rho_ddot: np.ndarray, limits: Constraints
+) -> dict[str, np.ndarray]:
     """The normalised excess of the rate limits (:data:`RATE_LIMIT_NAMES`, only those set) of a timed schedule.
 
     Args:

@@ -43,12 +43,25 @@ def _replay(c: ReplayCheck) -> dict:
 
 
 def _dynamics(c: DynamicsCheck) -> dict:
+    j = c.timed
     return {
         "traversal_time": c.traversal_time,
         "max_abs_difference_from_static": c.max_abs_difference_from_static,
         "max_abs_difference_at_x": c.max_abs_difference_at_x,
         "median_abs_difference_from_static": c.median_abs_difference_from_static,
         "median_rel_difference_from_static": c.median_rel_difference_from_static,
+        "max_rel_error": j.max_rel_error,
+        "max_rel_error_at_x": j.max_rel_error_at_x,
+        "points_compared": j.points_compared,
+        "tolerance": j.tolerance,
+        "within_tolerance": j.within_tolerance,
+        "replay_stable": bool(j.replay.stable),
+        "replay_warnings": list(j.replay.warnings),
+        "max_tracking_error": j.max_tracking_error,
+        "off_track_points": j.off_track_points,
+        "track_tol": j.track_tol,
+        "rms_feedback_share": j.rms_feedback_share,
+        "feedback_tol": j.feedback_tol,
     }
 
 
@@ -262,13 +275,24 @@ def _timed_table(study: StudyResult) -> list[str]:
         return []
     duration = rows[0][1].duration
     head = f"{'variant':<16}{'peak ‖τ‖ dyn':>14}{'RMS ‖τ‖ dyn':>13}{'max |ρ̇| [m/s]':>15}{'max |ρ̈| [m/s²]':>16}"
-    head += f"{'max |f| dyn [N]':>17}"
+    head += f"{'max |f| dyn [N]':>17}{'MJ dyn':>9}{'track [mm]':>12}{'feedback':>10}"
     lines = ["", f"moving: the trajectory in {_figure(duration, '.4g')} s, efforts with inertia [N·m, N]", head]
     lines.append("-" * len(head))
-    for _, s in rows:
+    for res, s in rows:
         line = f"{s.name:<16}{_figure(s.peak_dynamic_torque_norm, '.4g'):>14}{_figure(s.rms_dynamic_torque_norm, '.4g'):>13}"
         line += f"{_figure(s.max_rail_speed, '.3g'):>15}{_figure(s.max_rail_accel, '.3g'):>16}"
-        lines.append(line + f"{_figure(s.max_dynamic_rail_force, '.3g'):>17}")
-    lines.append("RMS: over time (trapezoid rule).  ρ̇, ρ̈: the actuated rails' rates (the C² cubic through a quasi-static")
-    lines.append("schedule's samples; a dynamic schedule's own).")
+        line += f"{_figure(s.max_dynamic_rail_force, '.3g'):>17}"
+        judged = res.sim.dynamics.timed if res.sim.dynamics is not None else None
+        mj = "-" if judged is None else _figure(judged.max_rel_error, ".1e")
+        track = "-" if judged is None or judged.max_tracking_error is None else _millimetres(judged.max_tracking_error)
+        share = "-" if judged is None else _figure(judged.rms_feedback_share, ".2%")
+        lines.append(line + f"{mj:>9}{track:>12}{share:>10}")
+    lines.append(
+        "RMS: over time (trapezoid rule).  ρ̇, ρ̈: the actuated rails' rates (the C² cubic through a quasi-static"
+    )
+    lines.append(
+        "schedule's samples; a dynamic schedule's own).  MJ dyn: MuJoCo's inverse dynamics at the exact states,"
+    )
+    lines.append("max relative difference from the analytic efforts.  track, feedback: MuJoCo's forward replay in time")
+    lines.append("driven by them: its largest tracking error, and the servos' RMS share of the efforts applied.")
     return lines

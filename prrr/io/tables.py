@@ -66,8 +66,16 @@ SIM_COLUMNS = {
         "tau1_sim", "tau2_sim", "tau3_sim", "f1_sim", "f2_sim", "f3_sim",
         "tau1_ref", "tau2_ref", "tau3_ref",
     ),
-    "dynamics": ("tau1_dyn_mj", "tau2_dyn_mj", "tau3_dyn_mj", "f1_dyn_mj", "f2_dyn_mj", "f3_dyn_mj"),
+    "dynamics": (
+        "tau1_dyn_mj", "tau2_dyn_mj", "tau3_dyn_mj", "f1_dyn_mj", "f2_dyn_mj", "f3_dyn_mj",
+        "x_fwd", "y_fwd", "phi_fwd", "track_fwd",
+        "tau1_fwd", "tau2_fwd", "tau3_fwd", "f1_fwd", "f2_fwd", "f3_fwd", "feedback_share_fwd",
+    ),
 }  # fmt: skip
+"""The MuJoCo checks' columns: ``*_mj`` the static check's; ``*_sim`` and ``*_ref`` the quasi-static
+replay's; ``*_dyn_mj`` MuJoCo's inverse dynamics at the exact states of the timed motion, and ``*_fwd`` its
+forward replay in time (the pose reached, the tracking error [m], the efforts applied, feed-forward plus
+feedback, and the feedback's share of them)."""
 #: With ``trajectory.timing``: each row's time [s], the platform's twist and acceleration (SI, rad/s), the
 #: rails' rates, and the analytic efforts with inertia (:mod:`prrr.study.timed`); ``f*`` of a leg without
 #: a rail left empty, as ``f*``.
@@ -143,6 +151,13 @@ def trajectory_rows(result: VariantResult) -> tuple[list[str], list[list[Any]]]:
                 row += [*rr.pose[p], *rr.rho[p], *check.theta[p], *rr.tau[p]]
                 row += [rr.force[p, i] if mask[i] else None for i in range(3)]
                 row += [*check.tau_ref[p]]
+            elif name == "dynamics":
+                fwd = check.timed.replay
+                row += [*check.tau[p]]
+                row += [check.force[p, i] if mask[i] else None for i in range(3)]
+                row += [*fwd.pose[p], fwd.tracking_error[p], *fwd.tau[p]]
+                row += [fwd.force[p, i] if mask[i] else None for i in range(3)]
+                row += [fwd.feedback_share[p]]
             else:
                 row += [*check.tau[p]]
                 row += [check.force[p, i] if mask[i] else None for i in range(3)]

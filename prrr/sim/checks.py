@@ -10,8 +10,8 @@
   Where the simulated platform left the line or the working mode is counted and reported separately:
   that is the mechanism failing to do what the analysis assumes, not a disagreement of the two
   computations.
-- :class:`DynamicsCheck` (:func:`dynamics_check`): efforts including inertia along a timed traversal,
-  and how far they are from the static ones.
+- :class:`DynamicsCheck` (:func:`dynamics_check`): efforts including inertia along a timed traversal, by
+  MuJoCo at the exact states (its :class:`TimedCheck`), and how far they are from the static ones.
 - :class:`TimedCheck` (:func:`timed_check`): the moving machine judged by MuJoCo: its inverse dynamics at
   the exact states of the timed motion against the analytic efforts with inertia, and the forward
   replay in time driven by them (tracking error, the feedback's share of the efforts).
@@ -21,6 +21,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import mujoco
@@ -31,9 +32,9 @@ from prrr.core.geometry import Manipulator
 from prrr.core.inertia import MassDescription
 from prrr.core.singularity import Thresholds, indicators
 from prrr.core.statics import Efforts, efforts
-from prrr.sim.dynamics import inverse_dynamics
+from prrr.sim.model import build_model
 from prrr.sim.replay import ReplayResult, reached_legs
-from prrr.sim.settings import REPLAY_TOL, STATIC_TOL, TIMED_TOL, TRACK_TOL, DynamicsSettings, TimedReplaySettings
+from prrr.sim.settings import REPLAY_TOL, STATIC_TOL, TIMED_TOL, TRACK_TOL, TimedReplaySettings
 from prrr.sim.static_check import static_efforts
 from prrr.sim.timed import ExactStates, TimedReplay, effort_vector, inverse_dynamics_at, timed_replay
 
@@ -176,18 +177,23 @@ class ReplayCheck(NamedTuple):
 
 
 class DynamicsCheck(NamedTuple):
-    """Efforts with inertia along the timed traversal, against the static ones.
+    """Efforts with inertia along the timed traversal, judged by MuJoCo, and how far they are from the static ones.
+
+    MuJoCo's inverse dynamics runs at the exact states of the motion (:func:`prrr.sim.timed.exact_states`:
+    q, q̇, q̈ from the analytic rates), so it agrees with the analytic efforts with inertia to round-off
+    (:attr:`timed`), and drives the forward replay in time.
 
     Attributes:
-        tau: revolute torques with inertia, shape (P, 3) [N·m].
-        force: rail forces with inertia, shape (P, 3) [N].
-        difference: per point max |τ_dyn − τ| over the revolute actuators, shape (P,) [N·m].
+        tau: MuJoCo's revolute torques with inertia, shape (P, 3) [N·m].
+        force: its rail forces with inertia, shape (P, 3) [N].
+        difference: per point max |τ_dyn − τ| over the revolute actuators (τ the statics), shape (P,) [N·m].
         traversal_time: time to run through the trajectory [s].
         max_abs_difference_from_static: largest ``difference`` [N·m].
         max_abs_difference_at_x: platform x of that point [m].
         median_abs_difference_from_static: median of ``difference`` [N·m].
         median_rel_difference_from_static: median of ``difference`` / max |τ| over the regular points
             (None when no point is regular).
+        timed: MuJoCo against the analytic efforts with inertia, and the forward replay (:class:`TimedCheck`).
     """
 
     tau: np.ndarray
@@ -198,6 +204,11 @@ class DynamicsCheck(NamedTuple):
     max_abs_difference_at_x: float
     median_abs_difference_from_static: float
     median_rel_difference_from_static: float | None
+    timed: TimedCheck
+
+    def problems(self) -> list[str]:
+        """The judge's disagreements (:meth:`TimedCheck.problems`)."""
+        return self.timed.problems()
 
 
 class SimChecks(NamedTuple):
@@ -228,7 +239,8 @@ class SimChecks(NamedTuple):
     def problems(self) -> list[str]:
         """One sentence per failed check and per replay problem, each starting ``MuJoCo <check>``."""
         out = [f"MuJoCo {name} failed: {error}" for name, _, error in self.ran() if error is not None]
-        return out + (self.replay.problems() if self.replay is not None else [])
+        out += self.replay.problems() if self.replay is not None else []
+        return out + (self.dynamics.problems() if self.dynamics is not None else [])
 
 
 def static_check(
@@ -339,42 +351,51 @@ def replay_check(
 
 def dynamics_check(
     manip: Manipulator,
+    inertia: MassDescription,
     poses: np.ndarray,
     rho: np.ndarray,
     wrench: np.ndarray,
-    analytic: Efforts,
+    times: np.ndarray,
+    states: ExactStates,
+    analytic: ActuatorEfforts,
+    static: Efforts,
     singular: np.ndarray,
-    settings: DynamicsSettings,
-    t: np.ndarray,
-    step: float | None = None,
-    inertia: MassDescription = MassDescription(),
+    settings: TimedReplaySettings = TimedReplaySettings(),
 ) -> DynamicsCheck:
-    """Inverse dynamics along the timed traversal against the ``analytic`` static efforts.
+    """MuJoCo's inverse dynamics at the exact states of the timed motion against the analytic efforts with
+    inertia (:func:`timed_check`, with its forward replay), and those against the static efforts.
 
     Args:
-        poses: shape (P, 3); rho: shape (P, 3) [m]; wrench: shape (3,) or (P, 3).
-        analytic: the static efforts there; singular: near-singular points, shape (P,) bool, left out
-            of the relative median.
-        settings: the MuJoCo dynamics settings. inertia: the masses (the experiment's ``manipulator.inertia``).
-        t, step: the samples' times (P,) [s] and their equal step or None
-            (:func:`prrr.sim.dynamics.timed_states`); the traversal time is t[-1] − t[0].
+        manip: the manipulator; inertia: its masses (the experiment's ``manipulator.inertia``).
+        poses: shape (P, 3); rho: full rails, shape (P, 3) [m]; wrench: shape (3,) or (P, 3).
+        times: the samples' times (P,) [s]; states: :func:`prrr.sim.timed.exact_states` there.
+        analytic: the analytic efforts with inertia; static: the static efforts; singular: near-singular
+            points, shape (P,) bool, left out of the relative median.
+        settings: the forward replay's (its gains and step build the model).
     """
-    dyn = inverse_dynamics(manip, poses, rho, np.broadcast_to(wrench, poses.shape), t, step, settings, inertia)
-    per_point = np.nanmax(np.abs(dyn.tau - analytic.tau), axis=1)
-    scale = np.nanmax(np.abs(analytic.tau), axis=1)
+    model = build_model(
+        manip, rho[0], poses[0], inertia, settings.timestep,
+        kp=settings.kp, kv=settings.kv, kp_rail=settings.kp_rail, kv_rail=settings.kv_rail,
+    )  # fmt: skip
+    timed = timed_check(model, manip, times, states, analytic, wrench, settings)
+    with np.errstate(all="ignore"):
+        per_point = np.max(np.abs(timed.tau - static.tau), axis=1)
+        scale = np.max(np.abs(static.tau), axis=1)
     regular = ~singular & np.isfinite(per_point)
-    i = int(np.nanargmax(per_point))
+    finite = np.isfinite(per_point)
+    i = int(np.argmax(np.where(finite, per_point, -np.inf))) if finite.any() else 0
     return DynamicsCheck(
-        tau=dyn.tau,
-        force=dyn.force,
+        tau=timed.tau,
+        force=timed.force,
         difference=per_point,
-        traversal_time=float(t[-1] - t[0]),
-        max_abs_difference_from_static=float(per_point[i]),
+        traversal_time=float(times[-1] - times[0]),
+        max_abs_difference_from_static=float(per_point[i]) if finite.any() else math.nan,
         max_abs_difference_at_x=float(poses[i, 0]),
-        median_abs_difference_from_static=float(np.nanmedian(per_point)),
+        median_abs_difference_from_static=float(np.nanmedian(per_point)) if finite.any() else math.nan,
         median_rel_difference_from_static=(
-            float(np.nanmedian(per_point[regular] / scale[regular])) if regular.any() else None
+            float(np.median(per_point[regular] / scale[regular])) if regular.any() else None
         ),
+        timed=timed,
     )
 
 

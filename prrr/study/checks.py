@@ -13,6 +13,7 @@ from typing import TypeVar
 import numpy as np
 
 from prrr.config.experiment import Experiment
+from prrr.core.dynamics import ActuatorEfforts
 from prrr.errors import SimulationError
 from prrr.progress import Progress, stage
 from prrr.sim.checks import (
@@ -25,6 +26,7 @@ from prrr.sim.checks import (
     static_check,
 )
 from prrr.sim.replay import replay
+from prrr.sim.timed import exact_states
 from prrr.study.results import VariantAnalysis
 
 __all__ = ["simulate_variant"]
@@ -94,11 +96,10 @@ def _replay(exp: Experiment, a: VariantAnalysis, progress: Progress | None = Non
 
 
 def _dynamics(exp: Experiment, a: VariantAnalysis, progress: Progress | None = None) -> DynamicsCheck:
-    settings = exp.mujoco.dynamics_settings
-    motion = exp.motion()
-    if motion is None:
+    moving = a.timed
+    if moving is None:
         raise ValueError("the MuJoCo dynamics check needs a timed trajectory (the parser refuses one without)")
-    manip = a.variant.manipulator
-    return dynamics_check(
-        manip, a.poses, a.rho, a.wrench, a.efforts, a.singular, settings, motion.t, motion.step, exp.inertia
-    )
+    manip, m, r = a.variant.manipulator, moving.motion, moving.rates
+    states = exact_states(manip, a.poses, m.twist, m.accel, a.rho, r.rho_dot, r.rho_ddot)
+    analytic = ActuatorEfforts(moving.efforts.tau, moving.efforts.force)
+    return dynamics_check(manip, exp.inertia, a.poses, a.rho, a.wrench, m.t, states, analytic, a.efforts, a.singular)

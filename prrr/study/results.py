@@ -91,6 +91,7 @@ class VariantAnalysis(NamedTuple):
         objective: τᵀτ of the experiment's objective, shape (P,).
         indicators: singularity indicators, with the classification.
         violations: the variant's ``constraints`` at its rails; None when it sets no limit.
+        timed: the schedule moving along the timed trajectory; None without ``trajectory.timing``.
     """
 
     variant: Variant
@@ -102,6 +103,7 @@ class VariantAnalysis(NamedTuple):
     objective: np.ndarray
     indicators: Indicators
     violations: Violations | None
+    timed: TimedAnalysis | None = None
 
     @property
     def singular(self) -> np.ndarray:

@@ -25,10 +25,10 @@ from prrr.core.constraints import Violations, merged, rate_excess, violation
 from prrr.core.dynamics import DynamicEfforts, Rates, dynamic_efforts, joint_rates
 from prrr.core.inertia import MassModel
 from prrr.core.kinematics import LegSolution
+from prrr.core.schedules import timed_path
 from prrr.core.singularity import Indicators
 from prrr.core.splines import evaluate, interpolant
 from prrr.core.statics import Efforts
-from prrr.core.schedules import timed_path
 from prrr.core.timing import Motion
 from prrr.optim.dynamic_terms import DynamicProblem
 

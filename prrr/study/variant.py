@@ -146,11 +146,10 @@ def run_variant(
         rho = np.zeros((len(poses), 3))
     seconds = time.perf_counter() - t0
     analysis = analyse(variant, poses, wrench, rho, exp.thresholds)
-    moving = None
     if timed is not None:
         own = None if opt is None else opt.rates
         moving = timed_analysis(variant, timed, poses, analysis.legs, analysis.indicators, rho, wrench, own)
-        analysis = analysis._replace(violations=moving.violations)
+        analysis = analysis._replace(violations=moving.violations, timed=moving)
     sim = simulate_variant(exp, analysis, progress) if mujoco else SimChecks()
     res = VariantResult(
         variant=variant,
@@ -169,7 +168,7 @@ def run_variant(
         u=exp.trajectory.places(manip.platform_radius),
         by_x=exp.trajectory.by_x,
         violations=analysis.violations,
-        timed=moving,
+        timed=analysis.timed,
     )
     for note in variant_notes(res):
         (log or to_stderr)(note)
