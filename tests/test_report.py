@@ -27,7 +27,8 @@ def report(tmp_path_factory):
     exps.mkdir()
     for name in REPORT_EXPERIMENTS:
         data = yaml.safe_load((ROOT / "experiments" / f"{name}.yaml").read_text())
-        data["trajectory"] = SHORT
+        timing = data.get("trajectory", {}).get("timing")
+        data["trajectory"] = dict(SHORT, timing=timing) if timing is not None else SHORT
         dynamics = bool(data.get("mujoco", {}).get("dynamics", False))
         data["mujoco"] = {"static_check": False, "replay": False, "dynamics": dynamics}
         data["video"] = {"enabled": False}

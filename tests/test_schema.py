@@ -302,6 +302,7 @@ LOADER_ONLY_CASES = {
     "no pose file": "files",
     "too much memory": "files",
     "optimizer.ga.population = its bound": "cross-key",  # 2, and elite is 2
+    "optimizer.dynamic.screen = its bound": "cross-key",  # 0, and restarts is 2 (at most screen)
     "trajectory.timing: expected a duration [s] or a speed": "cross-key",
     "trajectory.timing.accel: needs accel": "cross-key",
     "trajectory.timing.accel: takes at least 1.35647 s, more than the duration 1 s: expected accel >= 0.92 m/s²": (

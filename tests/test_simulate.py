@@ -20,10 +20,11 @@ SHORT = {"start": [0.30, 0.144], "end": [0.303, 0.144], "step": 0.001}
 
 
 def _exp(**mujoco):
+    timed = dict(SHORT, timing={"duration": 0.5, "profile": "constant"})  # the dynamics check needs times
     return parse_experiment(
         {
             "name": "t",
-            "trajectory": SHORT,
+            "trajectory": timed if mujoco.get("dynamics") else SHORT,
             "variants": [{"name": "3-RRR"}, {"name": "1-DOKR", "redundant_legs": [1]}],
             "mujoco": {"static_check": True, "replay": False, **mujoco},
         }

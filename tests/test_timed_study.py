@@ -71,7 +71,8 @@ def test_the_efforts_with_inertia_balance_the_power(legs):
 
 
 def test_at_rest_the_efforts_with_inertia_are_the_statics():
-    """Minimum jerk starts and ends at rest, platform and rails: there the efforts are the statics (to the rails' round-off)."""
+    """Minimum jerk starts and ends at rest, platform and rails: there the efforts are the statics (to the
+    rails' round-off)."""
     exp = parse_experiment(_doc(FAST, [{"name": "v", "redundant_legs": [1, 2], "optimizer": PATH}]))
     res = run_variant(exp, exp.variants[0], log=lambda _: None)
     r = res.timed.rates

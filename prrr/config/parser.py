@@ -309,8 +309,8 @@ def _check_timed(root: Context, raw_variants: Any, variants: tuple[Variant, ...]
                 where.at("optimizer")
                 .at("method")
                 .error(
-                    f"variant {v.name!r}: the {v.optimizer.method} method chooses rails moving in time, which needs the "
-                    f"trajectory's times: {how}"
+                    f"variant {v.name!r}: the {v.optimizer.method} method chooses rails moving in time, which "
+                    f"needs the trajectory's times: {how}"
                 )
             )
         for key in RATE_LIMIT_NAMES:

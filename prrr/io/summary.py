@@ -279,7 +279,8 @@ def _timed_table(study: StudyResult) -> list[str]:
     lines = ["", f"moving: the trajectory in {_figure(duration, '.4g')} s, efforts with inertia [N·m, N]", head]
     lines.append("-" * len(head))
     for res, s in rows:
-        line = f"{s.name:<16}{_figure(s.peak_dynamic_torque_norm, '.4g'):>14}{_figure(s.rms_dynamic_torque_norm, '.4g'):>13}"
+        line = f"{s.name:<16}{_figure(s.peak_dynamic_torque_norm, '.4g'):>14}"
+        line += f"{_figure(s.rms_dynamic_torque_norm, '.4g'):>13}"
         line += f"{_figure(s.max_rail_speed, '.3g'):>15}{_figure(s.max_rail_accel, '.3g'):>16}"
         line += f"{_figure(s.max_dynamic_rail_force, '.3g'):>17}"
         judged = res.sim.dynamics.timed if res.sim.dynamics is not None else None
