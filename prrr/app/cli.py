@@ -29,7 +29,7 @@ from prrr.app.signals import stopping
 from prrr.config.schema import KINDS
 from prrr.core.validate import one_line
 from prrr.errors import PrrrError
-from prrr.study.executor import stop_fork_server
+from prrr.study.executor import prestart, stop_fork_server
 
 __all__ = ["main", "default_experiment", "EXIT_OK", "EXIT_INTERNAL", "EXIT_USER", "EXIT_INTERRUPTED"]
 
@@ -173,18 +173,25 @@ def _positive(text: str) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from prrr.app.run import run_command
+    # The pool's fork server imports prrr.app.run (the module of its tasks: matplotlib, MuJoCo, seconds) while
+    # this process imports it too, not after.
+    prestart(args.workers, ["prrr.app.run"])
+    try:
+        from prrr.app.run import run_command
 
-    run_command(
-        args.experiment,
-        args.out,
-        force=args.force,
-        quiet=args.quiet,
-        mujoco=not args.no_mujoco,
-        video=args.video,
-        figures=not args.no_figures,
-        workers=args.workers,
-    )
+        run_command(
+            args.experiment,
+            args.out,
+            force=args.force,
+            quiet=args.quiet,
+            mujoco=not args.no_mujoco,
+            video=args.video,
+            figures=not args.no_figures,
+            workers=args.workers,
+        )
+    except BaseException:
+        stop_fork_server()  # it may still be importing: a failed run ends at once
+        raise
     return EXIT_OK
 
 

@@ -47,6 +47,7 @@ __all__ = [
     "make_executor",
     "local_cluster",
     "default_workers",
+    "prestart",
     "Completed",
     "gather",
 ]
@@ -173,6 +174,15 @@ def _start_helpers(preload: Sequence[str]) -> None:
     forkserver.set_forkserver_preload(list(preload))
     with _sigint_blocked():
         forkserver.ensure_running()
+
+
+def prestart(workers: int | None, preload: Sequence[str]) -> None:
+    """Start the fork server of a local pool of ``workers`` (None: all cores) now, importing ``preload`` (the
+    modules :func:`make_executor` will be given), unless that pool would be :class:`Serial`: the server
+    imports them (seconds) while the caller does its own imports, instead of after them. A caller that then
+    fails ends it with :func:`stop_fork_server`."""
+    if (workers or default_workers()) > 1:
+        _start_helpers(preload)
 
 
 def stop_fork_server() -> None:
