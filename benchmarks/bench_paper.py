@@ -5,7 +5,9 @@ Run: ``.venv/bin/python -m benchmarks.bench_paper [--repeats N]``, or as figure 
 interleaved:
 
 - the command itself, as a user runs it (a new process: start, imports, the pool on all cores, the
-  seven variants, tables and figures), wall time; target ≤ 8 s (issue "Time and progress");
+  seven variants, tables and figures): its wall time (target ≤ 8 s, issue "Time and progress") and the CPU
+  time of all its processes (the fork server's workers included: the command runs under a launcher that
+  is their subreaper, :func:`_measured`), the figure that load on a shared machine leaves comparable;
 - the same run in one process (``workers=1``), every stage timed in wall and CPU time: each variant's
   optimisation and analysis (:func:`prrr.study.variant.run_variant`), and inside the path variants' trade-off
   sweep (:func:`prrr.optim.path.path_sweep`: the lattice costs, one DP per distinct lattice half-width with
@@ -18,6 +20,10 @@ from __future__ import annotations
 import argparse
 import contextlib
 import copy
+import ctypes
+import json
+import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -98,13 +104,32 @@ def _experiment_file(points: int, folder: Path) -> Path:
     return path
 
 
-def _command(source: Path, out: Path, figures: bool) -> float:
-    """Wall time [s] of ``prrr run SOURCE --no-video --no-mujoco`` in a new process (all cores)."""
+def _command(source: Path, out: Path, figures: bool) -> tuple[float, float]:
+    """(wall, CPU) [s] of ``prrr run SOURCE --no-video --no-mujoco`` in a new process (all cores), the CPU
+    time summed over every process it starts (:func:`_measured`, in a launcher process of its own)."""
     cmd = [sys.executable, "-m", "prrr", "run", str(source), "--out", str(out), "--force", "--quiet"]
     cmd += ["--no-video", "--no-mujoco"] + ([] if figures else ["--no-figures"])
+    launcher = [sys.executable, "-m", "benchmarks.bench_paper", "--measure", *cmd]
+    done = subprocess.run(launcher, check=True, capture_output=True, text=True, timeout=1800)
+    measured = json.loads(done.stdout.strip().splitlines()[-1])
+    return measured["wall"], measured["cpu"]
+
+
+def _measured(cmd: list[str]) -> dict[str, float]:
+    """Run ``cmd``; its wall time and the CPU time (user + system) [s] of it and of all its descendants.
+
+    The pool's workers are children of its fork server, which may outlive the command by a moment: this
+    process is made their subreaper (Linux ``PR_SET_CHILD_SUBREAPER``), so that they are reparented to it,
+    and it waits for every one before reading its children's resource usage."""
+    ctypes.CDLL(None, use_errno=True).prctl(36, 1, 0, 0, 0)  # 36: PR_SET_CHILD_SUBREAPER
     t = time.perf_counter()
-    subprocess.run(cmd, check=True, capture_output=True, timeout=1800)
-    return time.perf_counter() - t
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    wall = time.perf_counter() - t
+    with contextlib.suppress(ChildProcessError):
+        while True:
+            os.waitpid(-1, 0)
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return {"wall": wall, "cpu": use.ru_utime + use.ru_stime}
 
 
 def _staged(source: Path, out: Path, figures: bool) -> tuple[float, float, _Clock]:
@@ -132,12 +157,15 @@ def bench_paper_stages(config, log) -> dict:
         figures = config.paper_points >= 231  # quick mode proves the harness runs: no figures (seconds each)
         log(f"paper stages: {config.paper_points} points, command on {default_workers()} cores, {repeats} repeats")
         command: list[float] = []
+        command_cpu: list[float] = []
         walls: list[float] = []
         cpus: list[float] = []
         stage_wall: dict[str, list[float]] = {}
         stage_cpu: dict[str, list[float]] = {}
         for _ in range(repeats):  # interleaved: a change of load hits both alike
-            command.append(_command(source, folder / "command", figures))
+            wall, cpu = _command(source, folder / "command", figures)
+            command.append(wall)
+            command_cpu.append(cpu)
             wall, cpu, clock = _staged(source, folder / "staged", figures)
             walls.append(wall)
             cpus.append(cpu)
@@ -151,9 +179,12 @@ def bench_paper_stages(config, log) -> dict:
         "variants": [v.name for v in exp.variants],
         "workers": default_workers(),
         "command_seconds": stats(command),
+        "command_cpu_seconds": stats(command_cpu),
+        "load": os.getloadavg(),
         "one_process": {"wall": stats(walls), "cpu": stats(cpus)},
         "stages": {name: {"wall": stats(stage_wall[name]), "cpu": stats(stage_cpu[name])} for name in stage_wall},
-        "note": "the command: a new process, imports and the pool's start included; the stages: wall and CPU "
+        "note": "the command: a new process, imports and the pool's start included (CPU: all its processes); "
+        "the stages: wall and CPU "
         "time in one process (workers=1), nested stages counted in both (a path variant holds its sweeps)",
     }
     if config.paper_points >= 231:
@@ -171,8 +202,9 @@ def _section(fig: dict) -> list[str]:
     out = [
         f"{fig['points']} points, variants {', '.join(fig['variants'])}"
         f"{'' if fig['figures'] else ' (quick mode: --no-figures)'}. The command on {fig['workers']} cores: "
-        f"**{_s(fig['command_seconds'])} s** wall. In one process (one worker): {_s(fig['one_process']['wall'])} s "
-        f"wall, {_s(fig['one_process']['cpu'])} s CPU.",
+        f"**{_s(fig['command_seconds'])} s** wall, {_s(fig['command_cpu_seconds'])} s CPU (all its processes; "
+        f"load average {fig['load'][0]:.1f} at the end). In one process (one worker): "
+        f"{_s(fig['one_process']['wall'])} s wall, {_s(fig['one_process']['cpu'])} s CPU.",
         "",
         "| stage (one process) | wall [s] | CPU [s] |",
         "|---|---|---|",
@@ -195,7 +227,8 @@ def summary_rows(figures: dict[str, Any], add) -> None:
     if "command_seconds" in f:
         add(
             f"`prrr run --no-video --no-mujoco` ({f['points']} points), {f['workers']} workers",
-            f"{f['command_seconds']['median']:.1f} s (one process: {f['one_process']['cpu']['median']:.1f} CPU s)",
+            f"{f['command_seconds']['median']:.1f} s ({f['command_cpu_seconds']['median']:.1f} CPU s; one process: "
+            f"{f['one_process']['cpu']['median']:.1f} CPU s)",
             "≤ 8 s",
             f["target"]["met"] if "target" in f else None,
         )
@@ -207,7 +240,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=FULL.slow_repeats)
     ap.add_argument("--points", type=int, default=231)
+    ap.add_argument("--measure", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)  # the launcher of _command
     args = ap.parse_args()
+    if args.measure is not None:
+        print(json.dumps(_measured(args.measure)))
+        return 0
     import dataclasses
 
     fig = bench_paper_stages(dataclasses.replace(FULL, slow_repeats=args.repeats, paper_points=args.points), print)

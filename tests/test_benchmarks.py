@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
 import sys
 from pathlib import Path
 
@@ -150,6 +151,7 @@ def test_harness_tiny_run_writes_a_complete_report(tmp_path, monkeypatch):
     assert "skipped" in figs["paper_run"] or figs["paper_run"]["seconds"]["1 worker"]["repeats"] == 1
     stages = figs["paper_stages"]
     _check_stats(stages["command_seconds"])
+    _check_stats(stages["command_cpu_seconds"])
     assert stages["points"] == 3 and "target" not in stages and not stages["figures"]
     timed = {"variant 3-DOKR path", "path sweeps: lattice costs (with the signs of det J_x)", "tables"}
     assert timed | {"path sweeps: DPs and sign passes", "path sweeps: schedules evaluated and refined"} <= set(
@@ -182,3 +184,14 @@ def test_harness_tiny_run_writes_a_complete_report(tmp_path, monkeypatch):
     for section in (*sections, "CPU:"):
         assert section in md
     assert "pymoo | skipped" in md
+
+
+def test_command_cpu_counts_the_processes_it_leaves_behind():
+    """The paper benchmark's CPU time of a command includes a process that outlives it (as the pool's
+    workers may outlive prrr by a moment): a parent that starts a busy child and exits at once."""
+    busy = "import time\nt = time.process_time()\nwhile time.process_time() - t < 0.4: pass"
+    parent = f"import subprocess, sys; subprocess.Popen([sys.executable, '-c', {busy!r}])"
+    cmd = [sys.executable, "-m", "benchmarks.bench_paper", "--measure", sys.executable, "-c", parent]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=Path(__file__).resolve().parent.parent)
+    measured = json.loads(out.stdout.strip().splitlines()[-1])
+    assert measured["cpu"] >= 0.4
