@@ -74,3 +74,47 @@ def test_combination_runs_with_figures(variants, tmp_path):
     redundant = [v for v in variants if v["redundant_legs"]]
     assert ("fig4_rail_positions.png" in figures) == bool(redundant)
     assert ("fig9_path_tradeoff.png" in figures) == any(v["optimizer"]["method"] == "path" for v in redundant)
+
+
+TIMED_METHODS = (*METHODS, "dynamic")
+#: Each timing's shape: every profile, and waypoints with their own times.
+TIMINGS = (
+    {"duration": 0.2, "profile": "constant"},
+    {"speed": 0.1, "profile": "trapezoidal", "accel": 2.0},
+    {"duration": 0.15, "profile": "minimum_jerk"},
+)
+TIMED_SMALL = {
+    **SMALL,
+    "dynamic": {"coefficients": 6, "iterations": 5, "screen": 2, "restarts": 1, "start_resolution": 3},
+}
+
+
+#: Every method under the first timing (with figures), and every timing under the dynamic method.
+TIMED_CASES = [(m, TIMINGS[0]) for m in TIMED_METHODS] + [("dynamic", t) for t in TIMINGS[1:]]
+
+
+@pytest.mark.parametrize(("method", "timing"), TIMED_CASES, ids=lambda v: v if isinstance(v, str) else v["profile"])
+def test_timed_combination_runs_with_the_judge(method, timing, tmp_path):
+    """Every method with every redundancy set in one timed study, under rate and effort limits, with
+    MuJoCo's judge: it runs, writes its timed columns, and every variant is judged moving."""
+    variants = [_variant(method, legs) for legs in SETS]
+    doc = {
+        "name": "timed-combo",
+        "trajectory": {"start": [0.30, 0.144], "end": [0.31, 0.144], "step": 0.001, "timing": timing},
+        "variants": variants,
+        "optimizer": TIMED_SMALL,
+        "constraints": {"rail_speed_max": 0.5, "torque_max": 50.0},
+        "mujoco": {"static_check": False, "replay": False, "dynamics": True},
+        "video": {"enabled": False},
+    }
+    out = tmp_path / "out"
+    figures = timing is TIMINGS[0]
+    study = run_experiment(parse_experiment(doc), out, progress=None, mujoco=True, video=False, figures=figures)
+    for res in study.variants:
+        assert res.timed is not None and res.sim.dynamics is not None
+        assert res.timed.own_rates == (method == "dynamic" and bool(res.variant.manipulator.dokr))
+        assert res.sim.dynamics.timed.within_tolerance, res.variant.name
+    header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert {"t", "tau1_dyn", "rho1_d", "tau1_dyn_mj", "track_fwd"} <= set(header)
+    summary = json.loads((out / "summary.json").read_text())
+    assert all("peak_dynamic_torque_norm" in v and "mujoco_dynamics" in v for v in summary["variants"])
