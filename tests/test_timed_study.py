@@ -178,3 +178,14 @@ def test_the_dynamic_method_beats_the_quasi_static_schedules_moving():
 def test_what_needs_time_is_refused_without_it(doc, key):
     with pytest.raises(ConfigError, match=rf"t\.yaml: .*{key}"):
         parse_experiment(doc, source="t.yaml")
+
+
+def test_a_corner_passed_at_speed_is_noted():
+    corner = {"waypoints": [[0.3, 0.144, 0], [0.32, 0.144, 0], [0.32, 0.16, 0]], "step": 0.002}
+    doc = {"name": "c", "trajectory": corner, "load": {"direction": [-1, 0]}}
+    assert not parse_experiment(doc).notes  # quasi-static: nothing jumps
+    doc["trajectory"] = dict(corner, timing=FAST)
+    (note,) = parse_experiment(doc, source="c.yaml").notes
+    assert note.startswith("c.yaml: trajectory.timing: the path turns 1 corner at speed (at u = 0.02 m)")
+    doc["trajectory"] = dict(corner, waypoints=corner["waypoints"][:2], timing=FAST)
+    assert not parse_experiment(doc).notes  # one segment, no corner

@@ -31,7 +31,7 @@ from prrr.core.constraints import RATE_LIMIT_NAMES, Constraints
 from prrr.core.geometry import Manipulator
 from prrr.core.inertia import MassDescription, Material
 from prrr.core.singularity import Thresholds
-from prrr.core.timing import Timing, motion
+from prrr.core.timing import Timing, corners, motion
 from prrr.core.trajectory import Arc, Line, Trajectory
 from prrr.core.validate import (
     Context,
@@ -551,8 +551,27 @@ def parse_experiment(data: Any, source: str = "<memory>", base_dir: str | Path |
         raw=copy.deepcopy(data),
         workspace=workspace,
     )
-    notes = (*load_notes, *_arc_notes(root, data.get("trajectory")), *check_feasible(exp))
+    notes = (*load_notes, *_arc_notes(root, data.get("trajectory")), *_corner_notes(root, exp))
+    notes += check_feasible(exp)
     return dataclasses.replace(exp, notes=notes)
+
+
+def _corner_notes(root: Context, exp: Experiment) -> tuple[str, ...]:
+    """A note on a timed path that passes a corner at speed: its velocity jumps there, which no machine does."""
+    moving = exp.motion()
+    if moving is None:
+        return ()
+    at = corners(exp.trajectory, exp.manipulator.platform_radius)
+    fast = [float(u) for u in at if np.interp(u, moving.u, moving.u_dot) > 0.0]
+    if not fast:
+        return ()
+    where = root.at("trajectory").at("timing")
+    places = ", ".join(f"{u:.4g}" for u in fast[:5]) + (", ..." if len(fast) > 5 else "")
+    return (
+        f"{where.file}: {where.path}: the path turns {len(fast)} corner{'s' * (len(fast) > 1)} at speed (at u = "
+        f"{places} m): the platform's velocity jumps there, and the efforts at a corner's sample count the "
+        "leaving segment's motion only (a real machine needs a rounded corner there: an arc between the lines)",
+    )
 
 
 def _arc_notes(root: Context, data: Any) -> tuple[str, ...]:
