@@ -67,6 +67,7 @@ nav:
       - The paper's study: tutorials/paper-study.md
       - Your own machine and path: tutorials/own-machine.md
       - Limits the optimiser keeps: tutorials/limits.md
+      - A machine that moves: tutorials/moving.md
       - Workspace maps: tutorials/workspace-maps.md
       - Design sweeps, local and on Dask: tutorials/sweeps.md
       - From Python: tutorials/python.md
