@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.timing import stats
+from prrr.config.experiment import find_experiment, load_experiment
 from prrr.core import paper
 from prrr.core.geometry import Manipulator
 from prrr.core.inertia import MassModel
@@ -48,6 +49,7 @@ from prrr.optim.dynamic import DynamicSettings, dynamic_minimize
 from prrr.optim.dynamic_terms import DynamicProblem, time_weights
 from prrr.optim.ga import GASettings, ga_minimize
 from prrr.optim.path import PathSettings, path_minimize
+from prrr.study.variant import run_variant
 
 DURATION = 0.25  # [s]
 SECONDS = 10.0  # target [s]
@@ -197,6 +199,28 @@ def quality(kind: str, lattice: int = 21, zooms: int = 4, points: int = 31, coef
     return {"kind": kind, "reference": ref, "found": found, "gap": found / ref - 1.0, "brute_force_seconds": seconds}
 
 
+def study_variant(name: str = "3-DOKR dynamic", repeats: int = 1) -> dict[str, Any]:
+    """The registry's ``dynamic`` method as a study runs it: the variant ``name`` of the shipped
+    ``paper_fast.yaml`` (its quasi-static starts included), wall and CPU seconds of :func:`run_variant`."""
+    exp = load_experiment(find_experiment("paper_fast"))
+    variant = next(v for v in exp.variants if v.name == name)
+    walls, cpus, res = [], [], None
+    for _ in range(repeats + 1):  # the first run warms up (SciPy's import)
+        t, c = time.perf_counter(), time.process_time()
+        res = run_variant(exp, variant, log=lambda _: None)
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    assert res is not None
+    s = res.summary()
+    return {
+        "variant": name,
+        "seconds": stats(walls[1:]),
+        "cpu_seconds": stats(cpus[1:]),
+        "peak_dynamic_torque_norm": s.peak_dynamic_torque_norm,
+        "rms_dynamic_torque_norm": s.rms_dynamic_torque_norm,
+    }
+
+
 def figure(
     points: int,
     resolution: int,
@@ -213,18 +237,22 @@ def figure(
     wall = max(r["seconds"]["median"] for r in runs if r["variant"] == "3-DOKR")
     cpu = max(r["cpu_seconds"]["median"] for r in runs if r["variant"] == "3-DOKR")
     gap = max(abs(q["gap"]) for q in checks)
+    study = study_variant(repeats=repeats)
     return {
         "title": f"Dynamic rail optimiser (SLSQP on exact gradients), the paper's line in {DURATION} s, trapezoidal",
         "duration": DURATION,
         "rrr_value": rrr_value(points),
         "runs": runs,
         "quality": checks,
+        "study": study,
         "target": {
             "seconds": cpu,
             "wall_seconds": wall,
             "seconds_met": bool(cpu <= SECONDS),
             "gap": gap,
             "gap_met": bool(gap <= QUALITY),
+            "study_seconds": study["cpu_seconds"]["median"],
+            "study_seconds_met": bool(study["cpu_seconds"]["median"] <= SECONDS),
         },
     }
 
@@ -263,8 +291,13 @@ def _section(fig: dict[str, Any]) -> list[str]:
     lines += ["", "| quality case | brute force | optimiser | gap |", "|---|---|---|---|"]
     for q in fig["quality"]:
         lines.append(f"| one rail, {q['kind']} | {q['reference']:.6g} | {q['found']:.6g} | {q['gap']:+.2e} |")
-    t = fig["target"]
+    t, st = fig["target"], fig["study"]
     lines += [
+        "",
+        f"As a study runs it (`experiments/paper_fast.yaml`, {st['variant']}, its quasi-static starts included: "
+        f"the path DP on a coarse lattice and the GA): {st['cpu_seconds']['median']:.2f} s of CPU "
+        f"({st['seconds']['median']:.2f} s wall); peak ‖τ‖ with inertia {st['peak_dynamic_torque_norm']:.4g} N·m, "
+        f"RMS {st['rms_dynamic_torque_norm']:.4g} N·m.",
         "",
         f"Targets: the 3-DOKR in ≤ {SECONDS:g} s: {t['seconds']:.2f} s of CPU ({t['wall_seconds']:.2f} s wall) "
         f"**{'met' if t['seconds_met'] else 'MISSED'}**; "
@@ -283,6 +316,9 @@ def summary_rows(figures: dict[str, Any], add: Any) -> None:
         measured = f"{t['seconds']:.2f} s CPU ({t['wall_seconds']:.2f} s wall)"
         add("dynamic optimiser, 3-DOKR, line in 0.25 s", measured, f"≤ {SECONDS:g} s", t["seconds_met"])
         add("dynamic optimiser vs brute force (one rail)", f"{t['gap']:.1e}", f"≤ {QUALITY:.1%}", t["gap_met"])
+        if "study_seconds" in t:
+            add("method: dynamic, 3-DOKR of paper_fast.yaml", f"{t['study_seconds']:.2f} s CPU", f"≤ {SECONDS:g} s",
+                t["study_seconds_met"])  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -167,6 +167,8 @@ def test_harness_tiny_run_writes_a_complete_report(tmp_path, monkeypatch):
     for r in dyn["runs"]:  # never worse than the quasi-static schedules with inertia, as they are or smoothed
         assert r["value"] <= min(*r["quasi_static_as_is"].values(), *r["quasi_static_smoothed"].values())
     assert all(q["found"] <= q["reference"] * 1.005 for q in dyn["quality"])
+    _check_stats(dyn["study"]["cpu_seconds"])
+    assert dyn["study"]["variant"] == "3-DOKR dynamic" and dyn["study"]["peak_dynamic_torque_norm"] > 0
     assert "## 9. Dynamic rail optimiser" in md
     sections = (
         "## Targets",
