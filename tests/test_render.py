@@ -513,3 +513,31 @@ def test_run_on_two_workers_goes_on_without_the_video_with_one_note(tmp_path):
     assert any(f.startswith("mujoco_") or f.startswith("fig") for f in files)
     notes = [line for line in proc.stderr.splitlines() if "video skipped" in line]
     assert len(notes) == 1 and "MUJOCO_GL=disable" in notes[0], proc.stderr
+
+
+def test_timed_frames_are_the_nearest_samples_at_the_frames_times():
+    from prrr.io.video.scene import MIN_TIMED_SECONDS, timed_frames
+
+    rng = np.random.default_rng(4)
+    for duration, fps in ((0.25, 30), (2.3, 30), (6.0, 10)):
+        t = np.sort(np.concatenate([[0.0, duration], rng.uniform(0.0, duration, 57)]))
+        idx, slow = timed_frames(t, fps)
+        assert slow == max(1, int(np.ceil(MIN_TIMED_SECONDS / duration)))
+        times = np.arange(len(idx)) / (fps * slow)
+        assert times[-1] <= duration + 1e-12 < times[-1] + 1.0 / (fps * slow)
+        brute = np.argmin(np.abs(t[None, :] - times[:, None]), axis=1)  # ties: the earlier sample
+        np.testing.assert_array_equal(idx, brute)
+        assert len(idx) / fps >= min(MIN_TIMED_SECONDS, duration * slow) - 1.0 / fps
+
+
+@needs_gl
+def test_a_timed_clip_shows_one_frame_per_frame_time(tmp_path):
+    doc = {
+        "name": "timed-clip",
+        "trajectory": {"start": [0.30, 0.144], "end": [0.31, 0.144], "step": 0.001, "timing": {"duration": 0.5}},
+        "variants": [{"name": "1-DOKR", "redundant_legs": [1], "optimizer": {"method": "path"}}],
+    }
+    exp = parse_experiment(doc)
+    res = run_variant(exp, exp.variants[0], log=lambda _: None)
+    meta, frames = decode(render.render_variant(res, tmp_path / "timed.mp4", SMALL, progress=None))
+    assert len(frames) == 41  # 0.5 s shown in 4 s (slow motion ×8) at 10 frames per second, both ends

@@ -144,10 +144,17 @@ class Overlay:
         pose, from_replay: the platform pose shown at each point, shape (P, 3) [m, m, rad], and where it is
             the replay's, shape (P,) bool (:func:`prrr.io.video.scene.frame_qpos`).
         arrow: length of the load arrow [m].
+        title: the panel's title; None: the variant's name.
     """
 
     def __init__(
-        self, res: VariantResult, frame: Framing, pose: np.ndarray, from_replay: np.ndarray, arrow: float
+        self,
+        res: VariantResult,
+        frame: Framing,
+        pose: np.ndarray,
+        from_replay: np.ndarray,
+        arrow: float,
+        title: str | None = None,
     ) -> None:
         self.res, self.frame = res, frame
         self.manip = res.variant.manipulator
@@ -160,7 +167,7 @@ class Overlay:
         longest = max((len(lines) for lines in self.notes), default=0)
         self.layout = panel_layout(frame, self.fonts, len(self.redundant), longest, turns=res.turns)
         mujoco = self.shown.mj_tau is not None
-        name, s = res.variant.name, self.shown
+        name, s = title or res.variant.name, self.shown
         self.panel, d = draw_panel(frame, self.layout, self.fonts, name, self.colour, self.redundant, mujoco)
         self.plot_pts = draw_plot(d, self.layout, self.fonts.small, s.torque_norm, s.near, res.along)
 

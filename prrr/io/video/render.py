@@ -9,7 +9,7 @@ from prrr.core.inertia import MassDescription
 from prrr.errors import ConfigError
 from prrr.io.video.encode import mp4_writer
 from prrr.io.video.overlay import Overlay
-from prrr.io.video.scene import Scene, frame_indices, frame_qpos, render_model
+from prrr.io.video.scene import Scene, frame_indices, frame_qpos, render_model, timed_frames
 from prrr.io.video.view import framing
 from prrr.progress import Progress
 from prrr.study.results import VariantResult
@@ -34,7 +34,9 @@ def render_variant(
             (see :func:`prrr.io.video.scene.frame_qpos`) and the MuJoCo efforts in the panel.
         path: the MP4 file to write (its folder is created); written to a temporary name, then renamed.
         video: size [px] (rounded down to even numbers, as yuv420p needs), fps, stride (one frame per
-            ``stride`` trajectory points) and camera (``top``).
+            ``stride`` trajectory points) and camera (``top``). A timed motion (``res.timed``) is shown in
+            time instead: one frame per 1/fps of it, in real time or slowed down by the factor its title
+            states (:func:`prrr.io.video.scene.timed_frames`), and ``stride`` does not apply.
         progress: ``progress(label, done, total)`` of the frames written, the stage ``<variant> video``
             (from 0 when it starts); None reports nothing.
         inertia: the machine's masses, whose section sizes the links and carriages drawn.
@@ -56,7 +58,12 @@ def render_variant(
         raise ConfigError(f"video camera {video.camera!r} is not supported; expected 'top'")
     path = Path(path)
     width, height = video.width - video.width % 2, video.height - video.height % 2
-    indices = frame_indices(len(res.poses), video.stride)
+    name = res.variant.name
+    if res.timed is None:
+        indices = frame_indices(len(res.poses), video.stride)
+    else:  # in time: one frame per 1/fps of the motion, slowed down where it is short
+        indices, slow = timed_frames(res.timed.motion.t, video.fps)
+        name += ", real time" if slow == 1 else f", slow motion ×{slow}"
     label = f"{res.variant.name} video"
     if progress is not None:
         progress(label, 0, len(indices))
@@ -65,7 +72,7 @@ def render_variant(
     frame = framing(manip, res.poses, width, height, arrow=ARROW)
     scene = Scene(render_model(manip, res.rho[0], res.poses[0], frame, inertia), frame)
     try:
-        overlay = Overlay(res, frame, pose, from_replay, ARROW)
+        overlay = Overlay(res, frame, pose, from_replay, ARROW, name)
         with mp4_writer(path, width, height, video.fps) as write:
             for done, k in enumerate(indices, start=1):
                 image = scene.render(qpos[k], alert=bool(overlay.shown.near[k]))

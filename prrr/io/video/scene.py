@@ -11,6 +11,8 @@ the context :func:`prrr.io.video.gl.gl_context` chose.
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Sequence
 
 import mujoco
@@ -25,7 +27,7 @@ from prrr.io.video.view import Framing
 from prrr.sim.model import build_spec, qpos_from_ik
 from prrr.study.results import VariantResult
 
-__all__ = ["frame_indices", "frame_qpos", "render_model", "Scene"]
+__all__ = ["frame_indices", "timed_frames", "MIN_TIMED_SECONDS", "frame_qpos", "render_model", "Scene"]
 
 # Multisampling of the offscreen buffer: off. On Mesa's software GL (llvmpipe, what a machine without a
 # GPU renders with) 4 samples cost several times the rendering of a frame, most of the video time; H.264
@@ -45,6 +47,30 @@ _PLATFORM_EDGES = ("platform_edge1", "platform_edge2", "platform_edge3")
 def frame_indices(points: int, stride: int) -> np.ndarray:
     """Trajectory points shown, one per ``stride`` points from the first: shape (ceil(points/stride),)."""
     return np.arange(0, points, stride)
+
+
+#: A timed video lasts at least this long [s]: a faster motion is shown slowed down by a whole factor.
+MIN_TIMED_SECONDS = 4.0
+
+
+def timed_frames(t: np.ndarray, fps: int) -> tuple[np.ndarray, int]:
+    """The samples a timed motion's video shows, one per frame at its own time.
+
+    Args:
+        t: the samples' times, shape (P,) [s], increasing; fps: the video's frames per second.
+
+    Returns:
+        (indices, slow): frame j shows the sample nearest t[0] + j/(fps·slow), through t[-1]; ``slow`` is the
+        smallest whole slow-motion factor that makes the video last at least :data:`MIN_TIMED_SECONDS`
+        (1: real time).
+    """
+    t = np.asarray(t, dtype=float)
+    duration = float(t[-1] - t[0])
+    slow = max(1, math.ceil(MIN_TIMED_SECONDS / duration - 1e-9)) if duration > 0 else 1
+    times = t[0] + np.arange(math.floor(duration * fps * slow + 1e-9) + 1) / (fps * slow)
+    right = np.clip(np.searchsorted(t, times), 1, len(t) - 1)
+    nearest = np.where(times - t[right - 1] <= t[right] - times, right - 1, right)
+    return nearest, slow
 
 
 def frame_qpos(res: VariantResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
