@@ -12,7 +12,6 @@ the context :func:`prrr.io.video.gl.gl_context` chose.
 from __future__ import annotations
 
 import math
-
 from collections.abc import Sequence
 
 import mujoco
