@@ -28,6 +28,7 @@ from benchmarks.scalar import scalar_objective
 from benchmarks.timing import interleaved, profile_top, ratio_stats, stats
 from prrr.core import paper
 from prrr.core.geometry import Manipulator
+from prrr.core.inertia import MassDescription
 from prrr.core.trajectory import Trajectory
 
 __all__ = ["Config", "QUICK", "FULL", "run_suite", "paper_poses", "PAPER_WRENCH", "QUALITY_TOL"]
@@ -516,7 +517,7 @@ def bench_replay(config: Config, study, log: Log) -> dict:
         rp.mujoco = mujoco
     steps = counter.steps
     model = build_model(
-        manip, rho[0], poses[0], s.inertia, s.timestep, kp=s.kp, kv=s.kv, kp_rail=s.kp_rail, kv_rail=s.kv_rail
+        manip, rho[0], poses[0], MassDescription(), s.timestep, kp=s.kp, kv=s.kv, kp_rail=s.kp_rail, kv_rail=s.kv_rail
     )
     data = mujoco.MjData(model)
 
