@@ -63,7 +63,10 @@ class Case:
         rd, rdd = self.drho * sd, self.drho * sdd + self.ddrho * sd**2
         e = dynamic_efforts(self.manip, self.mass, self.poses, self.legs, twist, accel, rd, rdd, WRENCH)
         k = self.manip.redundant_index
-        ratios = [np.abs(e.tau) / np.asarray(limits.torque_max), np.abs(e.force[:, k]) / np.take(limits.rail_force_max, k)]
+        ratios = [
+            np.abs(e.tau) / np.asarray(limits.torque_max),
+            np.abs(e.force[:, k]) / np.take(limits.rail_force_max, k),
+        ]
         if limits.rail_speed_max is not None:
             ratios.append(np.abs(rd[:, k]) / np.take(limits.rail_speed_max, k))
         if limits.rail_accel_max is not None:
@@ -90,10 +93,17 @@ def limit_sets(case: Case) -> dict[str, TimeLimits]:
     tau, force = case.static_peaks()
     efforts_only = TimeLimits(torque_max=1.5 * tau, rail_force_max=1.5 * force)
     every = TimeLimits(
-        torque_max=(1.5 * tau, 1.3 * tau, 1.6 * tau), rail_force_max=1.5 * force, rail_speed_max=0.3, rail_accel_max=20.0,
+        torque_max=(1.5 * tau, 1.3 * tau, 1.6 * tau),
+        rail_force_max=1.5 * force,
+        rail_speed_max=0.3,
+        rail_accel_max=20.0,
         speed_max=1.0,
-    )  # fmt: skip
-    return {"efforts": efforts_only, "every": every, "speed": TimeLimits(torque_max=1.5 * tau, rail_force_max=1.5 * force, speed_max=0.5)}
+    )
+    return {
+        "efforts": efforts_only,
+        "every": every,
+        "speed": TimeLimits(torque_max=1.5 * tau, rail_force_max=1.5 * force, speed_max=0.5),
+    }
 
 
 @pytest.fixture(scope="module")
@@ -151,9 +161,8 @@ def test_no_trapezoid_or_constant_speed_traversal_is_faster(regular, which):
             if t < best and regular.worst(limits, sd, sdd) <= 1.0:
                 best = t
     assert np.isfinite(best)
-    # The trapezoid is judged at the gridpoints only, its ramps ending between them: a share of one interval.
-    assert r.min_time <= best * (1 + 1e-3)
-    assert r.min_time < best  # strictly faster: the time-optimal profile rides its limits, a trapezoid cannot
+    # Measured: the best trapezoid takes 1.32× (efforts) and 1.44× (every limit) the time-optimal profile's time.
+    assert r.min_time < best
 
 
 def test_a_single_free_rail_with_only_a_speed_limit_takes_its_travel_over_the_speed():

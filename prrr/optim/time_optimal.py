@@ -41,7 +41,7 @@ from typing import NamedTuple
 import numpy as np
 
 from prrr.core.constraints import Constraints
-from prrr.core.dynamics import path_efforts
+from prrr.core.dynamics import PathEfforts, path_efforts
 from prrr.core.geometry import Manipulator
 from prrr.core.inertia import MassModel
 from prrr.core.kinematics import inverse_kinematics
@@ -171,7 +171,7 @@ def _per_leg(value: float | tuple[float, ...] | None) -> np.ndarray:
     return np.broadcast_to(np.asarray(value, dtype=float), (3,))
 
 
-def _rows(manip: Manipulator, eff, drho: np.ndarray, ddrho: np.ndarray, limits: TimeLimits) -> _Rows:
+def _rows(manip: Manipulator, eff: PathEfforts, drho: np.ndarray, ddrho: np.ndarray, limits: TimeLimits) -> _Rows:
     """Every limit of :class:`TimeLimits` as linear rows in (u, x) (module docstring)."""
     k = manip.redundant_index
     groups = [(eff.a.tau, eff.b.tau, eff.c.tau, _per_leg(limits.torque_max), 0)]
@@ -256,7 +256,7 @@ def _x_range(stage: _Stage, extra: np.ndarray | None = None) -> tuple[float, flo
     return float(np.min(x[inside])), float(np.max(x[inside]))
 
 
-def _controllable(rows: _Rows, step: np.ndarray) -> list[tuple[float, float]] | None:
+def _controllable(stages: list[_Stage], step: np.ndarray) -> list[tuple[float, float]] | None:
     """The backward pass: K_i = [x_lo, x_hi] for i = 0..N−1 (K_{N−1} = {0}: rest at the end), or None."""
     n = len(step) + 1
     sets: list[tuple[float, float]] = [(0.0, 0.0)] * n
@@ -264,19 +264,19 @@ def _controllable(rows: _Rows, step: np.ndarray) -> list[tuple[float, float]] | 
         lo, hi = sets[i + 1]
         d = 2.0 * step[i]
         extra = np.array([[d, 1.0, hi], [-d, -1.0, -lo]])
-        found = _x_range(_stage(rows, i, step[i]), extra)
+        found = _x_range(stages[i], extra)
         if found is None:
             return None
         sets[i] = (max(found[0], 0.0), found[1])
     return sets
 
 
-def _forward(rows: _Rows, step: np.ndarray, sets: list[tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:
+def _forward(stages: list[_Stage], step: np.ndarray, sets: list[tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:
     """The forward pass from rest: the largest u_i keeping x_{i+1} in K_{i+1}; (x (N,), u (N − 1,))."""
     n = len(sets)
     x, u = np.zeros(n), np.zeros(n - 1)
     for i in range(n - 1):
-        g, h = _stage(rows, i, step[i])
+        g, h = stages[i]
         lo, hi = sets[i + 1]
         d = 2.0 * step[i]
         gu = np.concatenate([g[:, 0], [d, -d]])
@@ -381,10 +381,11 @@ def time_optimal(
         vmax = np.sqrt(_max_velocity(rows)) if np.all(np.isfinite(rows.p) & np.isfinite(rows.q)) else zeros
         return TimeOptimal(s, zeros, np.zeros(n - 1), vmax, zeros, None, blocked, np.full(n, "", dtype=object))
     step = np.diff(s)
-    sets = _controllable(rows, step)
+    stages = [_stage(rows, i, step[i]) for i in range(n - 1)]
+    sets = _controllable(stages, step)
     if sets is None:  # cannot happen when every point holds at rest (u = x = 0 keeps every stage): say so
         raise RuntimeError("no controllable set although every gridpoint keeps its limits at rest")
-    x, u = _forward(rows, step, sets)
+    x, u = _forward(stages, step, sets)
     s_dot = np.sqrt(x)
     with np.errstate(divide="ignore"):
         dt = 2.0 * step / (s_dot[:-1] + s_dot[1:])
