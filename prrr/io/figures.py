@@ -7,7 +7,9 @@ and experiment (:func:`prrr.io.style.variant_colour`), a leg's torque and rail i
 (:data:`prrr.io.style.LEG_COLOURS`), and red marks near-singular points. Each legend explains every
 mark of its figure and lies outside the axes; log axes are labelled with plain numbers (1, 10, 100).
 Along the path the abscissa is x on a line along x (the paper's), u where the path turns (with φ at its
-ticks on a top axis: :meth:`prrr.core.trajectory.Trajectory.places`), else the path length s.
+ticks on a top axis: :meth:`prrr.core.trajectory.Trajectory.places`), else the path length s. A timed
+study (``trajectory.timing``) also has the figures of :mod:`prrr.io.timed_figures` (fig10, fig11); the
+shared drawing is :mod:`prrr.io.drawing`'s.
 
 Each figure has a builder (``*_figure(...) -> Figure | None``, None when the study has nothing to show)
 and a writer (``fig_*(..., path) -> Path | None``); :func:`draw_figures` gives the built figures with
@@ -16,28 +18,49 @@ their file names, :func:`write_figures` writes them.
 
 from __future__ import annotations
 
-import functools
-import textwrap
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any, NamedTuple, ParamSpec, TypeVar
+from typing import Any, NamedTuple
 
 import matplotlib
 import numpy as np
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.legend_handler import HandlerTuple
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
-from matplotlib.ticker import FuncFormatter, LogFormatter
-from matplotlib.typing import RcKeyType
 
 from prrr.core.singularity import TYPE_II
 from prrr.core.workspace import workspace_grid
+from prrr.io.drawing import (
+    COLORS,
+    NEAR_SINGULAR,
+    STYLE,
+    Handle,
+    _along,
+    _entries,
+    _legend_below,
+    _legend_right,
+    _log,
+    _new,
+    _save,
+    _shade,
+    _shade_singular,
+    _styled,
+    _suptitle,
+    _title,
+    _xaxis,
+)
 from prrr.io.names import figure_tag, slug
 from prrr.io.style import LEG_COLOURS, SINGULAR, variant_colour
+from prrr.io.timed_figures import (
+    DYNAMIC_TORQUES,
+    RAIL_SPEEDS,
+    dynamic_torques_figure,
+    rail_speeds_figure,
+    timed_variants,
+)
 from prrr.study.results import StudyResult, TradeoffRow, VariantResult
 
 __all__ = [
@@ -50,181 +73,12 @@ __all__ = [
     "COLORS",
 ]
 
-#: Colour of each revolute torque τ_i (its leg's colour).
-COLORS = {f"tau{i + 1}": c for i, c in enumerate(LEG_COLOURS)}
-DPI = 150
-STYLE: dict[RcKeyType, Any] = {
-    "figure.dpi": DPI,
-    "axes.grid": True,
-    "grid.alpha": 0.3,
-    "axes.spines.top": False,
-    "axes.spines.right": False,
-    "font.size": 9,
-    "legend.fontsize": 8,
-    "svg.hashsalt": "prrr",
-}
-#: What the red band and the red marks are.
-NEAR_SINGULAR = "near-singular (Type I or II)"
-_LEGEND_PT = 8.0  # legend font size [pt]
-_TITLE_PT = 9.0  # axes and figure title size [pt]
-
 
 class Drawn(NamedTuple):
     """A built figure and the file name :func:`write_figures` gives it."""
 
     name: str
     figure: Figure
-
-
-_P = ParamSpec("_P")
-_R = TypeVar("_R")
-#: A legend entry's handle: an artist, or several drawn side by side (:class:`HandlerTuple`).
-Handle = Artist | tuple[Artist, ...]
-
-
-def _styled(fn: Callable[_P, _R]) -> Callable[_P, _R]:
-    """Run ``fn`` under the figures' rcParams (so matplotlib's global settings are left alone)."""
-
-    @functools.wraps(fn)
-    def wrapper(*args: _P.args, **kwargs: _P.kwargs) -> _R:
-        with matplotlib.rc_context(STYLE):
-            return fn(*args, **kwargs)
-
-    return wrapper
-
-
-def _new(width: float, height: float) -> Figure:
-    """A figure of ``width`` × ``height`` inches with constrained layout, on the Agg canvas."""
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-@_styled
-def _save(fig: Figure | None, path: Path) -> Path | None:
-    if fig is None:
-        return None
-    fig.savefig(path, dpi=DPI, metadata={"Software": None})
-    return path
-
-
-def _wrap(text: str, width_in: float, size: float = _TITLE_PT) -> str:
-    """``text`` broken into lines that fit ``width_in`` inches at ``size`` pt (about 0.6 em a character)."""
-    chars = max(12, int(0.95 * width_in * 72.0 / (0.6 * size)))
-    return textwrap.fill(text, chars, break_on_hyphens=False)
-
-
-def _title(ax: Axes, text: str) -> None:
-    fig = ax.figure
-    if not isinstance(fig, Figure):
-        raise TypeError(f"expected axes on a Figure (see _new), got {type(fig).__name__}")
-    width = ax.get_position().width * fig.get_figwidth()
-    ax.set_title(_wrap(text, width), fontsize=_TITLE_PT)
-
-
-def _suptitle(fig: Figure, text: str) -> None:
-    fig.suptitle(_wrap(text, fig.get_figwidth()), fontsize=_TITLE_PT)
-
-
-class _PlainLog(LogFormatter):
-    """Log-axis tick labels as plain numbers (1, 10, 100, 0.01, 3, 6), never 10^k or 5×10^0."""
-
-    def __call__(self, x: float, pos: int | None = None) -> str:
-        return f"{x:g}" if super().__call__(x, pos) else ""
-
-
-def _log(ax: Axes, axis: str = "y") -> None:
-    """A log ``axis`` labelled with plain numbers."""
-    (ax.set_yscale if axis == "y" else ax.set_xscale)("log")
-    a = ax.yaxis if axis == "y" else ax.xaxis
-    a.set_major_formatter(_PlainLog())
-    a.set_minor_formatter(_PlainLog(labelOnlyBase=False))
-
-
-def _entries(axes: Axes | np.ndarray) -> tuple[list[Handle], list[str]]:
-    """The legend handles and labels of ``axes`` (one, or an array of them), each label once."""
-    handles: list[Handle] = []
-    labels: list[str] = []
-    for ax in [axes] if isinstance(axes, Axes) else axes.ravel():
-        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
-            if lab not in labels:
-                handles.append(h)
-                labels.append(lab)
-    return handles, labels
-
-
-def _legend_right(
-    ax: Axes, handles: Sequence[Handle] | None = None, labels: Sequence[str] | None = None, **kw: Any
-) -> None:
-    """The legend of ``ax`` outside it, to its right."""
-    if handles is None or labels is None:
-        handles, labels = ax.get_legend_handles_labels()
-    if handles:
-        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, **kw)
-
-
-def _legend_below(fig: Figure, handles: Sequence[Handle], labels: Sequence[str], **kw: Any) -> None:
-    """One legend for the whole figure, below its axes, in as many columns as fit its width."""
-    if not handles:
-        return
-    col = (max(len(s) for s in labels) * 0.62 * _LEGEND_PT + 40.0) / 72.0  # one entry's width [in]
-    ncol = int(np.clip(int(0.95 * fig.get_figwidth() / col), 1, len(handles)))
-    # matplotlib's stub of Figure.legend omits the tuples of artists that HandlerTuple draws as one entry.
-    fig.legend(handles, labels, loc="outside lower center", ncol=ncol, frameon=False, **kw)  # type: ignore[call-overload]
-
-
-def _along(res: VariantResult) -> np.ndarray:
-    """Abscissa of a variant's points in every figure along the path (``res.along``): x or s [m]."""
-    return res.along[0]
-
-
-def _xlabel(res: VariantResult) -> str:
-    """The abscissa of plots along the path: x on a line along x (the paper's), u on a path that turns,
-    else the path length s (which is u there)."""
-    at = res.along[1]
-    if at == "x":
-        return "platform x [m]"
-    if at == "s":
-        return "path length s from the first point [m]"
-    radius = 1e3 * res.variant.manipulator.platform_radius
-    return f"place u along the path [m]: length in (x, y, R·φ), R = {radius:.3g} mm"
-
-
-def _xaxis(ax: Axes, res: VariantResult, label: bool = True, phi: bool = True) -> None:
-    """The abscissa of ``ax`` along the path: its label (``label``), and where the path turns (``phi``) a
-    top axis giving φ at the ticks of u, since u alone does not say how far the platform has turned."""
-    if label:
-        ax.set_xlabel(_xlabel(res))
-    if phi and res.along[1] == "u":
-        u, deg = res.along[0], np.degrees(res.poses[:, 2])
-        digits = int(np.clip(1 - np.floor(np.log10(np.ptp(deg))), 0, 3))  # 0 for a turn of 10° or more
-        top = ax.secondary_xaxis("top")
-        top.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{float(np.interp(v, u, deg)):.{digits}f}"))
-        top.set_xlabel("platform φ [°]")
-
-
-def _shade(ax: Axes, x: np.ndarray, mask: np.ndarray, color: str, label: str | None = None) -> None:
-    """Shade the runs of consecutive points where ``mask`` holds (half a step either side)."""
-    mask = np.asarray(mask, dtype=bool)
-    if not mask.any():
-        return
-    dx = np.median(np.abs(np.diff(x))) if len(x) > 1 else 0.001
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(int), [0]])))
-    for j, (a, b) in enumerate(zip(edges[::2], edges[1::2], strict=True)):
-        lo, hi = sorted((x[a], x[b - 1]))
-        ax.axvspan(lo - dx / 2, hi + dx / 2, color=color, alpha=0.12, lw=0, label=label if j == 0 else None)
-
-
-#: Legend entry of the points where no rails keep a variant's constraints.
-INFEASIBLE = "infeasible (constraints)"
-
-
-def _shade_singular(ax: Axes, res: VariantResult) -> None:
-    """Shade the near-singular points of a variant along the trajectory, and (grey, legend entry
-    ``infeasible (constraints)``) the points where no rails keep its constraints."""
-    _shade(ax, _along(res), res.singular, SINGULAR, NEAR_SINGULAR)
-    if res.feasible is not None:
-        _shade(ax, _along(res), ~res.feasible, "#555555", INFEASIBLE)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -593,6 +447,14 @@ def fig_tradeoff(study: StudyResult, path: Path) -> Path | None:
     return _save(tradeoff_figure(study), path)
 
 
+def fig_dynamic_torques(study: StudyResult, path: Path) -> Path | None:
+    return _save(dynamic_torques_figure(study), path)
+
+
+def fig_rail_speeds(study: StudyResult, path: Path) -> Path | None:
+    return _save(rail_speeds_figure(study), path)
+
+
 #: One figure of a study: (file name, writer, builder, the builder's arguments).
 _Entry = tuple[str, Callable[..., Path | None], Callable[..., Figure | None], tuple[Any, ...]]
 
@@ -612,6 +474,9 @@ def _plan(study: StudyResult) -> list[_Entry]:
     plan.append(("fig7_torque_norm_comparison.png", fig_comparison, comparison_figure, (study,)))
     plan.append(("fig8_path_vs_per_point.png", fig_path, path_figure, (study,)))
     plan.append(("fig9_path_tradeoff.png", fig_tradeoff, tradeoff_figure, (study,)))
+    if timed_variants(study):
+        plan.append((DYNAMIC_TORQUES, fig_dynamic_torques, dynamic_torques_figure, (study,)))
+        plan.append((RAIL_SPEEDS, fig_rail_speeds, rail_speeds_figure, (study,)))
     for res in study.variants:
         plan += _variant_plan(res)
     return plan

@@ -27,7 +27,7 @@ from prrr.config.workspace import WorkspaceSpec
 from prrr.core.constraints import CONSTRAINT_NAMES, Constraints
 from prrr.core.geometry import Manipulator
 from prrr.errors import PrrrError
-from prrr.io.figures import DPI, _PlainLog
+from prrr.io.drawing import DPI, _PlainLog
 from prrr.io.tables import fmt, versions, write_summary
 from prrr.study.workspace import Areas, PoseMap, WorkspaceMaps, areas
 

@@ -31,7 +31,7 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, NullFormatter
 from matplotlib.transforms import Bbox
 
-from prrr.io.figures import DPI, _legend_below, _PlainLog
+from prrr.io.drawing import DPI, _legend_below, _PlainLog
 from prrr.io.names import key_slug
 from prrr.io.style import text_on, variant_colour
 from prrr.io.sweep_report import HEADS
