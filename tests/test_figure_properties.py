@@ -1,8 +1,9 @@
 """Every figure the project writes, rendered once and checked for what a reader needs (tests/figure_checks.py).
 
 The figures are those the public writers save: a workspace map's (``write_map_figures``), a sweep's
-(``write_sweep_figures``) and a study's with its MuJoCo checks (``write_figures``), each caught at its
-``savefig`` and drawn there at the saving resolution instead of being encoded. The data are small but
+(``write_sweep_figures``) and a study's with its MuJoCo checks (``write_figures``; a timed study's own
+figures too), each caught at its ``savefig`` and drawn there at the saving resolution instead of being
+encoded. The data are small but
 hold what makes a figure hard to draw: four map panels side by side, a variant whose sweep value is
 constant, sweep values that span decades, Pareto designs whose labels would fall on one another.
 """
@@ -21,10 +22,11 @@ from matplotlib.figure import Figure
 from matplotlib.text import Annotation
 
 from prrr.config.experiment import parse_experiment
-from prrr.io.figures import write_figures, write_variant_figures
+from prrr.io.figures import write_figure, write_figures, write_variant_figures
 from prrr.io.maps import write_map_figures
 from prrr.io.sweep_figures import write_sweep_figures
 from prrr.io.sweep_tables import SweepRow, SweepTable
+from prrr.io.timed_figures import DYNAMIC_TORQUES, RAIL_SPEEDS
 from prrr.study.study import run_study
 from prrr.study.sweep_results import METRICS
 from prrr.study.workspace import workspace_maps
@@ -48,6 +50,21 @@ STUDY = {
     ],
     "optimizer": {"ga": {"generations": 20}, "path": {"resolution": 11}},
     "video": {"enabled": False},
+}
+#: The same points moving in 0.1 s: the timed study's own figures (fig10, fig11), with a rail speed limit drawn.
+TIMED = {
+    **STUDY,
+    "name": "figs-timed",
+    "trajectory": {**STUDY["trajectory"], "timing": {"duration": 0.1, "profile": "minimum_jerk"}},
+    "variants": [
+        *STUDY["variants"][:3],
+        {
+            "name": "2-DOKR path",
+            "redundant_legs": [1, 2],
+            "optimizer": {"method": "path"},
+            "constraints": {"rail_speed_max": 0.5},
+        },
+    ],
 }
 RAILS = ["[0.05, 0.1]", "[0.0, 0.1]", "[0.05, 0.15]", "[0.0, 0.15]", "[0.0, 0.2]", "[0.05, 0.25]"]
 LEGS = ["[1]", "[2]", "[3]", "[1, 2]", "[1, 3]", "[2, 3]", "[1, 2, 3]"]
@@ -104,6 +121,9 @@ def drawn(tmp_path_factory) -> dict[str, Figure]:
         write_figures(run_study(parse_experiment(STUDY), mujoco=False), folder, variants=False)
         one = parse_experiment({**STUDY, "variants": STUDY["variants"][1:2]})
         write_variant_figures(run_study(one, mujoco=True).variants[0], folder)
+        timed = run_study(parse_experiment(TIMED), mujoco=False)
+        for name in (DYNAMIC_TORQUES, RAIL_SPEEDS):
+            write_figure(timed, folder, name)
     for fig in saved.values():
         if not isinstance(fig.canvas, FigureCanvasAgg):  # a pyplot figure closed after saving
             FigureCanvasAgg(fig)
@@ -119,7 +139,7 @@ def test_every_figure_of_the_project_is_drawn(drawn):
         "sweep_heatmap.png",
         "sweep_pareto.png",
     }
-    study = {f"fig{k}" for k in range(2, 10)} | {"mujoco_1-DOKR"}
+    study = {f"fig{k}" for k in range(2, 12)} | {"mujoco_1-DOKR"}
     assert maps | sweeps <= set(drawn)
     assert study == {n[:-4] if n.startswith("mujoco") else n.split("_")[0] for n in set(drawn) - maps - sweeps}
 

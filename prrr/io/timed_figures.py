@@ -129,8 +129,16 @@ def _rail_speeds(ax: Axes, res: VariantResult, timed: TimedAnalysis) -> list[np.
         drawn.append(speed)
     limit = res.variant.constraints.rail_speed_max
     if limit is not None:
-        ax.axhline(limit, color="#444444", ls=":", lw=1.0, label="rail_speed_max")
-        drawn.append(np.array([limit]))
+        bound = np.broadcast_to(np.asarray(limit, dtype=float), (3,))
+        for j, i in enumerate(res.variant.manipulator.redundant_index):
+            ax.axhline(
+                bound[i],
+                color=COLORS[f"tau{i + 1}"],
+                ls=":",
+                lw=1.0,
+                label="dotted: rail_speed_max" if j == 0 else None,
+            )
+        drawn.append(bound[list(res.variant.manipulator.redundant_index)])
     _shade_singular(ax, res)
     ax.set_xlim(float(np.min(x)), float(np.max(x)))  # the whole path, where the rails rest too
     _xaxis(ax, res)
