@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import re
 from pathlib import Path
 
@@ -186,3 +187,80 @@ def test_left_out_sections_are_named_in_the_report_and_on_stderr(report, capsys,
     assert cli.read_text() == text
     out, err = capsys.readouterr()
     assert out.splitlines() == [str(cli)] and err.splitlines() == lines
+
+
+def _cell(text: str) -> float:
+    """A number of the moving section's tables (— is NaN)."""
+    return math.nan if text.strip() == "—" else float(text)
+
+
+def test_moving_section_matches_the_csv(report):
+    """The moving section's per-variant figures of paper_fast, recomputed from its trajectory.csv: ‖τ‖ with
+    inertia from MuJoCo's inverse dynamics columns (an independent model of the machine), its RMS over the
+    t column by the trapezoid rule, the rails' speeds and accelerations, the rail forces; the savings against
+    the 3-RRR from those; MuJoCo's agreement as its summary states it."""
+    import json
+
+    text, results = report
+    section = text[text.index("## Beyond statics: the machine moving") :]
+    part = section[section.index("`experiments/paper_fast.yaml`") : section.index("`experiments/paper_dynamics.yaml`")]
+    cols = _columns(results / "paper-fast")
+    summary = {v["name"]: v for v in json.loads((results / "paper-fast" / "summary.json").read_text())["variants"]}
+    figures = {}
+    for name, c in cols.items():
+        norm = np.linalg.norm([c["tau1_dyn_mj"], c["tau2_dyn_mj"], c["tau3_dyn_mj"]], axis=0)
+        t = c["t"]
+        rms = math.sqrt(np.sum(np.diff(t) * (norm[1:] ** 2 + norm[:-1] ** 2) / 2) / (t[-1] - t[0]))
+        legs = summary[name]["redundant_legs"]
+        rails = [
+            np.nanmax(np.abs(c[f"{q}{i}{s}"]))
+            for q, s in (("rho", "_d"), ("rho", "_dd"), ("f", "_dyn_mj"))
+            for i in legs
+        ]
+        k = len(legs)
+        figures[name] = (
+            float(np.max(norm)),
+            rms,
+            *(max(rails[j * k : (j + 1) * k], default=math.nan) for j in range(3)),
+        )
+    assert set(figures) == set(summary)
+    for name, (peak, rms, speed, accel, force) in figures.items():
+        row = re.search(rf"^\| {re.escape(name)} \| (\w+) \|{'([^|]+)|' * 7}$", part, re.M)
+        assert row, name
+        assert row.group(1) == summary[name]["method"]
+        printed = [_cell(row.group(j)) for j in (3, 4, 6, 7, 8)]
+        for got, want in zip(printed, (peak, rms, speed, accel, force), strict=True):
+            assert (math.isnan(got) and math.isnan(want)) or got == pytest.approx(want, rel=5e-3, abs=0.5), name
+        saved = row.group(5).strip()
+        if name != "3-RRR":
+            ref = figures["3-RRR"]
+            expect = [
+                f"{100.0 * (1.0 - v / r):.1f} %" if v <= r else f"{v / r:.3g}× as much"
+                for v, r in ((peak, ref[0]), (rms, ref[1]))
+            ]
+            got = saved.split(" / ")
+            for g, e in zip(got, expect, strict=True):
+                if e.endswith("%"):
+                    assert float(g.rstrip(" %")) == pytest.approx(float(e.rstrip(" %")), abs=0.051), name
+                else:
+                    assert g.endswith("× as much") and float(g.split("×")[0]) == pytest.approx(
+                        float(e.split("×")[0]), rel=5e-3
+                    )
+    for name, v in summary.items():
+        d = v["mujoco_dynamics"]
+        row = re.search(rf"^\| {re.escape(name)} \| ([^|]+) \| ([^|]+) \| ([^|]+) \| (\d+) \| ([^|]+) \|$", part, re.M)
+        assert row, name
+        assert float(row.group(1)) == pytest.approx(d["max_rel_error"], rel=0.06)
+        assert float(row.group(1)) <= float(row.group(2))  # MuJoCo agrees with the analytic efforts
+        assert _cell(row.group(3)) == pytest.approx(1e3 * d["max_tracking_error"], rel=5e-3)
+        assert int(row.group(4)) == d["off_track_points"]
+        assert float(row.group(5).rstrip(" %")) == pytest.approx(100 * d["rms_feedback_share"], rel=5e-3)
+    for dyn in (n for n, v in summary.items() if v["method"] == "dynamic"):
+        line = next(x for x in part.splitlines() if x.startswith(f"- {dyn} "))
+        for other in (
+            n for n, v in summary.items() if v["redundant_legs"] == summary[dyn]["redundant_legs"] and n != dyn
+        ):
+            saved = 100.0 * (1.0 - figures[dyn][0] / figures[other][0])
+            m = re.search(rf"(-?[0-9.]+) % of the peak and [-0-9.]+ % of the RMS of {re.escape(other)} \(", line)
+            assert m and float(m.group(1)) == pytest.approx(saved, abs=0.051), (dyn, other)
+    assert "fig10_static_vs_dynamic_torques.png" in part and "fig11_rail_speeds.png" in part

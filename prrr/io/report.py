@@ -18,6 +18,7 @@ from prrr.config.experiment import Experiment
 from prrr.config.sweep import value_label
 from prrr.core import paper as paper_setup
 from prrr.core.singularity import ModeScan, SingularApproach, singular_approach, working_mode_scan
+from prrr.io.dynamics_report import moving_section
 from prrr.io.sweep_report import reproduction_section
 from prrr.io.sweep_tables import SweepTable
 from prrr.io.tables import Results
@@ -55,6 +56,7 @@ class ReportResults(NamedTuple):
     paper_objective_all: Results  # the ``all`` objective (prismatic forces counted)
     paper_dynamics: Results  # MuJoCo inverse dynamics along the line traversed in 2.3 s
     paper_constrained: Results  # under a real machine's limits
+    paper_fast: Results  # the line in 0.25 s: efforts with inertia, the dynamic schedules, MuJoCo as the judge
 
 
 #: The names of the report's experiments (``experiments/<name>.yaml``), the fields of :class:`ReportResults`.
@@ -140,6 +142,7 @@ def write_report(
         *(line for section, _ in optional.values() for line in section),
         *(workspace_section(workspace) if workspace is not None else []),
         *constrained_section(runs.paper_constrained, paper, dyn),
+        *moving_section(runs.paper_fast, dyn),
         *(sweep_section(sweep, exp) if sweep is not None else []),
     ]
     out = Path(out)

@@ -1,0 +1,144 @@
+"""The report's section on the machine moving: timed experiments' efforts with inertia, and MuJoCo's verdict.
+
+Every number is read from a results folder's ``summary.json`` (the timed fields of
+:class:`prrr.study.results.VariantSummary` and its ``mujoco_dynamics`` entry), never computed here
+beyond the savings in per cent. :func:`moving_section` is called by :func:`prrr.io.report.write_report`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from prrr.io.tables import Results
+from prrr.io.timed_figures import DYNAMIC_TORQUES, RAIL_SPEEDS
+
+__all__ = ["moving_section", "DYNAMIC_METHOD"]
+
+#: The method whose schedules are chosen on the efforts with inertia.
+DYNAMIC_METHOD = "dynamic"
+
+
+def _fmt(v: Any, digits: int = 3) -> str:
+    """``digits`` significant digits; whole numbers from 1000 up (31700, not 3.17e+04); — for none."""
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "—"
+    return f"{v:.0f}" if 1e3 <= abs(v) < 1e9 else f"{v:.{digits}g}"
+
+
+def _saved(value: float, reference: float) -> str:
+    """How much lower ``value`` is than ``reference``, in per cent; or how many times it is where it is higher."""
+    if value > reference:
+        return f"{value / reference:.3g}× as much"
+    return f"{100.0 * (1.0 - value / reference):.1f} %"
+
+
+def _timed(res: Results) -> list[dict[str, Any]]:
+    """The variants of ``res`` with timed figures (none of an untimed experiment)."""
+    return [v for v in res.summary["variants"] if "peak_dynamic_torque_norm" in v]
+
+
+def _effort_table(variants: list[dict[str, Any]]) -> list[str]:
+    """Per variant: peak ‖τ‖ static and with inertia, RMS with inertia, savings against the 3-RRR, rails."""
+    rrr = next((v for v in variants if not v["redundant_legs"]), None)
+    lines = [
+        "| variant | method | peak ‖τ‖ static [N·m] | peak ‖τ‖ with inertia [N·m] | RMS ‖τ‖ with inertia [N·m] "
+        "| saved vs 3-RRR (peak / RMS) | max rail speed [m/s] | max rail accel [m/s²] | max \\|f\\| with inertia [N] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for v in variants:
+        peak, rms = v["peak_dynamic_torque_norm"], v["rms_dynamic_torque_norm"]
+        saved = "—"
+        if rrr is not None and v is not rrr:
+            saved = f"{_saved(peak, rrr['peak_dynamic_torque_norm'])} / {_saved(rms, rrr['rms_dynamic_torque_norm'])}"
+        lines.append(
+            f"| {v['name']} | {v['method']} | {_fmt(v['peak_torque_norm'])} | {_fmt(peak)} | {_fmt(rms)} | {saved} "
+            f"| {_fmt(v.get('max_rail_speed'))} | {_fmt(v.get('max_rail_accel'))} "
+            f"| {_fmt(v.get('max_dynamic_rail_force'))} |"
+        )
+    return lines
+
+
+def _dynamic_savings(variants: list[dict[str, Any]]) -> list[str]:
+    """One line per dynamic schedule: what it saves against the quasi-static schedules of the same legs."""
+    lines = []
+    for d in (v for v in variants if v["method"] == DYNAMIC_METHOD):
+        others = [v for v in variants if v["redundant_legs"] == d["redundant_legs"] and v["method"] != DYNAMIC_METHOD]
+        if not others:
+            continue
+        against = "; ".join(
+            f"{_saved(d['peak_dynamic_torque_norm'], o['peak_dynamic_torque_norm'])} of the peak and "
+            f"{_saved(d['rms_dynamic_torque_norm'], o['rms_dynamic_torque_norm'])} of the RMS of {o['name']} "
+            f"({o['method']}: {_fmt(o['peak_dynamic_torque_norm'])} / {_fmt(o['rms_dynamic_torque_norm'])} N·m)"
+            for o in others
+        )
+        lines.append(
+            f"- {d['name']} (peak {_fmt(d['peak_dynamic_torque_norm'])}, RMS {_fmt(d['rms_dynamic_torque_norm'])} "
+            f"N·m with inertia) saves {against}."
+        )
+    return lines
+
+
+def _judge_table(variants: list[dict[str, Any]]) -> list[str]:
+    """MuJoCo's inverse dynamics at the exact states and its forward replay, per variant that has them."""
+    judged = [v for v in variants if "max_rel_error" in v.get("mujoco_dynamics", {})]
+    if not judged:
+        return ["*No MuJoCo judge in these results (run without --no-mujoco to include it).*"]
+    lines = [
+        "| variant | inverse dynamics: max relative error | tolerance | replay: max tracking error [mm] "
+        "| off-track samples | feedback share (RMS) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for v in judged:
+        d = v["mujoco_dynamics"]
+        track = d.get("max_tracking_error")
+        share = d.get("rms_feedback_share")
+        lines.append(
+            f"| {v['name']} | {_fmt(d['max_rel_error'], 2)} | {d['tolerance']:g} "
+            f"| {_fmt(None if track is None else 1e3 * track)} | {d['off_track_points']} "
+            f"| {'—' if share is None else f'{100 * share:.3g} %'} |"
+        )
+    return lines
+
+
+def _experiment(res: Results) -> list[str]:
+    """One timed experiment's part of the section; nothing when it is not timed."""
+    variants = _timed(res)
+    if not variants:
+        return []
+    timing = res.summary["settings"]["trajectory"]["timing"]
+    profile = timing.get("profile", "constant")
+    folder, source = f"results/{res.folder.name}", Path(res.summary["source"]).name
+    lines = [
+        f"### `experiments/{source}`: the line in {variants[0]['duration']:g} s ({profile} profile)",
+        "",
+        *_effort_table(variants),
+        "",
+    ]
+    savings = _dynamic_savings(variants)
+    if savings:
+        lines += ["What the dynamic schedule (rails smooth in time, chosen on the efforts with inertia) saves:", ""]
+        lines += [*savings, ""]
+    lines += ["MuJoCo as the judge:", "", *_judge_table(variants), ""]
+    lines += [f"Figures: `{folder}/{DYNAMIC_TORQUES}`, `{folder}/{RAIL_SPEEDS}`.", ""]
+    return lines
+
+
+def moving_section(*timed: Results) -> list[str]:
+    """The section of the timed experiments ``timed`` (in the order given); nothing when none is timed."""
+    parts = [line for res in timed for line in _experiment(res)]
+    if not parts:
+        return []
+    return [
+        "## Beyond statics: the machine moving",
+        "",
+        "With `trajectory.timing` every sample has a time: the platform moves, the rails move with it, and the",
+        "efforts include the inertia of carriages, links and platform (`manipulator.inertia`). ‖τ‖ over the",
+        "three revolute torques; RMS over time (trapezoid rule); rail figures over the actuated rails. The",
+        "inverse-dynamics error is MuJoCo's `mj_inverse` at the exact states of the motion against the analytic",
+        "efforts; the forward replay drives MuJoCo in time with them as feed-forward plus the servos' feedback",
+        "(tracking error; the feedback's RMS share of the efforts is small where the model is right).",
+        "",
+        *parts,
+    ]
