@@ -22,13 +22,14 @@ from matplotlib.figure import Figure
 from matplotlib.text import Annotation
 
 from prrr.config.experiment import parse_experiment
+from prrr.io import sweep_figures
 from prrr.io.figures import write_figure, write_figures, write_variant_figures
 from prrr.io.maps import write_map_figures
 from prrr.io.sweep_figures import write_sweep_figures
 from prrr.io.sweep_tables import SweepRow, SweepTable
 from prrr.io.timed_figures import DYNAMIC_TORQUES, RAIL_SPEEDS
 from prrr.study.study import run_study
-from prrr.study.sweep_results import METRICS
+from prrr.study.sweep_results import METRICS, TIMED_METRICS
 from prrr.study.workspace import workspace_maps
 
 #: The paper's four variants on a coarse map of the shipped workspace file's grid, with the path drawn over it.
@@ -66,6 +67,8 @@ TIMED = {
         },
     ],
 }
+#: The sweep figures of a variant moving, empty in an untimed sweep.
+UNTIMED = (None,) * len(TIMED_METRICS)
 RAILS = ["[0.05, 0.1]", "[0.0, 0.1]", "[0.05, 0.15]", "[0.0, 0.15]", "[0.0, 0.2]", "[0.05, 0.25]"]
 LEGS = ["[1]", "[2]", "[3]", "[1, 2]", "[1, 3]", "[2, 3]", "[1, 2, 3]"]
 #: (rail travel [m], peak ‖τ‖ [N·m]) of the shipped sweep's Pareto designs: two at one rail travel
@@ -88,17 +91,32 @@ def sweep() -> SweepTable:
     for i, rails in enumerate(RAILS):
         for j, legs in enumerate(LEGS):
             design = f"d{i}{j}"
-            rrr = (1077.57, 26.7, 878.9, None, 0.0, 4, None)
+            rrr = (1077.57, 26.7, 878.9, None, 0.0, 4, None, *UNTIMED)
             travel, peak = FRONT.get(
                 (i, j), (rng.uniform(0.11, 7.2), float(np.exp(rng.uniform(np.log(9.4), np.log(160)))))
             )
-            dokr = (peak, peak / 2, peak * 0.8, 20 * peak, travel, int(rng.integers(0, 3)), None)
+            dokr = (peak, peak / 2, peak * 0.8, 20 * peak, travel, int(rng.integers(0, 3)), None, *UNTIMED)
             rows += [
                 SweepRow(design, (rails, legs), "3-RRR", rrr, ""),
                 SweepRow(design, (rails, legs), "DOKR", dokr, ""),
             ]
     assert len(METRICS) == len(rows[0].metrics)
     return SweepTable(("manipulator.rail_limits", "variants[1].redundant_legs"), tuple(rows))
+
+
+def timed_sweep() -> SweepTable:
+    """The traversal time swept: a 3-RRR whose peak barely moves, schedules whose peak with inertia falls
+    by three decades as the time grows, and one that stays low (the shipped sweep_duration's kinds)."""
+    rows = []
+    for k, duration in enumerate(["0.25", "0.5", "1.0", "2.3"]):
+        static = (12.7, 6.5, 10.5, 58.7, 0.1, 2, None)
+        moving = {
+            "3-RRR": (1087.5 - k, 141.0 + 5 * k, None, None),
+            "DOKR path": (38500.0 / 10**k, 2200.0 / 8**k, 1.4 / 2**k, 4.1e5 / 10**k),
+            "DOKR dynamic": (21.7 - k, 8.7 - k / 4, 1.35 / 2**k, 217.0 - 40 * k),
+        }
+        rows += [SweepRow(f"d{k}", (duration,), name, (*static, *m), "") for name, m in moving.items()]
+    return SweepTable(("trajectory.timing.duration",), tuple(rows))
 
 
 @pytest.fixture(scope="module")
@@ -118,6 +136,7 @@ def drawn(tmp_path_factory) -> dict[str, Figure]:
         mp.setattr(Figure, "savefig", savefig)
         write_map_figures(workspace_maps(parse_experiment(MAP, "ws.yaml")), folder)
         write_sweep_figures(sweep(), folder)
+        sweep_figures._save(sweep_figures.timed_figure(timed_sweep(), 0), folder / "sweep_duration_moving.png")
         write_figures(run_study(parse_experiment(STUDY), mujoco=False), folder, variants=False)
         one = parse_experiment({**STUDY, "variants": STUDY["variants"][1:2]})
         write_variant_figures(run_study(one, mujoco=True).variants[0], folder)
@@ -138,6 +157,7 @@ def test_every_figure_of_the_project_is_drawn(drawn):
         "sweep_variants_1_redundant_legs.png",
         "sweep_heatmap.png",
         "sweep_pareto.png",
+        "sweep_duration_moving.png",
     }
     study = {f"fig{k}" for k in range(2, 12)} | {"mujoco_1-DOKR"}
     assert maps | sweeps <= set(drawn)

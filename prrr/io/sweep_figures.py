@@ -2,6 +2,9 @@
 
 - ``sweep_<key path>.png``: each metric against each swept parameter, one line per variant (with more
   than one parameter swept, the best value over the others at each value of this one);
+- ``sweep_<key path>_moving.png``: where the designs are timed, the figures of the variants moving (peak
+  and RMS ‖τ‖ with inertia, rail speed and force) against each swept parameter, such as
+  ``trajectory.timing.duration`` (log-log where both span decades);
 - ``sweep_heatmap.png``: with two parameters swept as a grid, peak ‖τ‖ over both, one panel per variant
   (a variant whose value no design changes is one colour, its value in the title);
 - ``sweep_pareto.png``: every design and variant at (rail travel, peak ‖τ‖), and the Pareto front with
@@ -36,12 +39,13 @@ from prrr.io.names import key_slug
 from prrr.io.style import text_on, variant_colour
 from prrr.io.sweep_report import HEADS
 from prrr.io.sweep_tables import SweepRow, SweepTable
-from prrr.study.sweep_results import METRICS
+from prrr.study.sweep_results import METRICS, TIMED_METRICS
 
 __all__ = ["write_sweep_figures", "PLOTTED", "LOG_SPAN", "scale_of"]
 
-#: The metrics drawn against each parameter: every sweep metric but the count of infeasible points.
-PLOTTED = tuple(m for m in METRICS if m != "infeasible_points")
+#: The metrics drawn against each parameter: every sweep metric but the count of infeasible points and
+#: those of a variant moving (:func:`timed_figure` draws these).
+PLOTTED = tuple(m for m in METRICS if m != "infeasible_points" and m not in TIMED_METRICS)
 
 #: Nonzero values whose largest magnitude is more than this many times their smallest are drawn on a
 #: log scale: on a linear one all but the largest would crowd into its bottom thirtieth.
@@ -129,14 +133,16 @@ def _best(rows: list[SweepRow], metric: str) -> float:
     return min(values) if values else math.nan
 
 
-def parameter_figure(table: SweepTable, k: int) -> Figure:
-    """Each metric of :data:`PLOTTED` against the k-th swept parameter, one line per variant."""
+def parameter_figure(table: SweepTable, k: int, metrics: tuple[str, ...] = PLOTTED) -> Figure:
+    """Each of ``metrics`` (six, or four: :data:`TIMED_METRICS`) against the k-th swept parameter, one line
+    per variant."""
     labels = list(dict.fromkeys(r.values[k] for r in table.rows))
     numbers = _numbers(labels)
     x = numbers if numbers is not None else list(range(len(labels)))
-    fig = _new(11, 6.6)
-    axes = fig.subplots(2, 3, sharex=True)
-    for ax, metric in zip(axes.flat, PLOTTED, strict=True):
+    ncol = 3 if len(metrics) > 4 else 2
+    fig = _new(11 if ncol == 3 else 8.5, 6.6)
+    axes = fig.subplots(-(-len(metrics) // ncol), ncol, sharex=True)
+    for ax, metric in zip(axes.flat, metrics, strict=True):
         drawn: list[float] = []
         for name in table.variants:
             rows = table.computed(name)
@@ -156,8 +162,18 @@ def parameter_figure(table: SweepTable, k: int) -> Figure:
     handles = [Line2D([], [], marker="o", color=variant_colour(n), ms=4, lw=1.2) for n in table.variants]
     _legend_below(fig, handles, list(table.variants))
     note = " (best over the other swept parameters)" if len(table.paths) > 1 else ""
-    fig.suptitle(f"Sweep: metrics against {table.paths[k]}{note}", fontsize=10)
+    what = "moving (with inertia)" if metrics == TIMED_METRICS else "metrics"
+    fig.suptitle(f"Sweep: {what} against {table.paths[k]}{note}", fontsize=10)
     return fig
+
+
+def timed_figure(table: SweepTable, k: int) -> Figure | None:
+    """The figures of the variants moving (:data:`TIMED_METRICS`: peak and RMS ‖τ‖ with inertia, rail speed
+    and force) against the k-th swept parameter, e.g. ``trajectory.timing.duration``; None where no design
+    is timed."""
+    if not any(m in table.columns for m in TIMED_METRICS):
+        return None
+    return parameter_figure(table, k, TIMED_METRICS)
 
 
 def _cell(value: float) -> str:
@@ -307,6 +323,9 @@ def write_sweep_figures(table: SweepTable, folder: Path) -> list[Path]:
     folder = Path(folder)
     paths: list[Path | None] = [
         _save(parameter_figure(table, k), folder / f"sweep_{key_slug(p)}.png") for k, p in enumerate(table.paths)
+    ]
+    paths += [
+        _save(timed_figure(table, k), folder / f"sweep_{key_slug(p)}_moving.png") for k, p in enumerate(table.paths)
     ]
     paths += [
         _save(heatmap_figure(table), folder / "sweep_heatmap.png"),

@@ -24,6 +24,10 @@ HEADS = {
     "rail_travel": "rail travel [m]",
     "near_singular_points": "near-singular points",
     "infeasible_points": "infeasible points",
+    "peak_dynamic_torque_norm": "peak ‖τ‖ with inertia [N·m]",
+    "rms_dynamic_torque_norm": "RMS ‖τ‖ with inertia [N·m]",
+    "max_rail_speed": "max rail speed [m/s]",
+    "max_dynamic_rail_force": "max |f_i| with inertia [N]",
 }
 
 

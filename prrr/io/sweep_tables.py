@@ -27,7 +27,7 @@ from typing import Any, NamedTuple
 from prrr.config.sweep import value_label
 from prrr.errors import PrrrError
 from prrr.io.tables import fmt, versions, write_summary
-from prrr.study.sweep_results import METRICS, DesignOutcome, DesignRow, SweepResult
+from prrr.study.sweep_results import METRICS, TIMED_METRICS, DesignOutcome, DesignRow, SweepResult
 
 __all__ = [
     "SweepRow",
@@ -83,9 +83,10 @@ class SweepTable(NamedTuple):
 
     @property
     def columns(self) -> tuple[str, ...]:
-        """The metric columns present (``infeasible_points`` only when some variant has constraints)."""
-        with_infeasible = any(r.metric("infeasible_points") is not None for r in self.rows)
-        return tuple(m for m in METRICS if m != "infeasible_points" or with_infeasible)
+        """The metric columns present: ``infeasible_points`` only when some variant has constraints, each of
+        :data:`TIMED_METRICS` only when some variant has it (a timed design)."""
+        optional = ("infeasible_points", *TIMED_METRICS)
+        return tuple(m for m in METRICS if m not in optional or any(r.metric(m) is not None for r in self.rows))
 
     @property
     def header(self) -> tuple[str, ...]:
@@ -262,9 +263,15 @@ class DesignStore:
             "key": key,
             "settings": settings,
             "seconds": outcome.seconds,
-            "rows": [r._asdict() for r in outcome.rows],
+            "rows": [_stored(r) for r in outcome.rows],
         }
         write_json_atomic(self.path(key), data)
+
+
+def _stored(row: DesignRow) -> dict[str, Any]:
+    """A row as the store keeps it: the figures of a variant moving only where it has them (an untimed
+    design's file is what it was before they existed, and is read back to the same row)."""
+    return {k: v for k, v in row._asdict().items() if k not in TIMED_METRICS or v is not None}
 
 
 def prepare_folder(out: Path, resume: bool) -> None:

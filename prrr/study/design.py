@@ -38,6 +38,10 @@ def design_row(summary: VariantSummary, error: str = "") -> DesignRow:
         rail_travel=summary.rail_travel if summary.rail_travel is not None else 0.0,
         near_singular_points=summary.near_singular_points,
         infeasible_points=summary.infeasible_points,
+        peak_dynamic_torque_norm=summary.peak_dynamic_torque_norm,
+        rms_dynamic_torque_norm=summary.rms_dynamic_torque_norm,
+        max_rail_speed=summary.max_rail_speed,
+        max_dynamic_rail_force=summary.max_dynamic_rail_force,
         error=error,
     )
 

@@ -10,8 +10,15 @@ from typing import NamedTuple
 
 from prrr.config.sweep import Design, Sweep
 
-__all__ = ["METRICS", "DesignRow", "DesignOutcome", "DesignResult", "SweepResult"]
+__all__ = ["METRICS", "TIMED_METRICS", "DesignRow", "DesignOutcome", "DesignResult", "SweepResult"]
 
+#: The figures of a variant moving (``trajectory.timing``): None, and no column of ``sweep.csv``, without.
+TIMED_METRICS = (
+    "peak_dynamic_torque_norm",
+    "rms_dynamic_torque_norm",
+    "max_rail_speed",
+    "max_dynamic_rail_force",
+)
 #: The per-variant figures of a sweep, in the column order of ``sweep.csv``.
 METRICS = (
     "peak_torque_norm",
@@ -21,6 +28,7 @@ METRICS = (
     "rail_travel",
     "near_singular_points",
     "infeasible_points",
+    *TIMED_METRICS,
 )
 
 
@@ -35,6 +43,9 @@ class DesignRow(NamedTuple):
         rail_travel: total rail motion Σ_points Σ_rails |Δρ| [m] (0 without a rail).
         near_singular_points: points flagged Type I or II.
         infeasible_points: points where no rails satisfy the constraints; None when none are set.
+        peak_dynamic_torque_norm, rms_dynamic_torque_norm: max and RMS over time of ‖τ‖ with inertia [N·m];
+            max_rail_speed [m/s], max_dynamic_rail_force [N]: over the actuated rails (None without one).
+            All None without ``trajectory.timing`` (:class:`prrr.study.results.VariantSummary`).
         error: one line when the variant failed (an internal error, an unstable MuJoCo run), else "".
     """
 
@@ -46,6 +57,10 @@ class DesignRow(NamedTuple):
     rail_travel: float | None = None
     near_singular_points: int | None = None
     infeasible_points: int | None = None
+    peak_dynamic_torque_norm: float | None = None
+    rms_dynamic_torque_norm: float | None = None
+    max_rail_speed: float | None = None
+    max_dynamic_rail_force: float | None = None
     error: str = ""
 
 
