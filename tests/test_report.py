@@ -14,6 +14,7 @@ import yaml
 import prrr.app.report
 from prrr.app.cli import EXIT_OK, main
 from prrr.app.report import report as write_report
+from prrr.io.dynamics_report import DURATION_SWEEP
 from prrr.io.report import REPORT_EXPERIMENTS, REPORT_SWEEP
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -38,6 +39,9 @@ def report(tmp_path_factory):
     data["trajectory"] = SHORT
     data["mujoco"] = {"static_check": False, "replay": False}
     (exps / f"{REPORT_SWEEP}.yaml").write_text(yaml.safe_dump(data))
+    data = yaml.safe_load((ROOT / "experiments" / f"{DURATION_SWEEP}.yaml").read_text())  # timed, as short
+    data["trajectory"] = dict(SHORT, timing=data["trajectory"]["timing"])
+    (exps / f"{DURATION_SWEEP}.yaml").write_text(yaml.safe_dump(data))
     out = write_report(tmp / "results", tmp / "REPRODUCTION.md", progress=None, experiments=exps)
     return out.read_text(), tmp / "results"
 
@@ -225,7 +229,7 @@ def test_moving_section_matches_the_csv(report):
         )
     assert set(figures) == set(summary)
     for name, (peak, rms, speed, accel, force) in figures.items():
-        row = re.search(rf"^\| {re.escape(name)} \| (\w+) \|{'([^|]+)|' * 7}$", part, re.M)
+        row = re.search(rf"^\| {re.escape(name)} \| (\w+) \|" + r"([^|]+)\|" * 7 + "$", part, re.M)
         assert row, name
         assert row.group(1) == summary[name]["method"]
         printed = [_cell(row.group(j)) for j in (3, 4, 6, 7, 8)]
@@ -264,3 +268,22 @@ def test_moving_section_matches_the_csv(report):
             m = re.search(rf"(-?[0-9.]+) % of the peak and [-0-9.]+ % of the RMS of {re.escape(other)} \(", line)
             assert m and float(m.group(1)) == pytest.approx(saved, abs=0.051), (dyn, other)
     assert "fig10_static_vs_dynamic_torques.png" in part and "fig11_rail_speeds.png" in part
+
+
+def test_the_traversal_time_table_is_the_duration_sweeps_csv(report):
+    """Peak ‖τ‖ with inertia per variant and traversal time, as sweep_duration's sweep.csv has it."""
+    text, results = report
+    section = text[text.index("### The peak against the traversal time") :]
+    with open(results / DURATION_SWEEP / "sweep.csv", newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    times = list(dict.fromkeys(r["trajectory.timing.duration"] for r in rows))
+    assert times == ["0.25", "0.5", "1.0", "2.3"]
+    head = re.search(r"^\| variant \| (.+) \|$", section, re.M)
+    assert head and head.group(1).split(" | ") == [f"{t} s" for t in times]
+    for name in dict.fromkeys(r["variant"] for r in rows):
+        line = re.search(rf"^\| {re.escape(name)} \| (.+) \|$", section, re.M)
+        assert line, name
+        for cell, t in zip(line.group(1).split(" | "), times, strict=True):
+            row = next(r for r in rows if r["variant"] == name and r["trajectory.timing.duration"] == t)
+            assert float(cell) == pytest.approx(float(row["peak_dynamic_torque_norm"]), rel=5e-3, abs=0.5)
+    assert f"results/{DURATION_SWEEP}/sweep_trajectory_timing_duration_moving.png" in section

@@ -11,9 +11,10 @@ from prrr.app.sweep import run_sweep
 from prrr.app.workspace import map_workspace
 from prrr.config.experiment import EXPERIMENTS_DIR, load_experiment
 from prrr.config.sweep import load_sweep
+from prrr.io.dynamics_report import DURATION_SWEEP
 from prrr.io.maps import load_map_summary
 from prrr.io.report import REPORT_EXPERIMENTS, REPORT_SWEEP, WORKSPACE_EXPERIMENT, ReportResults, write_report
-from prrr.io.sweep_tables import read_sweep_csv
+from prrr.io.sweep_tables import SweepTable, read_sweep_csv
 from prrr.io.tables import Results, load_results
 from prrr.progress import Progress
 from prrr.study.variant import Log
@@ -41,7 +42,8 @@ def report(
         progress: ``progress(label, done, total)`` while running missing experiments (each stage's label
             starts with the experiment's name), or None.
         experiments: folder holding the experiment files of :data:`REPORT_EXPERIMENTS` and the sweep file
-            :data:`REPORT_SWEEP` (its results in ``<root>/<its name>/``, run on all cores when missing).
+            :data:`REPORT_SWEEP` (its results in ``<root>/<its name>/``, run on all cores when missing), and
+            where it has it :data:`prrr.io.dynamics_report.DURATION_SWEEP` (likewise).
         log: where the lines go: one per experiment it runs (with a ``progress``), the notes of those runs,
             and a ``prrr: note:`` line per section left out of the report; None: nowhere.
     """
@@ -66,17 +68,31 @@ def report(
                 say(f"prrr report: mapping {ws_exp.name} ({folder}/ has no results)")
             map_workspace(ws_exp, folder, progress=progress)
         workspace = load_map_summary(folder)
-    sweep = load_sweep(experiments / f"{REPORT_SWEEP}.yaml")
+    table = _swept(experiments / f"{REPORT_SWEEP}.yaml", results_root, progress, say)
+    durations = None
+    if (experiments / f"{DURATION_SWEEP}.yaml").is_file():
+        durations = _swept(experiments / f"{DURATION_SWEEP}.yaml", results_root, progress, say)
+    paper = load_experiment(experiments / "paper.yaml")
+    return write_report(
+        ReportResults(**results),
+        paper,
+        out,
+        workspace,
+        sweep=table,
+        durations=durations,
+        log=lambda msg: say(f"prrr: note: {msg}"),
+    )
+
+
+def _swept(path: Path, results_root: Path, progress: Progress | None, say: Log) -> SweepTable:
+    """The table of the sweep file ``path``, from ``<results_root>/<its name>/sweep.csv``, run when missing."""
+    sweep = load_sweep(path)
     folder = results_root / sweep.name
     if not (folder / "sweep.csv").is_file():
         if progress is not None:
             say(f"prrr report: running the sweep {sweep.name} ({folder}/ has no sweep.csv)")
         run_sweep(sweep, folder, progress=progress)
-    table = read_sweep_csv(folder / "sweep.csv")
-    paper = load_experiment(experiments / "paper.yaml")
-    return write_report(
-        ReportResults(**results), paper, out, workspace, sweep=table, log=lambda msg: say(f"prrr: note: {msg}")
-    )
+    return read_sweep_csv(folder / "sweep.csv")
 
 
 def _nowhere(message: str) -> None:

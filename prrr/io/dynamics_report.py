@@ -11,13 +11,18 @@ import math
 from pathlib import Path
 from typing import Any
 
+from prrr.io.names import key_slug
+from prrr.io.sweep_tables import SweepTable
 from prrr.io.tables import Results
 from prrr.io.timed_figures import DYNAMIC_TORQUES, RAIL_SPEEDS
 
-__all__ = ["moving_section", "DYNAMIC_METHOD"]
+__all__ = ["moving_section", "durations_lines", "DYNAMIC_METHOD", "DURATION_SWEEP", "DURATION_KEY"]
 
 #: The method whose schedules are chosen on the efforts with inertia.
 DYNAMIC_METHOD = "dynamic"
+#: The sweep file of the peak against the traversal time (``experiments/<name>.yaml``), and its key path.
+DURATION_SWEEP = "sweep_duration"
+DURATION_KEY = "trajectory.timing.duration"
 
 
 def _fmt(v: Any, digits: int = 3) -> str:
@@ -125,9 +130,31 @@ def _experiment(res: Results) -> list[str]:
     return lines
 
 
-def moving_section(*timed: Results) -> list[str]:
-    """The section of the timed experiments ``timed`` (in the order given); nothing when none is timed."""
+def durations_lines(table: SweepTable) -> list[str]:
+    """The peak ‖τ‖ with inertia of every variant at every traversal time of :data:`DURATION_SWEEP`'s table."""
+    if table.paths != (DURATION_KEY,) or "peak_dynamic_torque_norm" not in table.columns:
+        return []
+    times = list(dict.fromkeys(r.values[0] for r in table.rows))
+    peak = {(r.values[0], r.variant): r.number("peak_dynamic_torque_norm") for r in table.computed()}
+    lines = [
+        f"### The peak against the traversal time (`experiments/{DURATION_SWEEP}.yaml`)",
+        "",
+        "Peak ‖τ‖ with inertia [N·m] of each variant, the line traversed in the time at the head of the column:",
+        "",
+        "| variant | " + " | ".join(f"{t} s" for t in times) + " |",
+        "|---|" + "---|" * len(times),
+    ]
+    for name in table.variants:
+        lines.append(f"| {name} | " + " | ".join(_fmt(peak.get((t, name))) for t in times) + " |")
+    slug = key_slug(DURATION_KEY)
+    return [*lines, "", f"Figure: `results/{DURATION_SWEEP}/sweep_{slug}_moving.png`.", ""]
+
+
+def moving_section(*timed: Results, durations: SweepTable | None = None) -> list[str]:
+    """The section of the timed experiments ``timed`` (in the order given) and of the traversal-time sweep
+    ``durations``; nothing when none is timed."""
     parts = [line for res in timed for line in _experiment(res)]
+    parts += durations_lines(durations) if durations is not None else []
     if not parts:
         return []
     return [

@@ -93,6 +93,7 @@ def write_report(
     workspace: dict[str, Any] | None = None,
     sweep: SweepTable | None = None,
     log: Callable[[str], None] | None = None,
+    durations: SweepTable | None = None,
 ) -> Path:
     """Write the reproduction report to ``out``.
 
@@ -106,6 +107,8 @@ def write_report(
         workspace: the ``summary.json`` of ``prrr workspace experiments/workspace.yaml``, or None (no
             workspace section).
         sweep: the table of :data:`REPORT_SWEEP`'s results (``sweep.csv``), for its section.
+        durations: the table of :data:`prrr.io.dynamics_report.DURATION_SWEEP`'s results, for the moving
+            section (None: its peak against the traversal time is left out).
         log: where a line per left-out section goes (None: nowhere).
     """
     paper, dyn = runs.paper, runs.paper_dynamics
@@ -126,6 +129,8 @@ def write_report(
         left_out.append("the workspace section, because no workspace map was given (no workspace.yaml)")
     if sweep is None:
         left_out.append("the design-sweep section, because no sweep table was given")
+    if durations is None:
+        left_out.append("the peak against the traversal time, because no traversal-time sweep table was given")
     for note in left_out:
         if log is not None:
             log(f"report: left out {note}")
@@ -142,7 +147,7 @@ def write_report(
         *(line for section, _ in optional.values() for line in section),
         *(workspace_section(workspace) if workspace is not None else []),
         *constrained_section(runs.paper_constrained, paper, dyn),
-        *moving_section(runs.paper_fast, dyn),
+        *moving_section(runs.paper_fast, dyn, durations=durations),
         *(sweep_section(sweep, exp) if sweep is not None else []),
     ]
     out = Path(out)
