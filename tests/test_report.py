@@ -261,12 +261,21 @@ def test_moving_section_matches_the_csv(report):
         assert float(row.group(5).rstrip(" %")) == pytest.approx(100 * d["rms_feedback_share"], rel=5e-3)
     for dyn in (n for n, v in summary.items() if v["method"] == "dynamic"):
         line = next(x for x in part.splitlines() if x.startswith(f"- {dyn} "))
-        for other in (
-            n for n, v in summary.items() if v["redundant_legs"] == summary[dyn]["redundant_legs"] and n != dyn
-        ):
-            saved = 100.0 * (1.0 - figures[dyn][0] / figures[other][0])
-            m = re.search(rf"(-?[0-9.]+) % of the peak and [-0-9.]+ % of the RMS of {re.escape(other)} \(", line)
-            assert m and float(m.group(1)) == pytest.approx(saved, abs=0.051), (dyn, other)
+        same = [n for n, v in summary.items() if v["redundant_legs"] == summary[dyn]["redundant_legs"] and n != dyn]
+        assert same
+        for other in same:
+            seg = next(x for x in line.rstrip(".").split("; ") if f"against {other} (" in x)
+            m = re.search(r"\): peak (.+), RMS (.+)$", seg)
+            assert m, (dyn, other)
+            for got, j in zip(m.groups(), (0, 1), strict=True):
+                value, reference = figures[dyn][j], figures[other][j]
+                if got.endswith("% lower"):
+                    saved = 100.0 * (1.0 - value / reference)
+                    assert float(got.split(" %")[0]) == pytest.approx(saved, abs=0.051), (dyn, other, got)
+                else:
+                    assert got.endswith("× as high") and float(got.split("×")[0]) == pytest.approx(
+                        value / reference, rel=5e-3
+                    )
     assert "fig10_static_vs_dynamic_torques.png" in part and "fig11_rail_speeds.png" in part
 
 

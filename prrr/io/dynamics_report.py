@@ -65,23 +65,28 @@ def _effort_table(variants: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
+def _against(value: float, reference: float) -> str:
+    """``value`` against ``reference``: ``6.9 % lower``, or ``1.05× as high`` where it is higher."""
+    if value > reference:
+        return f"{value / reference:.3g}× as high"
+    return f"{100.0 * (1.0 - value / reference):.1f} % lower"
+
+
 def _dynamic_savings(variants: list[dict[str, Any]]) -> list[str]:
-    """One line per dynamic schedule: what it saves against the quasi-static schedules of the same legs."""
+    """One line per dynamic schedule: its torque with inertia against the quasi-static schedules of the same legs."""
     lines = []
     for d in (v for v in variants if v["method"] == DYNAMIC_METHOD):
         others = [v for v in variants if v["redundant_legs"] == d["redundant_legs"] and v["method"] != DYNAMIC_METHOD]
         if not others:
             continue
+        peak, rms = d["peak_dynamic_torque_norm"], d["rms_dynamic_torque_norm"]
         against = "; ".join(
-            f"{_saved(d['peak_dynamic_torque_norm'], o['peak_dynamic_torque_norm'])} of the peak and "
-            f"{_saved(d['rms_dynamic_torque_norm'], o['rms_dynamic_torque_norm'])} of the RMS of {o['name']} "
-            f"({o['method']}: {_fmt(o['peak_dynamic_torque_norm'])} / {_fmt(o['rms_dynamic_torque_norm'])} N·m)"
+            f"against {o['name']} ({o['method']}: {_fmt(o['peak_dynamic_torque_norm'])} / "
+            f"{_fmt(o['rms_dynamic_torque_norm'])} N·m): peak {_against(peak, o['peak_dynamic_torque_norm'])}, "
+            f"RMS {_against(rms, o['rms_dynamic_torque_norm'])}"
             for o in others
         )
-        lines.append(
-            f"- {d['name']} (peak {_fmt(d['peak_dynamic_torque_norm'])}, RMS {_fmt(d['rms_dynamic_torque_norm'])} "
-            f"N·m with inertia) saves {against}."
-        )
+        lines.append(f"- {d['name']} (peak {_fmt(peak)}, RMS {_fmt(rms)} N·m with inertia) {against}.")
     return lines
 
 
@@ -123,7 +128,11 @@ def _experiment(res: Results) -> list[str]:
     ]
     savings = _dynamic_savings(variants)
     if savings:
-        lines += ["What the dynamic schedule (rails smooth in time, chosen on the efforts with inertia) saves:", ""]
+        lines += [
+            "The dynamic schedule (rails smooth in time, chosen on the efforts with inertia) against the",
+            "quasi-static schedules of the same legs, all moving (peak / RMS ‖τ‖ with inertia):",
+            "",
+        ]
         lines += [*savings, ""]
     lines += ["MuJoCo as the judge:", "", *_judge_table(variants), ""]
     lines += [f"Figures: `{folder}/{DYNAMIC_TORQUES}`, `{folder}/{RAIL_SPEEDS}`.", ""]
