@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import re
 from pathlib import Path
 
@@ -13,6 +14,7 @@ import yaml
 import prrr.app.report
 from prrr.app.cli import EXIT_OK, main
 from prrr.app.report import report as write_report
+from prrr.io.dynamics_report import DURATION_SWEEP
 from prrr.io.report import REPORT_EXPERIMENTS, REPORT_SWEEP
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -37,6 +39,9 @@ def report(tmp_path_factory):
     data["trajectory"] = SHORT
     data["mujoco"] = {"static_check": False, "replay": False}
     (exps / f"{REPORT_SWEEP}.yaml").write_text(yaml.safe_dump(data))
+    data = yaml.safe_load((ROOT / "experiments" / f"{DURATION_SWEEP}.yaml").read_text())  # timed, as short
+    data["trajectory"] = dict(SHORT, timing=data["trajectory"]["timing"])
+    (exps / f"{DURATION_SWEEP}.yaml").write_text(yaml.safe_dump(data))
     out = write_report(tmp / "results", tmp / "REPRODUCTION.md", progress=None, experiments=exps)
     return out.read_text(), tmp / "results"
 
@@ -186,3 +191,108 @@ def test_left_out_sections_are_named_in_the_report_and_on_stderr(report, capsys,
     assert cli.read_text() == text
     out, err = capsys.readouterr()
     assert out.splitlines() == [str(cli)] and err.splitlines() == lines
+
+
+def _cell(text: str) -> float:
+    """A number of the moving section's tables (— is NaN)."""
+    return math.nan if text.strip() == "—" else float(text)
+
+
+def test_moving_section_matches_the_csv(report):
+    """The moving section's per-variant figures of paper_fast, recomputed from its trajectory.csv: ‖τ‖ with
+    inertia from MuJoCo's inverse dynamics columns (an independent model of the machine), its RMS over the
+    t column by the trapezoid rule, the rails' speeds and accelerations, the rail forces; the savings against
+    the 3-RRR from those; MuJoCo's agreement as its summary states it."""
+    import json
+
+    text, results = report
+    section = text[text.index("## Beyond statics: the machine moving") :]
+    part = section[section.index("`experiments/paper_fast.yaml`") : section.index("`experiments/paper_dynamics.yaml`")]
+    cols = _columns(results / "paper-fast")
+    summary = {v["name"]: v for v in json.loads((results / "paper-fast" / "summary.json").read_text())["variants"]}
+    figures = {}
+    for name, c in cols.items():
+        norm = np.linalg.norm([c["tau1_dyn_mj"], c["tau2_dyn_mj"], c["tau3_dyn_mj"]], axis=0)
+        t = c["t"]
+        rms = math.sqrt(np.sum(np.diff(t) * (norm[1:] ** 2 + norm[:-1] ** 2) / 2) / (t[-1] - t[0]))
+        legs = summary[name]["redundant_legs"]
+        rails = [
+            np.nanmax(np.abs(c[f"{q}{i}{s}"]))
+            for q, s in (("rho", "_d"), ("rho", "_dd"), ("f", "_dyn_mj"))
+            for i in legs
+        ]
+        k = len(legs)
+        figures[name] = (
+            float(np.max(norm)),
+            rms,
+            *(max(rails[j * k : (j + 1) * k], default=math.nan) for j in range(3)),
+        )
+    assert set(figures) == set(summary)
+    for name, (peak, rms, speed, accel, force) in figures.items():
+        row = re.search(rf"^\| {re.escape(name)} \| (\w+) \|" + r"([^|]+)\|" * 7 + "$", part, re.M)
+        assert row, name
+        assert row.group(1) == summary[name]["method"]
+        printed = [_cell(row.group(j)) for j in (3, 4, 6, 7, 8)]
+        for got, want in zip(printed, (peak, rms, speed, accel, force), strict=True):
+            assert (math.isnan(got) and math.isnan(want)) or got == pytest.approx(want, rel=5e-3, abs=0.5), name
+        saved = row.group(5).strip()
+        if name != "3-RRR":
+            ref = figures["3-RRR"]
+            expect = [
+                f"{100.0 * (1.0 - v / r):.1f} %" if v <= r else f"{v / r:.3g}× as much"
+                for v, r in ((peak, ref[0]), (rms, ref[1]))
+            ]
+            got = saved.split(" / ")
+            for g, e in zip(got, expect, strict=True):
+                if e.endswith("%"):
+                    assert float(g.rstrip(" %")) == pytest.approx(float(e.rstrip(" %")), abs=0.051), name
+                else:
+                    assert g.endswith("× as much") and float(g.split("×")[0]) == pytest.approx(
+                        float(e.split("×")[0]), rel=5e-3
+                    )
+    for name, v in summary.items():
+        d = v["mujoco_dynamics"]
+        row = re.search(rf"^\| {re.escape(name)} \| ([^|]+) \| ([^|]+) \| ([^|]+) \| (\d+) \| ([^|]+) \|$", part, re.M)
+        assert row, name
+        assert float(row.group(1)) == pytest.approx(d["max_rel_error"], rel=0.06)
+        assert float(row.group(1)) <= float(row.group(2))  # MuJoCo agrees with the analytic efforts
+        assert _cell(row.group(3)) == pytest.approx(1e3 * d["max_tracking_error"], rel=5e-3)
+        assert int(row.group(4)) == d["off_track_points"]
+        assert float(row.group(5).rstrip(" %")) == pytest.approx(100 * d["rms_feedback_share"], rel=5e-3)
+    for dyn in (n for n, v in summary.items() if v["method"] == "dynamic"):
+        line = next(x for x in part.splitlines() if x.startswith(f"- {dyn} "))
+        same = [n for n, v in summary.items() if v["redundant_legs"] == summary[dyn]["redundant_legs"] and n != dyn]
+        assert same
+        for other in same:
+            seg = next(x for x in line.rstrip(".").split("; ") if f"against {other} (" in x)
+            m = re.search(r"\): peak (.+), RMS (.+)$", seg)
+            assert m, (dyn, other)
+            for got, j in zip(m.groups(), (0, 1), strict=True):
+                value, reference = figures[dyn][j], figures[other][j]
+                if got.endswith("% lower"):
+                    saved = 100.0 * (1.0 - value / reference)
+                    assert float(got.split(" %")[0]) == pytest.approx(saved, abs=0.051), (dyn, other, got)
+                else:
+                    assert got.endswith("× as high") and float(got.split("×")[0]) == pytest.approx(
+                        value / reference, rel=5e-3
+                    )
+    assert "fig10_static_vs_dynamic_torques.png" in part and "fig11_rail_speeds.png" in part
+
+
+def test_the_traversal_time_table_is_the_duration_sweeps_csv(report):
+    """Peak ‖τ‖ with inertia per variant and traversal time, as sweep_duration's sweep.csv has it."""
+    text, results = report
+    section = text[text.index("### The peak against the traversal time") :]
+    with open(results / DURATION_SWEEP / "sweep.csv", newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    times = list(dict.fromkeys(r["trajectory.timing.duration"] for r in rows))
+    assert times == ["0.25", "0.5", "1.0", "2.3"]
+    head = re.search(r"^\| variant \| (.+) \|$", section, re.M)
+    assert head and head.group(1).split(" | ") == [f"{t} s" for t in times]
+    for name in dict.fromkeys(r["variant"] for r in rows):
+        line = re.search(rf"^\| {re.escape(name)} \| (.+) \|$", section, re.M)
+        assert line, name
+        for cell, t in zip(line.group(1).split(" | "), times, strict=True):
+            row = next(r for r in rows if r["variant"] == name and r["trajectory.timing.duration"] == t)
+            assert float(cell) == pytest.approx(float(row["peak_dynamic_torque_norm"]), rel=5e-3, abs=0.5)
+    assert f"results/{DURATION_SWEEP}/sweep_trajectory_timing_duration_moving.png" in section

@@ -18,6 +18,7 @@ from prrr.config.experiment import Experiment
 from prrr.config.sweep import value_label
 from prrr.core import paper as paper_setup
 from prrr.core.singularity import ModeScan, SingularApproach, singular_approach, working_mode_scan
+from prrr.io.dynamics_report import moving_section
 from prrr.io.sweep_report import reproduction_section
 from prrr.io.sweep_tables import SweepTable
 from prrr.io.tables import Results
@@ -55,6 +56,7 @@ class ReportResults(NamedTuple):
     paper_objective_all: Results  # the ``all`` objective (prismatic forces counted)
     paper_dynamics: Results  # MuJoCo inverse dynamics along the line traversed in 2.3 s
     paper_constrained: Results  # under a real machine's limits
+    paper_fast: Results  # the line in 0.25 s: efforts with inertia, the dynamic schedules, MuJoCo as the judge
 
 
 #: The names of the report's experiments (``experiments/<name>.yaml``), the fields of :class:`ReportResults`.
@@ -91,6 +93,7 @@ def write_report(
     workspace: dict[str, Any] | None = None,
     sweep: SweepTable | None = None,
     log: Callable[[str], None] | None = None,
+    durations: SweepTable | None = None,
 ) -> Path:
     """Write the reproduction report to ``out``.
 
@@ -104,6 +107,8 @@ def write_report(
         workspace: the ``summary.json`` of ``prrr workspace experiments/workspace.yaml``, or None (no
             workspace section).
         sweep: the table of :data:`REPORT_SWEEP`'s results (``sweep.csv``), for its section.
+        durations: the table of :data:`prrr.io.dynamics_report.DURATION_SWEEP`'s results, for the moving
+            section (None: its peak against the traversal time is left out).
         log: where a line per left-out section goes (None: nowhere).
     """
     paper, dyn = runs.paper, runs.paper_dynamics
@@ -124,6 +129,8 @@ def write_report(
         left_out.append("the workspace section, because no workspace map was given (no workspace.yaml)")
     if sweep is None:
         left_out.append("the design-sweep section, because no sweep table was given")
+    if durations is None:
+        left_out.append("the peak against the traversal time, because no traversal-time sweep table was given")
     for note in left_out:
         if log is not None:
             log(f"report: left out {note}")
@@ -140,6 +147,7 @@ def write_report(
         *(line for section, _ in optional.values() for line in section),
         *(workspace_section(workspace) if workspace is not None else []),
         *constrained_section(runs.paper_constrained, paper, dyn),
+        *moving_section(runs.paper_fast, dyn, durations=durations),
         *(sweep_section(sweep, exp) if sweep is not None else []),
     ]
     out = Path(out)
