@@ -27,7 +27,7 @@ schedule by :func:`~prrr.optim.dynamic_terms.score`'s rank among the solver's re
 and the given schedules as they are (their C² interpolant, :func:`prrr.core.splines.interpolant`), so it is
 never worse than any of them evaluated with inertia. Deterministic for a given ``rng`` seed.
 
-SciPy and threadpoolctl are imported when :func:`dynamic_minimize` runs (the ``dynamic`` extra of the package).
+SciPy and threadpoolctl (dependencies of the package) are imported when :func:`dynamic_minimize` runs.
 """
 
 from __future__ import annotations
@@ -282,7 +282,7 @@ def _solve(
     problem: DynamicProblem, basis: SplineBasis, z0: np.ndarray, settings: DynamicSettings
 ) -> tuple[np.ndarray, int, int]:
     """One SLSQP run from z0: the coefficients it ends at, its evaluations and iterations."""
-    from scipy.optimize import minimize  # the `dynamic` extra
+    from scipy.optimize import minimize  # imported where it runs: a study without it never loads SciPy
 
     prog = _Program(problem, basis, z0)
     x0 = prog.x_of(z0)
@@ -354,7 +354,7 @@ def dynamic_minimize(
     if not starts:
         raise ValueError("dynamic_minimize needs at least one start schedule of shape (P, k) [m]")
     import scipy.optimize  # noqa: F401 - loaded before the limit below, which covers only loaded libraries
-    from threadpoolctl import threadpool_limits  # the `dynamic` extra
+    from threadpoolctl import threadpool_limits
 
     # One BLAS thread: the solver's arrays are tiny, and BLAS threads on a busy machine made SLSQP 20-50x
     # slower (they spin waiting for cores); a fixed count also fixes the rounding, whatever the machine.
