@@ -165,6 +165,12 @@ class Outcome(NamedTuple):
     files: list[str]  # every file and folder left in the case's folder (but exp.yaml and the stderr file)
 
 
+def _hangup_default() -> None:
+    """A command started from a terminal: SIGHUP at its default, even where the test runner inherited it
+    ignored (``nohup``), which the command rightly keeps ignored (test_a_sighup_ignored_as_nohup_does_...)."""
+    signal.signal(HUP, signal.SIG_DFL)
+
+
 def run_case(case: Case, folder: Path) -> Outcome:
     folder.mkdir()
     (folder / "exp.yaml").write_text(yaml.safe_dump(case.doc, sort_keys=False), encoding="utf-8")
@@ -178,6 +184,7 @@ def run_case(case: Case, folder: Path) -> Outcome:
             stdout=subprocess.DEVNULL,
             stderr=err_file,
             start_new_session=True,
+            preexec_fn=_hangup_default,
         )
     err = lambda: (folder / "stderr.txt").read_text(encoding="utf-8", errors="replace")  # noqa: E731
     try:
@@ -232,7 +239,15 @@ def run_all(cases: list[Case], tmp_path: Path) -> list[tuple[Case, Outcome]]:
 INT, TERM, HUP = signal.SIGINT, signal.SIGTERM, signal.SIGHUP
 
 
-def test_each_signal_raises_stop_once_and_the_handlers_come_back():
+@pytest.fixture
+def hangup_default():
+    """SIGHUP at its default during the test, as from a terminal (see :func:`_hangup_default`), then as it was."""
+    old = signal.signal(HUP, signal.SIG_DFL)
+    yield
+    signal.signal(HUP, old)
+
+
+def test_each_signal_raises_stop_once_and_the_handlers_come_back(hangup_default):
     before = {s: signal.getsignal(s) for s in SIGNALS}
     for signum in SIGNALS:
         with pytest.raises(Stop) as info, stopping():
