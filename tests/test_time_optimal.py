@@ -242,8 +242,7 @@ def test_mujoco_inverse_dynamics_at_the_profile_keeps_every_limit(paper_line):
 def test_the_required_limits_and_bad_values_are_refused_by_key():
     with pytest.raises(ConfigError, match="torque_max"):
         TimeLimits(rail_force_max=1.0)
-    with pytest.raises(ConfigError, match="rail_force_max"):
-        TimeLimits(torque_max=1.0)
+    assert TimeLimits(torque_max=1.0).rail_force_max is None  # a 3-RRR has no rail to limit
     for key, bad in (("torque_max", -1.0), ("rail_force_max", float("nan")), ("rail_speed_max", 0.0)):
         kw = {"torque_max": 1.0, "rail_force_max": 1.0, key: bad}
         with pytest.raises(ConfigError, match=key):

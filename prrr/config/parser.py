@@ -133,7 +133,7 @@ TRAJ_FORM_KEYS = {
 TRAJ_SAMPLING_KEYS = ("step", "step_deg", "timing")
 ARC_KEYS = ("center", "radius", "start_deg", "end_deg")
 #: The keys of ``trajectory.timing`` (``times`` for the waypoints form only, one per waypoint).
-TIMING_KEYS = ("profile", "duration", "speed", "accel", "times")
+TIMING_KEYS = ("profile", "duration", "speed", "accel", "speed_max", "times")
 #: Fewest trajectory points of the MuJoCo dynamics check (its second-order differences need four).
 DYNAMICS_POINTS = 4
 
@@ -281,6 +281,8 @@ def _timing(
         def where(i: int) -> Context:
             return c.at("times").at(i)
 
+    if timing.optimal:
+        return timing  # each variant's own motion, found with its rails: nothing to refuse on the path alone
     try:
         motion(trajectory, timing, length)  # refuses what the path makes impossible, before anything runs
     except ConfigError as exc:
@@ -320,6 +322,26 @@ def _check_timed(root: Context, raw_variants: Any, variants: tuple[Variant, ...]
                     where.at("constraints")
                     .at(key)
                     .error(f"variant {v.name!r}: a limit on the rails' rates needs the trajectory's times: {how}")
+                )
+
+
+def _check_fastest(root: Context, raw_variants: Any, variants: tuple[Variant, ...], timing: Timing | None) -> None:
+    """A ``time_optimal`` timing needs the limits it is fastest under: every variant's ``torque_max`` and,
+    with rails, ``rail_force_max`` (:class:`prrr.optim.time_optimal.TimeLimits`)."""
+    if timing is None or not timing.optimal:
+        return
+    for j, v in enumerate(variants):
+        needed = ("torque_max", "rail_force_max") if v.manipulator.dokr else ("torque_max",)
+        for key in needed:
+            if getattr(v.constraints, key) is None:
+                where = root.at("variants").at(j) if isinstance(raw_variants, list) and j < len(raw_variants) else root
+                raise (
+                    where.at("constraints")
+                    .at(key)
+                    .error(
+                        f"variant {v.name!r}: the time_optimal profile is fastest under the actuators' limits: "
+                        f"give {key} (here, or in the file's constraints for every variant)"
+                    )
                 )
 
 
@@ -524,6 +546,7 @@ def parse_experiment(data: Any, source: str = "<memory>", base_dir: str | Path |
         root.at("variants"), data.get("variants"), manipulator, optimizer, trajectory.count, constraints
     )
     _check_timed(root, data.get("variants"), variants, timing)
+    _check_fastest(root, data.get("variants"), variants, timing)
     check_memory(root, data.get("variants"), variants, trajectory.count)
     thresholds = from_mapping(root.at("singularity"), Thresholds, data.get("singularity"))
     mujoco = _mujoco(root.at("mujoco"), data.get("mujoco"))

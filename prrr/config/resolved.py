@@ -126,7 +126,7 @@ def _timing_settings(timing: Timing) -> dict:
     if timing.times is not None:
         return {"times": list(timing.times)}
     out: dict[str, Any] = {"profile": timing.profile}
-    for name in ("duration", "speed", "accel"):
+    for name in ("duration", "speed", "accel", "speed_max"):
         if getattr(timing, name) is not None:
             out[name] = getattr(timing, name)
     return out

@@ -320,10 +320,22 @@ def _timing() -> Section:
     """``trajectory.timing``: how the place u along the path runs in time (:mod:`prrr.core.timing`)."""
     d = Timing(duration=1.0)
     keys = (
-        desc("profile", Choice(PROFILES), "how u runs: at constant speed, or from rest to rest", default=d.profile),
+        desc(
+            "profile",
+            Choice(PROFILES),
+            "how u runs: at constant speed, from rest to rest, or each variant's fastest (time_optimal)",
+            default=d.profile,
+        ),
         desc("duration", POSITIVE, "time T to run through the whole path (or give speed)", "s", nullable=True),
         desc("speed", POSITIVE, "the largest speed of u (constant, cruise, minimum-jerk peak)", "m/s", nullable=True),
         desc("accel", POSITIVE, "trapezoidal: the ramps' acceleration of u (required there)", "m/s²", nullable=True),
+        desc(
+            "speed_max",
+            POSITIVE,
+            "time_optimal: the largest speed of u the platform may reach (optional)",
+            "m/s",
+            nullable=True,
+        ),
         desc(
             "times",
             ListOf(Num(), least=MIN_ROWS),
@@ -335,9 +347,10 @@ def _timing() -> Section:
     meaning = (
         "When each trajectory point is passed: u, the arc length along the path in (x, y, R·φ), runs from 0 to "
         "its end in `duration` (or at `speed`) by the `profile`; trapezoidal needs `accel`. A `file` trajectory "
-        "may carry a `t` column instead."
+        "may carry a `t` column instead. `time_optimal` finds each variant's fastest motion from rest to rest under "
+        "its constraints (torque_max and, with rails, rail_force_max required) and `speed_max`: no duration."
     )
-    pairs = (("duration", "speed"), *(("times", k) for k in ("profile", "duration", "speed", "accel")))
+    pairs = (("duration", "speed"), *(("times", k) for k in ("profile", "duration", "speed", "accel", "speed_max")))
     return Section("trajectory.timing", meaning, keys, exclusive=pairs)
 
 

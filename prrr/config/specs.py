@@ -241,8 +241,9 @@ class Experiment:
 
     def motion(self) -> Motion | None:
         """The platform's motion at the trajectory's samples (:func:`prrr.core.timing.motion`, L the platform's
-        size R), or None where the trajectory is not timed."""
-        if self.timing is None:
+        size R), or None where the trajectory is not timed or its motion is each variant's fastest
+        (``time_optimal``: :mod:`prrr.study.fastest`)."""
+        if self.timing is None or self.timing.optimal:
             return None
         return motion(self.trajectory, self.timing, self.manipulator.platform_radius)
 

@@ -13,7 +13,13 @@ place is timed too) runs from 0 to its total U in time:
   u over t is the C² cubic through them at rest at both ends (:func:`prrr.core.splines.interpolant`: knots
   at the rows, u̇ = ü = 0 at the first and last), refused where it would run backwards.
 
-``duration`` T [s] or ``speed`` [m/s], exactly one: ``speed`` is the largest u̇ of the motion (the
+- ``time_optimal``: the fastest motion from rest to rest that the variant's actuators allow, under its
+  ``constraints`` and an optional platform speed limit ``speed_max`` [m/s]: a motion of each variant's
+  own, found once its rails are (:mod:`prrr.optim.time_optimal`, :mod:`prrr.study.fastest`); it has no
+  ``duration``, ``speed`` or ``accel``, and :func:`motion` cannot give it: :func:`motion_of` builds it
+  from the variant's profile u̇(u), ü(u).
+
+``duration`` T [s] or ``speed`` [m/s], exactly one (not for ``time_optimal``): ``speed`` is the largest u̇ of the motion (the
 constant's, the trapezoid's cruise, the minimum-jerk peak 1.875·U/T). ``accel`` [m/s²] is ü's magnitude
 on the trapezoid's ramps. A speed the ramps cannot reach within U, or a duration too short for ``accel``,
 is refused with the reachable bound (:meth:`Timing.plan`).
@@ -39,10 +45,24 @@ from prrr.core.splines import evaluate, interpolant
 from prrr.core.trajectory import Arc, Line, Trajectory
 from prrr.core.validate import Context, choice, number
 
-__all__ = ["PROFILES", "DEFAULT_PROFILE", "MIN_ROWS", "Timing", "Plan", "Motion", "motion", "corners"]
+__all__ = [
+    "PROFILES",
+    "TIME_OPTIMAL",
+    "DEFAULT_PROFILE",
+    "MIN_ROWS",
+    "Timing",
+    "Plan",
+    "Motion",
+    "motion",
+    "motion_of",
+    "derivatives",
+    "corners",
+]
 
+#: The profile whose motion is each variant's fastest (module docstring).
+TIME_OPTIMAL = "time_optimal"
 #: The profiles a file names (``trajectory.timing.profile``).
-PROFILES = ("constant", "trapezoidal", "minimum_jerk")
+PROFILES = ("constant", "trapezoidal", "minimum_jerk", TIME_OPTIMAL)
 #: The profile of a timing that names none: at rest at both ends, and it needs no accel.
 DEFAULT_PROFILE = "minimum_jerk"
 #: Fewest timed rows: with two, the interpolant at rest has a double knot and its acceleration jumps.
@@ -79,6 +99,7 @@ class Timing:
         accel: ü on the ramps [m/s²] (> 0), for ``trapezoidal`` only (required there).
         times: times of the trajectory's corner points [s] (its segments' ends, in order; a file's ``t``
             column), strictly increasing, at least :data:`MIN_ROWS`; alone, without the other fields.
+        speed_max: for ``time_optimal`` only: the largest u̇ the platform may reach [m/s] (> 0), or None.
     """
 
     profile: str = DEFAULT_PROFILE
@@ -86,12 +107,20 @@ class Timing:
     speed: float | None = None
     accel: float | None = None
     times: tuple[float, ...] | None = None
+    speed_max: float | None = None
 
     def __post_init__(self) -> None:
         if self.times is not None:
             self._check_times()
             return
         choice(_FIELD.at("profile"), self.profile, PROFILES)
+        if self.profile == TIME_OPTIMAL:
+            self._check_time_optimal()
+            return
+        if self.speed_max is not None:
+            raise _FIELD.at("speed_max").error(
+                f"speed_max goes with the time_optimal profile only (a limit on its motion), not {self.profile}"
+            )
         if self.duration is not None and self.speed is not None:
             raise _FIELD.at("speed").error("give duration or speed, not both")
         if self.duration is None and self.speed is None:
@@ -104,8 +133,23 @@ class Timing:
         if self.profile != "trapezoidal" and self.accel is not None:
             raise _FIELD.at("accel").error(f"accel goes with the trapezoidal profile only, not {self.profile}")
 
-    def _check_times(self) -> None:
+    @property
+    def optimal(self) -> bool:
+        """The motion is each variant's fastest (``time_optimal``): found with its rails, not from the file."""
+        return self.profile == TIME_OPTIMAL
+
+    def _check_time_optimal(self) -> None:
         for name in ("duration", "speed", "accel"):
+            if getattr(self, name) is not None:
+                raise _FIELD.at(name).error(
+                    f"the time_optimal profile finds its own motion: give no {name} (a platform speed limit is speed_max)"
+                )
+        if self.speed_max is not None:
+            value = number(_FIELD.at("speed_max"), self.speed_max, low=0.0, strict_low=True)
+            object.__setattr__(self, "speed_max", value)
+
+    def _check_times(self) -> None:
+        for name in ("duration", "speed", "accel", "speed_max"):
             if getattr(self, name) is not None:
                 raise _FIELD.at(name).error("the times of the rows set the motion: give no duration, speed or accel")
         if self.profile != DEFAULT_PROFILE:
@@ -137,6 +181,8 @@ class Timing:
             raise ValueError(f"expected a path of total place U > 0 [m], got {total!r}")
         if self.times is not None:
             return Plan(self.times[-1] - self.times[0], math.nan, 0.0)
+        if self.optimal:
+            raise ValueError("a time_optimal timing has no plan: its motion is each variant's (prrr.study.fastest)")
         if self.profile == "trapezoidal":
             return self._trapezoid(float(total))
         peak = _JERK_PEAK if self.profile == "minimum_jerk" else 1.0
@@ -193,8 +239,9 @@ def _starts(trajectory: Trajectory) -> np.ndarray:
     return np.concatenate([[0], np.cumsum(trajectory.parts())])
 
 
-def _derivatives(trajectory: Trajectory, length: float) -> tuple[np.ndarray, np.ndarray]:
-    """pose'(u) and pose''(u) at every sample, shape (P, 3) each, from the segment leaving it."""
+def derivatives(trajectory: Trajectory, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """pose'(u) and pose''(u) at every sample, shape (P, 3) each [m/m, rad/m; per m], from the segment
+    leaving it (the last sample's: the segment reaching it); L = ``length`` [m] weighs φ in u."""
     poses = trajectory.samples.poses
     starts = _starts(trajectory)
     d1, d2 = np.zeros_like(poses), np.zeros_like(poses)
@@ -261,8 +308,10 @@ def motion(trajectory: Trajectory, timing: Timing, length: float) -> Motion:
     Raises:
         ConfigError: a profile ``accel`` cannot meet (:meth:`Timing.plan`); ``times`` whose interpolant runs
             backwards (at ``times``).
-        ValueError: ``times`` of another count than the segment ends.
+        ValueError: ``times`` of another count than the segment ends; a ``time_optimal`` timing.
     """
+    if timing.optimal:
+        raise ValueError("a time_optimal motion is each variant's: prrr.study.fastest finds it (motion_of)")
     u = trajectory.places(length)
     total = float(u[-1])
     if timing.times is not None:
@@ -276,10 +325,26 @@ def motion(trajectory: Trajectory, timing: Timing, length: float) -> Motion:
             step = plan.duration / (len(u) - 1)
             t = step * np.arange(len(u))
         t[-1] = plan.duration
-    d1, d2 = _derivatives(trajectory, length)
+    return _along(trajectory, length, t, u_dot, u_ddot, step)
+
+
+def motion_of(trajectory: Trajectory, length: float, t: np.ndarray, u_dot: np.ndarray, u_ddot: np.ndarray) -> Motion:
+    """The motion of a profile given at the samples: their times t, u̇ and ü, shape (P,) each [s, m/s, m/s²]
+    (a time-optimal traversal's); twist and acceleration exactly from the segments, as :func:`motion`'s."""
+    arrays = [np.asarray(a, dtype=float) for a in (t, u_dot, u_ddot)]
+    p = trajectory.count
+    if any(a.shape != (p,) for a in arrays):
+        raise ValueError(f"t, u_dot and u_ddot must have shape ({p},), got {[a.shape for a in arrays]}")
+    return _along(trajectory, length, *arrays, None)
+
+
+def _along(
+    trajectory: Trajectory, length: float, t: np.ndarray, u_dot: np.ndarray, u_ddot: np.ndarray, step: float | None
+) -> Motion:
+    d1, d2 = derivatives(trajectory, length)
     twist = d1 * u_dot[:, None]
     accel = d1 * u_ddot[:, None] + d2 * (u_dot * u_dot)[:, None]
-    return Motion(t, twist, accel, np.array(u), u_dot, u_ddot, step)
+    return Motion(t, twist, accel, np.array(trajectory.places(length)), u_dot, u_ddot, step)
 
 
 def _profile(timing: Timing, plan: Plan, u: np.ndarray, total: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

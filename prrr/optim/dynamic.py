@@ -54,6 +54,7 @@ __all__ = [
     "registry_total",
     "memory_estimate",
     "schedule_of",
+    "start_settings",
 ]
 
 _FIELD = Context()
@@ -445,7 +446,8 @@ def registry_total(settings: DynamicSettings, k: int, n_points: int) -> int:
     return QUASI_STATIC_STARTS + progress_total(settings, QUASI_STATIC_STARTS)
 
 
-def _start_settings(settings: DynamicSettings) -> path.PathSettings:
+def start_settings(settings: DynamicSettings) -> path.PathSettings:
+    """The path DP's settings of the quasi-static start :func:`minimise` solves first (``start_resolution``)."""
     return path.PathSettings(max_rail_step=RAIL_STEP, resolution=settings.start_resolution)
 
 
@@ -453,7 +455,7 @@ def memory_estimate(settings: DynamicSettings, k: int, n_points: int, evaluation
     """The larger of its starts' peaks (the path DP on its coarse lattice, the GA) and of its screen's
     temporaries (:data:`SCREEN_POINTS` × 80 arrays of 3·k float64)."""
     starts = [
-        path.memory_estimate(_start_settings(settings), k, n_points, evaluation_bytes),
+        path.memory_estimate(start_settings(settings), k, n_points, evaluation_bytes),
         ga.memory_estimate(ga.GASettings(), k, n_points, evaluation_bytes),
     ]
     own = MemoryEstimate(nbytes(SCREEN_POINTS, 80, 3 * max(k, 1)), "screen")
@@ -490,7 +492,7 @@ def minimise(
     total = registry_total(settings, len(lower), n_points)
     tick = (lambda done, _total: progress(done, total)) if progress is not None else None
     starts = [
-        path.path_minimize(f.static, lower, upper, n_points, _start_settings(settings), rng).rho,
+        path.path_minimize(f.static, lower, upper, n_points, start_settings(settings), rng).rho,
         ga.ga_minimize(f.static, lower, upper, n_points, ga.GASettings(), rng).rho,
     ]
     if tick is not None:

@@ -29,7 +29,10 @@ every gridpoint.
 
 Where even ṡ → 0 breaks a limit (the static load alone asks more than ``torque_max`` or
 ``rail_force_max``; a singular pose, where c is undefined, counts as breaking ``torque_max``), there is
-no traversal: :class:`NoTraversal` names the first such stretch of s and the limit.
+no traversal: :class:`NoTraversal` names the first such stretch of s and the limit. (Such a point might be
+passed at speed, the inertia carrying part of the load; prrr does not count that as a traversal: a stop
+there would break the limit, and near a Type II singularity the pass needs one exact acceleration at the
+crossing, between gridpoints.)
 """
 
 from __future__ import annotations
@@ -51,9 +54,12 @@ from prrr.core.validate import Context, number
 __all__ = ["LIMIT_NAMES", "TimeLimits", "NoTraversal", "TimeOptimal", "rail_path", "time_optimal"]
 
 #: The limits a time-optimal traversal keeps, in the order :attr:`TimeOptimal.binding` names them.
-LIMIT_NAMES = ("torque_max", "rail_force_max", "rail_accel_max", "rail_speed_max", "speed_max")
+LIMIT_NAMES = ("torque_max", "rail_force_max", "rail_accel_max", "rail_speed_max", "speed_max", "corner")
 #: A limit binds at a gridpoint when its relative slack (1 − |value|/limit) is at most this.
 BIND_TOL = 1e-6
+#: The profile keeps each limit shrunk by this share, so that the rounding of the efforts recomputed from
+#: it (1e-15 relative) never puts a binding point over its limit: far below what anything measures.
+MARGIN = 1e-9
 #: Box on the LP variables, so that every stage's polygon is bounded: |s̈| ≤ _U_BOX [m/s²], ṡ² ≤ _X_BOX [m²/s²].
 _U_BOX = 1e12
 _X_BOX = 1e12
@@ -68,7 +74,8 @@ class TimeLimits:
 
     Attributes:
         torque_max: |τ_i| with inertia [N·m], > 0, required.
-        rail_force_max: |f_i| with inertia of the redundant legs' rails [N], > 0, required.
+        rail_force_max: |f_i| with inertia of the redundant legs' rails [N], > 0, required where there are
+            rails (:func:`time_optimal` refuses None for a manipulator with one).
         rail_speed_max: |ρ̇_i| [m/s], > 0, or None. rail_accel_max: |ρ̈_i| [m/s²], > 0, or None.
         speed_max: the platform's speed along the path, u̇ = ṡ [m/s], > 0, or None.
     """
@@ -80,9 +87,8 @@ class TimeLimits:
     speed_max: float | None = None
 
     def __post_init__(self) -> None:
-        for key in ("torque_max", "rail_force_max"):
-            if getattr(self, key) is None:
-                raise _FIELD.at(key).error("the time-optimal traversal needs this limit (one number or one per leg)")
+        if self.torque_max is None:
+            raise _FIELD.at("torque_max").error("the time-optimal traversal needs this limit (one number or one per leg)")
         # Constraints holds the one rule for a per-leg limit: one number as three, or three, each > 0.
         legs = Constraints(
             torque_max=self.torque_max,
@@ -171,8 +177,10 @@ def _per_leg(value: float | tuple[float, ...] | None) -> np.ndarray:
     return np.broadcast_to(np.asarray(value, dtype=float), (3,))
 
 
-def _rows(manip: Manipulator, eff: PathEfforts, drho: np.ndarray, ddrho: np.ndarray, limits: TimeLimits) -> _Rows:
-    """Every limit of :class:`TimeLimits` as linear rows in (u, x) (module docstring)."""
+def _rows(
+    manip: Manipulator, eff: PathEfforts, drho: np.ndarray, ddrho: np.ndarray, limits: TimeLimits, rest_at: np.ndarray
+) -> _Rows:
+    """Every limit of :class:`TimeLimits` as linear rows in (u, x) (module docstring); x = 0 at ``rest_at``."""
     k = manip.redundant_index
     groups = [(eff.a.tau, eff.b.tau, eff.c.tau, _per_leg(limits.torque_max), 0)]
     if k.size:
@@ -182,7 +190,8 @@ def _rows(manip: Manipulator, eff: PathEfforts, drho: np.ndarray, ddrho: np.ndar
             acc = _per_leg(limits.rail_accel_max)[k]
             groups.append((drho[:, k], ddrho[:, k], np.zeros_like(drho[:, k]), acc, 2))
     p, q, r, name = [], [], [], []
-    for a, b, c, lim, which in groups:
+    for a, b, c, full, which in groups:
+        lim = full * (1.0 - MARGIN)
         p += [a, -a]
         q += [b, -b]
         r += [lim - c, lim + c]
@@ -191,18 +200,25 @@ def _rows(manip: Manipulator, eff: PathEfforts, drho: np.ndarray, ddrho: np.ndar
     x_max, x_name = np.full(n, np.inf), np.full(n, -1)
     if k.size and limits.rail_speed_max is not None:
         with np.errstate(divide="ignore"):
-            bound = np.min((_per_leg(limits.rail_speed_max)[k] / np.abs(drho[:, k])) ** 2, axis=1)
+            bound = np.min((_per_leg(limits.rail_speed_max)[k] * (1.0 - MARGIN) / np.abs(drho[:, k])) ** 2, axis=1)
         x_name = np.where(bound < x_max, 3, x_name)
         x_max = np.minimum(bound, x_max)
     if limits.speed_max is not None:
-        bound = np.full(n, limits.speed_max**2)
+        bound = np.full(n, (limits.speed_max * (1.0 - MARGIN)) ** 2)
         x_name = np.where(bound < x_max, 4, x_name)
         x_max = np.minimum(bound, x_max)
+    x_max[rest_at], x_name[rest_at] = 0.0, 5
     return _Rows(np.hstack(p), np.hstack(q), np.hstack(r), np.array(name), x_max, x_name)
 
 
+def _undefined(rows: _Rows) -> np.ndarray:
+    """Gridpoints whose efforts are undefined (a singular or unreachable pose: NaN rows), shape (N,) bool."""
+    return np.any(~np.isfinite(rows.p) | ~np.isfinite(rows.q) | ~np.isfinite(rows.r), axis=1)
+
+
 def _no_traversal(s: np.ndarray, rows: _Rows) -> NoTraversal | None:
-    """The first stretch of gridpoints where even at rest (u = x = 0) a limit breaks, or None."""
+    """The first stretch of gridpoints where even at rest (u = x = 0) a limit breaks (or the efforts are
+    undefined, counted as ``torque_max``), or None."""
     bad_rows = ~(rows.r >= 0.0) | ~np.isfinite(rows.p) | ~np.isfinite(rows.q)  # NaN: a singular pose
     bad = np.any(bad_rows, axis=1)
     if not bad.any():
@@ -256,8 +272,9 @@ def _x_range(stage: _Stage, extra: np.ndarray | None = None) -> tuple[float, flo
     return float(np.min(x[inside])), float(np.max(x[inside]))
 
 
-def _controllable(stages: list[_Stage], step: np.ndarray) -> list[tuple[float, float]] | None:
-    """The backward pass: K_i = [x_lo, x_hi] for i = 0..N−1 (K_{N−1} = {0}: rest at the end), or None."""
+def _controllable(stages: list[_Stage], step: np.ndarray) -> tuple[list[tuple[float, float]], int | None]:
+    """The backward pass: K_i = [x_lo, x_hi] for i = 0..N−1 (K_{N−1} = {0}: rest at the end), and the
+    interval i whose K_i is empty (None: every K_i holds something; the path starts at rest if 0 ∈ K_0)."""
     n = len(step) + 1
     sets: list[tuple[float, float]] = [(0.0, 0.0)] * n
     for i in range(n - 2, -1, -1):
@@ -266,9 +283,9 @@ def _controllable(stages: list[_Stage], step: np.ndarray) -> list[tuple[float, f
         extra = np.array([[d, 1.0, hi], [-d, -1.0, -lo]])
         found = _x_range(stages[i], extra)
         if found is None:
-            return None
+            return sets, i
         sets[i] = (max(found[0], 0.0), found[1])
-    return sets
+    return sets, None
 
 
 def _forward(stages: list[_Stage], step: np.ndarray, sets: list[tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:
@@ -286,6 +303,13 @@ def _forward(stages: list[_Stage], step: np.ndarray, sets: list[tuple[float, flo
         x[i + 1] = min(max(x[i] + d * best, lo, 0.0), hi)
         u[i] = (x[i + 1] - x[i]) / d  # consistent with the kept x, whatever the rounding
     return x, u
+
+
+def _stage_limit(rows: _Rows, i: int) -> str:
+    """The limit of interval i's gridpoints with the least room at rest: what an empty controllable set
+    there runs into, as :data:`LIMIT_NAMES` names it."""
+    room = np.concatenate([rows.r[i], rows.r[i + 1]]) / (np.abs(np.concatenate([rows.r[i], rows.r[i + 1]])) + 1.0)
+    return LIMIT_NAMES[int(np.concatenate([rows.name, rows.name])[int(np.argmin(room))])]
 
 
 def _max_velocity(rows: _Rows) -> np.ndarray:
@@ -313,7 +337,7 @@ def _binding(rows: _Rows, x: np.ndarray, u: np.ndarray) -> np.ndarray:
             slack[:, k] = np.minimum(slack[:, k], np.min(rel[:, names == k], axis=1))
     with np.errstate(divide="ignore", invalid="ignore"):
         first = np.where(rows.x_max > 0, 1.0 - x / rows.x_max, np.inf)
-    for k in (3, 4):
+    for k in (3, 4, 5):
         slack[:, k] = np.where(rows.x_name == k, first, slack[:, k])
     tight = np.argmin(slack, axis=1)
     out = np.array(LIMIT_NAMES, dtype=object)[tight]
@@ -348,6 +372,7 @@ def time_optimal(
     wrench: np.ndarray,
     limits: TimeLimits,
     s: np.ndarray,
+    rest_at: np.ndarray | None = None,
 ) -> TimeOptimal:
     """The fastest traversal of the path from rest to rest under ``limits`` (module docstring).
 
@@ -359,6 +384,8 @@ def time_optimal(
         wrench: the load on the platform about P, shape (3,) or (N, 3) [N, N, N·m].
         limits: :class:`TimeLimits`.
         s: the gridpoints, shape (N,) [m], strictly increasing, N ≥ 2.
+        rest_at: indices of gridpoints the platform must pass at rest (ṡ = 0: a path's corners, where x'(s)
+            jumps and no finite acceleration turns it at speed), binding as ``corner``; None: none.
 
     Returns:
         :class:`TimeOptimal`.
@@ -371,20 +398,29 @@ def time_optimal(
         if a.shape != (s.size, 3):
             raise ValueError(f"{name} must have shape ({s.size}, 3), got {a.shape}")
     poses, dposes, ddposes, rho, drho, ddrho = arrays
+    if manip.dokr and limits.rail_force_max is None:
+        raise ValueError("a manipulator with rails needs TimeLimits.rail_force_max [N]")
     legs = inverse_kinematics(manip, poses, rho)
     eff = path_efforts(manip, mass, poses, legs, dposes, ddposes, drho, ddrho, wrench)
-    rows = _rows(manip, eff, drho, ddrho, limits)
+    rest = np.zeros(0, dtype=int) if rest_at is None else np.asarray(rest_at, dtype=int)
+    rows = _rows(manip, eff, drho, ddrho, limits, rest)
     n = s.size
     zeros = np.zeros(n)
-    blocked = _no_traversal(s, rows)
-    if blocked is not None:
-        vmax = np.sqrt(_max_velocity(rows)) if np.all(np.isfinite(rows.p) & np.isfinite(rows.q)) else zeros
-        return TimeOptimal(s, zeros, np.zeros(n - 1), vmax, zeros, None, blocked, np.full(n, "", dtype=object))
+    none = np.full(n, "", dtype=object)
+    at_rest = _no_traversal(s, rows)
+    if at_rest is not None:
+        # Every point must hold at rest, not only be passed at speed with the inertia carrying the load: a
+        # stop there (a controller's lag, an emergency) would break the limit, and near a Type II singularity
+        # passing needs one exact acceleration at the crossing between two gridpoints, which none of them sees.
+        vmax = zeros if _undefined(rows).any() else np.sqrt(_max_velocity(rows))
+        return TimeOptimal(s, zeros, np.zeros(n - 1), vmax, zeros, None, at_rest, none)
     step = np.diff(s)
     stages = [_stage(rows, i, step[i]) for i in range(n - 1)]
-    sets = _controllable(stages, step)
-    if sets is None:  # cannot happen when every point holds at rest (u = x = 0 keeps every stage): say so
-        raise RuntimeError("no controllable set although every gridpoint keeps its limits at rest")
+    sets, empty = _controllable(stages, step)
+    if empty is not None or sets[0][0] > 0.0:  # not met once every point holds at rest: u = x = 0 keeps all
+        i = 0 if empty is None else empty
+        stop = NoTraversal(float(s[i]), float(s[i + 1]), _stage_limit(rows, i))
+        return TimeOptimal(s, zeros, np.zeros(n - 1), np.sqrt(_max_velocity(rows)), zeros, None, stop, none)
     x, u = _forward(stages, step, sets)
     s_dot = np.sqrt(x)
     with np.errstate(divide="ignore"):

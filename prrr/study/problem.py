@@ -20,7 +20,7 @@ from prrr.optim.base import OptimProgress, OptimResult, SignedObjectiveFn
 from prrr.optim.dynamic import TimedObjective
 from prrr.study.timed import Timed, timed_problem
 
-__all__ = ["RailProblem", "rail_problem"]
+__all__ = ["RailProblem", "rail_problem", "static_objective"]
 
 
 class RailProblem(NamedTuple):
@@ -56,9 +56,7 @@ def rail_problem(variant: Variant, poses: np.ndarray, wrench: np.ndarray, timed:
     refuses such a method without ``trajectory.timing``).
     """
     manip, spec = variant.manipulator, variant.optimizer
-    f: SignedObjectiveFn = fast_rail_objective(
-        manip, poses, wrench, spec.objective, spec.characteristic_length, variant.constraints
-    )
+    f: SignedObjectiveFn = static_objective(variant, poses, wrench)
     k = manip.redundant_index
     entry = spec.entry
     if entry.timed:
@@ -66,3 +64,11 @@ def rail_problem(variant: Variant, poses: np.ndarray, wrench: np.ndarray, timed:
             raise ValueError(f"{variant.name}: the {spec.method} method needs the experiment's timing")
         f = TimedObjective(f, timed_problem(variant, timed, poses, wrench))
     return RailProblem(f, manip.rho_lower[k], manip.rho_upper[k], len(poses), entry, spec.settings, spec.seed)
+
+
+def static_objective(variant: Variant, poses: np.ndarray, wrench: np.ndarray) -> SignedObjectiveFn:
+    """The variant's quasi-static objective at ``poses`` (P, 3) under ``wrench``, its constraints ranked in."""
+    spec = variant.optimizer
+    return fast_rail_objective(
+        variant.manipulator, poses, wrench, spec.objective, spec.characteristic_length, variant.constraints
+    )

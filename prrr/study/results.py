@@ -23,6 +23,7 @@ from prrr.core.statics import Efforts
 from prrr.optim.base import OptimResult
 from prrr.optim.dynamic_terms import time_weights
 from prrr.sim.checks import SimChecks
+from prrr.study.fastest import Fastest
 from prrr.study.timed import TimedAnalysis
 
 __all__ = [
@@ -264,7 +265,10 @@ class VariantResult(NamedTuple):
             *infeasible* and the optimiser's rails are the least-violating ones it found. With timing,
             judged on the efforts with inertia and the rails' rates (:attr:`timed`).
         timed: the schedule moving along the timed trajectory (:class:`prrr.study.timed.TimedAnalysis`:
-            rates, efforts with inertia); None where the experiment has no ``trajectory.timing``.
+            rates, efforts with inertia); None where the experiment has no ``trajectory.timing``, or where
+            under ``time_optimal`` the variant has no traversal.
+        fastest: under ``time_optimal``, the fastest traversal of the schedule (:class:`prrr.study.fastest.Fastest`;
+            :attr:`timed` moves along it); None otherwise.
     """
 
     variant: Variant
@@ -284,6 +288,7 @@ class VariantResult(NamedTuple):
     by_x: bool = True
     violations: Violations | None = None
     timed: TimedAnalysis | None = None
+    fastest: Fastest | None = None
 
     @property
     def path_length(self) -> np.ndarray:

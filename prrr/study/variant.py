@@ -22,18 +22,24 @@ from prrr.core.objective import objective_of
 from prrr.core.rails import rail_motion
 from prrr.core.singularity import Thresholds, indicators
 from prrr.core.statics import efforts
+from prrr.core.timing import Timing, motion
 from prrr.optim.base import OptimResult
 from prrr.progress import Progress, Tick, stage
 from prrr.sim.checks import SimChecks
 from prrr.study.checks import simulate_variant
-from prrr.study.problem import rail_problem
+from prrr.study.problem import rail_problem, static_objective
 from prrr.study.results import TradeoffRow, VariantAnalysis, VariantResult
+from prrr.study.fastest import fastest, seed_motion
 from prrr.study.timed import Timed, timed_analysis, timed_of
 
 __all__ = ["Log", "optimise_rails", "analyse", "tradeoff_rows", "run_variant", "variant_notes", "to_stderr"]
 
 Log = Callable[[str], None]
 """``log(line)``: where a study's one-line notes go."""
+
+#: The peak speed of u [m/s] of the minimum-jerk motion a ``dynamic`` schedule is chosen along under
+#: ``time_optimal`` where its quasi-static start has no traversal: slow, so nearly the statics.
+SLOW_SEED_SPEED = 0.05
 
 
 def optimise_rails(
@@ -136,7 +142,8 @@ def run_variant(
     """
     poses, wrench = exp.poses(), exp.wrench()
     manip = variant.manipulator
-    timed = timed_of(exp)
+    optimal = exp.timing is not None and exp.timing.optimal
+    timed = _seeded(exp, variant, poses, wrench) if optimal else timed_of(exp)
     t0 = time.perf_counter()
     opt, sweep = None, None
     if manip.dokr:
@@ -144,10 +151,14 @@ def run_variant(
         rho = manip.full_rho(opt.rho)
     else:
         rho = np.zeros((len(poses), 3))
+    fast = fastest(exp, variant, exp.inertia.model(manip), poses, rho, wrench) if optimal else None
     seconds = time.perf_counter() - t0
     analysis = analyse(variant, poses, wrench, rho, exp.thresholds)
+    own = None if opt is None else opt.rates
+    if fast is not None:  # the schedule moves along its own fastest motion, at its path's rates
+        timed = None if fast.motion is None else Timed(fast.motion, exp.inertia.model(manip), True)
+        own = fast.rails_rates(manip.redundant_index)
     if timed is not None:
-        own = None if opt is None else opt.rates
         moving = timed_analysis(variant, timed, poses, analysis.legs, analysis.indicators, rho, wrench, own)
         analysis = analysis._replace(violations=moving.violations, timed=moving)
     sim = simulate_variant(exp, analysis, progress) if mujoco else SimChecks()
@@ -169,10 +180,24 @@ def run_variant(
         by_x=exp.trajectory.by_x,
         violations=analysis.violations,
         timed=analysis.timed,
+        fastest=fast,
     )
     for note in variant_notes(res):
         (log or to_stderr)(note)
     return res
+
+
+def _seeded(exp: Experiment, variant: Variant, poses: np.ndarray, wrench: np.ndarray) -> Timed | None:
+    """Under ``time_optimal``, the motion a timed method chooses its rails along (:func:`prrr.study.fastest.seed_motion`:
+    its quasi-static start's fastest, else a slow one of :data:`SLOW_SEED_SPEED`); None for any other method."""
+    manip = variant.manipulator
+    if not (manip.dokr and variant.optimizer.entry.timed):
+        return None
+    mass = exp.inertia.model(manip)
+    seed = seed_motion(exp, variant, mass, poses, wrench, static_objective(variant, poses, wrench))
+    if seed is None:
+        seed = motion(exp.trajectory, Timing(speed=SLOW_SEED_SPEED), manip.platform_radius)
+    return Timed(seed, mass, True)
 
 
 def variant_notes(res: VariantResult) -> list[str]:

@@ -1,0 +1,172 @@
+"""A variant's fastest traversal (``trajectory.timing: {profile: time_optimal}``): its rails' path, timed.
+
+Once a variant's rails are chosen, its schedule is a path: the platform's pose x(u) and the rails ρ(u)
+over the place u (:mod:`prrr.core.timing`). :func:`fastest` times it from rest to rest as fast as the
+variant's limits allow (:func:`prrr.optim.time_optimal.time_optimal`): ``constraints`` ``torque_max`` and,
+with rails, ``rail_force_max`` on the efforts with inertia, and (optional) ``rail_speed_max``,
+``rail_accel_max`` and the timing's ``speed_max`` (:func:`time_limits`). The rails over u are the C² cubic
+through the schedule's samples (:func:`prrr.optim.time_optimal.rail_path`), whatever the optimiser: a
+schedule whose rails jump between samples (the per-point GA) is timed as it is, and each jump costs time
+(the rail has to cover it under its speed, acceleration and force limits). Such a schedule is also timed
+smoothed (:func:`smoothed_rails`: the least-squares spline of the ``dynamic`` method's starts, here over
+u) and reported beside it.
+
+The platform passes a corner of its path (:func:`prrr.core.timing.corners`) at rest: there x'(u) turns
+at once, which only a stop allows. At a corner's sample the efforts count the leaving segment's direction.
+
+A ``dynamic`` schedule needs a motion to be chosen along (its objective is the efforts with inertia):
+:func:`seed_motion` gives it the fastest traversal of its own quasi-static start (the path DP at its
+``start_resolution``), after which its schedule is timed by :func:`fastest` like any other.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from prrr.config.experiment import Experiment, Variant
+from prrr.core.inertia import MassModel
+from prrr.core.splines import fit_coefficients, spline_basis
+from prrr.core.timing import Motion, corners, derivatives, motion_of
+from prrr.optim import dynamic, path
+from prrr.optim.base import ObjectiveFn
+from prrr.optim.time_optimal import TimeLimits, TimeOptimal, rail_path, time_optimal
+
+__all__ = ["SMOOTH_COEFFICIENTS", "Fastest", "time_limits", "smoothed_rails", "fastest", "seed_motion"]
+
+#: B-splines per rail of a smoothed per-point schedule: the ``dynamic`` method's default freedom.
+SMOOTH_COEFFICIENTS = dynamic.DynamicSettings().coefficients
+
+
+class Fastest(NamedTuple):
+    """A variant's fastest traversal of its schedule (P samples).
+
+    Attributes:
+        profile: the time-optimal profile over the samples' places u (:class:`~prrr.optim.time_optimal.TimeOptimal`:
+            ``min_time`` [s], or None with ``no_traversal``; ``binding`` per sample).
+        motion: the platform's motion along it (:class:`prrr.core.timing.Motion`; ü at a sample is that of the
+            interval leaving it, the last sample's of the interval reaching it), None without a traversal.
+        rho_dot, rho_ddot: the rails' rates along it, full vectors, shape (P, 3) [m/s, m/s²] (0 for legs
+            without a rail), None without a traversal.
+        smoothed: for a schedule whose method chooses each point alone (:attr:`prrr.optim.Optimiser.per_pose`),
+            the profile of the same schedule smoothed (:func:`smoothed_rails`); else None.
+    """
+
+    profile: TimeOptimal
+    motion: Motion | None
+    rho_dot: np.ndarray | None
+    rho_ddot: np.ndarray | None
+    smoothed: TimeOptimal | None = None
+
+    def rails_rates(self, k: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """(ρ̇, ρ̈) of the rails ``k`` (indices), shape (P, len(k)) each [m/s, m/s²]; None without a traversal."""
+        if self.rho_dot is None or self.rho_ddot is None:
+            return None
+        return self.rho_dot[:, k], self.rho_ddot[:, k]
+
+    @property
+    def min_time(self) -> float | None:
+        """The least time of the traversal [s], None where there is none."""
+        return self.profile.min_time
+
+
+def time_limits(variant: Variant, speed_max: float | None) -> TimeLimits:
+    """The limits the variant's traversal keeps: its ``constraints``' and the timing's ``speed_max`` [m/s]."""
+    c = variant.constraints
+    return TimeLimits(
+        torque_max=c.torque_max,
+        rail_force_max=c.rail_force_max,
+        rail_speed_max=c.rail_speed_max,
+        rail_accel_max=c.rail_accel_max,
+        speed_max=speed_max,
+    )
+
+
+def smoothed_rails(variant: Variant, u: np.ndarray, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A schedule smoothed: the least-squares spline over u of :data:`SMOOTH_COEFFICIENTS` cubic B-splines per
+    rail, in the rails' box (:func:`prrr.core.splines.fit_coefficients`).
+
+    Args:
+        variant: the variant (its redundant rails and their box); u: places, shape (P,) [m], increasing.
+        rho: full rail vectors, shape (P, 3) [m].
+
+    Returns:
+        (ρ, ρ', ρ'') at the samples, full vectors, shape (P, 3) each [m, m/m, m/m²].
+    """
+    manip = variant.manipulator
+    k = manip.redundant_index
+    basis = spline_basis(u, SMOOTH_COEFFICIENTS, 3, rest=False)
+    z = fit_coefficients(basis, rho[:, k], manip.rho_lower[k], manip.rho_upper[k])
+    out = [np.array(rho, dtype=float), np.zeros_like(rho), np.zeros_like(rho)]
+    for d, m in enumerate((basis.value, basis.rate, basis.accel)):
+        out[d][:, k] = m @ z
+    return out[0], out[1], out[2]
+
+
+def _profile(
+    exp: Experiment,
+    variant: Variant,
+    mass: MassModel,
+    poses: np.ndarray,
+    rails: tuple[np.ndarray, np.ndarray, np.ndarray],
+    wrench: np.ndarray,
+) -> TimeOptimal:
+    """The time-optimal profile of the path (poses, rails (ρ, ρ', ρ'') over u) of one variant."""
+    manip, traj = variant.manipulator, exp.trajectory
+    length = manip.platform_radius
+    u = np.array(traj.places(length))
+    d1, d2 = derivatives(traj, length)
+    rest_at = np.searchsorted(u, corners(traj, length))
+    speed_max = exp.timing.speed_max if exp.timing is not None else None
+    limits = time_limits(variant, speed_max)
+    return time_optimal(manip, mass, poses, d1, d2, *rails, wrench, limits, u, rest_at)
+
+
+def fastest(
+    exp: Experiment, variant: Variant, mass: MassModel, poses: np.ndarray, rho: np.ndarray, wrench: np.ndarray
+) -> Fastest:
+    """The fastest traversal of the variant's schedule (module docstring).
+
+    Args:
+        exp: the experiment (its trajectory and ``timing.speed_max``); variant: one of its variants.
+        mass: the machine's mass model; poses: the samples' poses, shape (P, 3) [m, m, rad].
+        rho: the schedule, full rail vectors, shape (P, 3) [m]; wrench: the load, shape (3,) or (P, 3).
+    """
+    manip = variant.manipulator
+    u = np.array(exp.trajectory.places(manip.platform_radius))
+    rails = rail_path(manip, u, rho)
+    profile = _profile(exp, variant, mass, poses, rails, wrench)
+    smoothed = None
+    if manip.dokr and variant.optimizer.entry.per_pose:
+        smoothed = _profile(exp, variant, mass, poses, smoothed_rails(variant, u, rho), wrench)
+    if profile.min_time is None:
+        return Fastest(profile, None, None, None, smoothed)
+    u_ddot = np.append(profile.s_ddot, profile.s_ddot[-1])
+    moving = motion_of(exp.trajectory, manip.platform_radius, profile.t, profile.s_dot, u_ddot)
+    _, d1, d2 = rails
+    sd = profile.s_dot[:, None]
+    return Fastest(profile, moving, d1 * sd, d1 * u_ddot[:, None] + d2 * sd * sd, smoothed)
+
+
+def seed_motion(
+    exp: Experiment,
+    variant: Variant,
+    mass: MassModel,
+    poses: np.ndarray,
+    wrench: np.ndarray,
+    static: ObjectiveFn,
+) -> Motion | None:
+    """The motion a ``dynamic`` schedule is chosen along under ``time_optimal``: the fastest traversal of the
+    path DP's quasi-static schedule of ``static`` at the method's ``start_resolution``; None without one.
+
+    Args:
+        static: the variant's quasi-static objective at ``poses`` (its rail problem's).
+    """
+    manip = variant.manipulator
+    settings = variant.optimizer.settings
+    assert isinstance(settings, dynamic.DynamicSettings)
+    k = manip.redundant_index
+    start = dynamic.start_settings(settings)
+    rho = manip.full_rho(path.path_minimize(static, manip.rho_lower[k], manip.rho_upper[k], len(poses), start).rho)
+    return fastest(exp, variant, mass, poses, rho, wrench).motion
