@@ -7,6 +7,7 @@ from typing import Any
 
 from prrr.config.experiment import resolved_settings
 from prrr.io.tables import versions
+from prrr.optim.time_optimal import NoTraversal
 from prrr.sim.checks import DynamicsCheck, ReplayCheck, SimChecks, StaticCheck
 from prrr.study.results import StudyResult, VariantSummary
 
@@ -137,6 +138,32 @@ def variant_dict(summary: VariantSummary) -> dict[str, Any]:
         value = getattr(s, key)
         if value is not None:
             out[key] = value
+    if s.fastest:
+        out.update(_fastest(s))
+    return out
+
+
+def _stop(stop: NoTraversal | None, at_x: tuple[float, float] | None = None) -> dict[str, Any] | None:
+    if stop is None:
+        return None
+    out: dict[str, Any] = {"from_s": stop.from_s, "to_s": stop.to_s}
+    if at_x is not None:
+        out["from_x"], out["to_x"] = at_x
+    return {**out, "limit": stop.limit}
+
+
+def _fastest(s: VariantSummary) -> dict[str, Any]:
+    """``summary.json``'s figures of the fastest traversal: ``min_time`` (null without one), then
+    ``no_traversal`` {from_s, to_s (the place u [m]), from_x, to_x (on a line along x), limit} where there is
+    none, the share of the samples at which each limit binds, and for a per-point schedule the same smoothed."""
+    out: dict[str, Any] = {"min_time": s.min_time}
+    if s.no_traversal is not None:
+        out["no_traversal"] = _stop(s.no_traversal, s.no_traversal_x if s.along == "x" else None)
+    out["binding_share"] = dict(s.binding_share or ())
+    if s.method != "none" and (s.smoothed_min_time is not None or s.smoothed_no_traversal is not None):
+        out["smoothed_min_time"] = s.smoothed_min_time
+        if s.smoothed_no_traversal is not None:
+            out["smoothed_no_traversal"] = _stop(s.smoothed_no_traversal)
     return out
 
 
@@ -261,7 +288,7 @@ def summary_table(study: StudyResult) -> str:
     if left_out:
         lines.append("*: points left out of the replay comparison (a point can have both reasons):")
         lines += left_out
-    return "\n".join(lines + _timed_table(study))
+    return "\n".join(lines + _fastest_table(study) + _timed_table(study))
 
 
 def _figure(value: float | None, spec: str) -> str:
@@ -274,12 +301,15 @@ def _timed_table(study: StudyResult) -> list[str]:
     if not rows:
         return []
     duration = rows[0][1].duration
-    head = f"{'variant':<16}{'peak ‖τ‖ dyn':>14}{'RMS ‖τ‖ dyn':>13}{'max |ρ̇| [m/s]':>15}{'max |ρ̈| [m/s²]':>16}"
+    optimal = rows[0][1].fastest
+    head = f"{'variant':<16}" + (f"{'time [s]':>10}" if optimal else "") + f"{'peak ‖τ‖ dyn':>14}{'RMS ‖τ‖ dyn':>13}{'max |ρ̇| [m/s]':>15}{'max |ρ̈| [m/s²]':>16}"
     head += f"{'max |f| dyn [N]':>17}{'MJ dyn':>9}{'track [mm]':>12}{'feedback':>10}"
-    lines = ["", f"moving: the trajectory in {_figure(duration, '.4g')} s, efforts with inertia [N·m, N]", head]
+    when = "in each variant's least time" if optimal else f"in {_figure(duration, '.4g')} s"
+    lines = ["", f"moving: the trajectory {when}, efforts with inertia [N·m, N]", head]
     lines.append("-" * len(head))
     for res, s in rows:
-        line = f"{s.name:<16}{_figure(s.peak_dynamic_torque_norm, '.4g'):>14}"
+        line = f"{s.name:<16}" + (f"{_figure(s.duration, '.4g'):>10}" if optimal else "")
+        line += f"{_figure(s.peak_dynamic_torque_norm, '.4g'):>14}"
         line += f"{_figure(s.rms_dynamic_torque_norm, '.4g'):>13}"
         line += f"{_figure(s.max_rail_speed, '.3g'):>15}{_figure(s.max_rail_accel, '.3g'):>16}"
         line += f"{_figure(s.max_dynamic_rail_force, '.3g'):>17}"
@@ -296,4 +326,32 @@ def _timed_table(study: StudyResult) -> list[str]:
     )
     lines.append("max relative difference from the analytic efforts.  track, feedback: MuJoCo's forward replay in time")
     lines.append("driven by them: its largest tracking error, and the servos' RMS share of the efforts applied.")
+    return lines
+
+
+def _fastest_table(study: StudyResult) -> list[str]:
+    """The table of each variant's fastest traversal (``time_optimal``); [] with any other timing."""
+    rows = [res.summary() for res in study.variants if res.fastest is not None]
+    if not rows:
+        return []
+    by_x = study.experiment.trajectory.by_x
+    at = "x" if by_x else "u"
+    head = f"{'variant':<16}{'method':<11}{'least time [s]':>15}  {'binding (share of points)':<44}{'smoothed [s]':>13}"
+    lines = ["", "fastest: each variant's schedule from rest to rest as fast as its limits allow", head]
+    lines.append("-" * len(head))
+    for s in rows:
+        smoothed = "" if s.smoothed_min_time is None and s.smoothed_no_traversal is None else "none"
+        if s.smoothed_min_time is not None:
+            smoothed = f"{s.smoothed_min_time:.4g}"
+        if s.min_time is None and s.no_traversal is not None:
+            span = s.no_traversal_x if by_x and s.no_traversal_x is not None else s.no_traversal[:2]
+            what = f"none: {s.no_traversal.limit} at rest, {at} = {span[0]:.4g}..{span[1]:.4g} m"
+            lines.append(f"{s.name:<16}{s.method:<11}{'-':>15}  {what:<44}{smoothed:>13}")
+            continue
+        share = sorted(s.binding_share or (), key=lambda item: -item[1])
+        text = ", ".join(f"{name} {value:.0%}" for name, value in share[:3]) or "-"
+        lines.append(f"{s.name:<16}{s.method:<11}{_figure(s.min_time, '.4g'):>15}  {text:<44}{smoothed:>13}")
+    lines.append("least time: TOPP-RA on the samples, under torque_max, rail_force_max (with inertia), the rails'")
+    lines.append("speed and acceleration limits and timing.speed_max.  none: even at rest a limit breaks there.")
+    lines.append("smoothed: a per-point schedule's time once smoothed into a spline (its jumps cost time as it is).")
     return lines

@@ -85,6 +85,10 @@ TIMED_COLUMNS = (
     "tau1_dyn", "tau2_dyn", "tau3_dyn", "f1_dyn", "f2_dyn", "f3_dyn",
 )  # fmt: skip
 
+#: With ``timing.profile: time_optimal``: the limit at its bound at each row of the fastest traversal
+#: (:data:`prrr.optim.time_optimal.LIMIT_NAMES`), empty where none binds or there is no traversal.
+BINDING_COLUMN = "binding"
+
 
 def fmt(value: Any) -> str:
     """One CSV cell: floats by ``repr`` (round-trip exact), NaN/None as empty, bools as 0/1."""
@@ -112,6 +116,9 @@ def trajectory_rows(result: VariantResult) -> tuple[list[str], list[list[Any]]]:
     moving = result.timed
     if moving is not None:
         header += TIMED_COLUMNS
+    binding = None if result.fastest is None else result.fastest.profile.binding
+    if binding is not None:
+        header.append(BINDING_COLUMN)
     for name in sims:
         header += SIM_COLUMNS[name]
     rows = []
@@ -144,6 +151,8 @@ def trajectory_rows(result: VariantResult) -> tuple[list[str], list[list[Any]]]:
             row.append(bool(feasible[p]))
         if moving is not None:
             row += _timed_cells(moving, mask, p)
+        if binding is not None:
+            row.append(binding[p])
         for name in sims:
             check = getattr(result.sim, name)
             if name == "replay":

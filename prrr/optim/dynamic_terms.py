@@ -49,6 +49,11 @@ def _per_rail(name: str, value: float | tuple[float, ...] | None, legs: np.ndarr
     return arr[legs]
 
 
+#: The limits at rest (:attr:`DynamicProblem.rest_path`) are kept with this much room, relative: the solver
+#: meets its rows to ~1e-9, and a time-optimal traversal needs every point within its limits at rest.
+HOLD_MARGIN = 1e-6
+
+
 @dataclass(frozen=True, eq=False)
 class DynamicProblem:
     """A timed path of P samples, and what a schedule of its redundant rails minimises and keeps.
@@ -63,6 +68,9 @@ class DynamicProblem:
         rail_accel_max: |ρ̈| at most this [m/s²] (one number, or one per leg), or None.
         rest: the rails start and end at rest (ρ̇ = ρ̈ = 0 at both ends), as the platform does unless its
             timing is at constant speed.
+        rest_path: the same poses and load at rest (:func:`prrr.core.schedules.timed_path` with zero rates),
+            or None: where given, ``torque_max`` and ``rail_force_max`` hold there too, with the rails at
+            rest (a schedule a time-optimal traversal will time must hold every point at rest).
     """
 
     manip: Manipulator
@@ -74,6 +82,7 @@ class DynamicProblem:
     rail_speed_max: float | tuple[float, ...] | None = None
     rail_accel_max: float | tuple[float, ...] | None = None
     rest: bool = True
+    rest_path: TimedPath | None = None
     weights: np.ndarray = field(init=False)
     speed: np.ndarray | None = field(init=False)
     accel: np.ndarray | None = field(init=False)
@@ -173,18 +182,37 @@ def _violation(problem: DynamicProblem, jac: ScheduleJacobian, rd: np.ndarray, r
                 total = total + np.sum(np.maximum(0.0, 1.0 - type1 / lim.type1_min), axis=-1)
             if lim.sin_elbow_min is not None:
                 total = total + np.sum(np.maximum(0.0, 1.0 - sine / lim.sin_elbow_min), axis=-1)
-            if lim.torque_max is not None:
-                excess = np.abs(jac.efforts.tau) / np.array(lim.torque_max) - 1.0
-                total = total + np.sum(np.maximum(0.0, excess), axis=-1)
-            if lim.rail_force_max is not None:
-                excess = np.abs(jac.efforts.force[..., red]) / np.array(lim.rail_force_max)[red] - 1.0
-                total = total + np.sum(np.maximum(0.0, excess), axis=-1)
+            total = total + _effort_excess(problem, jac.efforts.tau, jac.efforts.force)
         for rate, bound in ((rd, problem.speed), (rdd, problem.accel)):
             if bound is not None:
                 total = total + np.sum(np.maximum(0.0, np.abs(rate) / bound - 1.0), axis=-1)
     eff = jac.efforts
     bad = eff.singular | eff.unreachable | eff.leg_singular
     return np.where(bad | ~np.isfinite(total), np.inf, total)
+
+
+def _effort_excess(problem: DynamicProblem, tau: np.ndarray, force: np.ndarray) -> np.ndarray:
+    """The normalised excess of ``torque_max`` and ``rail_force_max`` of efforts (..., P, 3), shape (..., P)."""
+    lim, red = problem.limits, problem.manip.redundant_index
+    total = np.zeros(tau.shape[:-1])
+    if lim is None:
+        return total
+    with np.errstate(invalid="ignore"):
+        if lim.torque_max is not None:
+            total = total + np.sum(np.maximum(0.0, np.abs(tau) / np.array(lim.torque_max) - 1.0), axis=-1)
+        if lim.rail_force_max is not None:
+            excess = np.abs(force[..., red]) / np.array(lim.rail_force_max)[red] - 1.0
+            total = total + np.sum(np.maximum(0.0, excess), axis=-1)
+    return total
+
+
+def _at_rest(problem: DynamicProblem, rho: np.ndarray) -> ScheduleJacobian | None:
+    """The efforts (and derivatives in ρ only) of the rails ``rho`` (..., P, k) held at rest on
+    :attr:`DynamicProblem.rest_path`; None without one."""
+    if problem.rest_path is None or problem.limits is None:
+        return None
+    still = np.zeros_like(np.asarray(rho, dtype=float))
+    return schedule_jacobian(problem.manip, problem.rest_path, rho, still, still)
 
 
 class _Judged(NamedTuple):
@@ -201,6 +229,9 @@ def _judge(problem: DynamicProblem, rho: np.ndarray, rho_dot: np.ndarray, rho_dd
     jac = schedule_jacobian(problem.manip, problem.path, rho, rd, rdd)
     point = _point_objective(problem, jac.efforts.tau, jac.efforts.force)
     excess = _violation(problem, jac, rd, rdd)
+    still = _at_rest(problem, rho)
+    if still is not None:
+        excess = excess + _effort_excess(problem, still.efforts.tau, still.efforts.force)
     defined = np.all(np.isfinite(point), axis=-1)
     with np.errstate(invalid="ignore"):
         value = np.max(point, axis=-1) if problem.kind == "peak" else point @ problem.weights
@@ -299,6 +330,16 @@ def point_terms(problem: DynamicProblem, rho: np.ndarray, rho_dot: np.ndarray, r
         if lim.rail_force_max is not None:
             pieces.append(_effort_rows(force[:, red], jac.force[:, red], np.array(lim.rail_force_max)[red]))
         pieces += _geometry_rows(problem, jac)
+        still = _at_rest(problem, rho)
+        if still is not None:
+            only_rho = np.array([1.0, 0.0, 0.0])  # the rails at rest: their rates are not the schedule's
+            room = 1.0 - HOLD_MARGIN
+            if lim.torque_max is not None:
+                bound = np.array(lim.torque_max) * room
+                pieces.append(_effort_rows(still.efforts.tau, still.tau * only_rho, bound))
+            if lim.rail_force_max is not None:
+                bound = np.array(lim.rail_force_max)[red] * room
+                pieces.append(_effort_rows(still.efforts.force[:, red], still.force[:, red] * only_rho, bound))
     rows = np.concatenate([p[0] for p in pieces], 1) if pieces else np.zeros((n, 0))
     rows_q = np.concatenate([p[1] for p in pieces], 1) if pieces else np.zeros((n, 0, k, 3))
     return PointTerms(jac, value, value_q, rows, rows_q)

@@ -16,7 +16,8 @@ at once, which only a stop allows. At a corner's sample the efforts count the le
 
 A ``dynamic`` schedule needs a motion to be chosen along (its objective is the efforts with inertia):
 :func:`seed_motion` gives it the fastest traversal of its own quasi-static start (the path DP at its
-``start_resolution``), after which its schedule is timed by :func:`fastest` like any other.
+``start_resolution``) run :data:`SEED_SLOWER` times slower, and keeps the limits at rest too (every point of
+a traversal must hold there); then its schedule is timed by :func:`fastest` like any other.
 """
 
 from __future__ import annotations
@@ -33,8 +34,12 @@ from prrr.optim import dynamic, path
 from prrr.optim.base import ObjectiveFn
 from prrr.optim.time_optimal import TimeLimits, TimeOptimal, rail_path, time_optimal
 
-__all__ = ["SMOOTH_COEFFICIENTS", "Fastest", "time_limits", "smoothed_rails", "fastest", "seed_motion"]
+__all__ = ["SEED_SLOWER", "SMOOTH_COEFFICIENTS", "Fastest", "time_limits", "smoothed_rails", "fastest", "seed_motion"]
 
+#: How much slower than its start's fastest a ``dynamic`` schedule's seed motion runs (time × this): at the
+#: fastest the start keeps its limits with no room, and any other schedule along it breaks one; with room,
+#: the method can find rails that need less and so are faster once timed.
+SEED_SLOWER = 1.25
 #: B-splines per rail of a smoothed per-point schedule: the ``dynamic`` method's default freedom.
 SMOOTH_COEFFICIENTS = dynamic.DynamicSettings().coefficients
 
@@ -158,7 +163,8 @@ def seed_motion(
     static: ObjectiveFn,
 ) -> Motion | None:
     """The motion a ``dynamic`` schedule is chosen along under ``time_optimal``: the fastest traversal of the
-    path DP's quasi-static schedule of ``static`` at the method's ``start_resolution``; None without one.
+    path DP's quasi-static schedule of ``static`` at the method's ``start_resolution``, run :data:`SEED_SLOWER`
+    times slower; None where it has no traversal.
 
     Args:
         static: the variant's quasi-static objective at ``poses`` (its rail problem's).
@@ -169,4 +175,9 @@ def seed_motion(
     k = manip.redundant_index
     start = dynamic.start_settings(settings)
     rho = manip.full_rho(path.path_minimize(static, manip.rho_lower[k], manip.rho_upper[k], len(poses), start).rho)
-    return fastest(exp, variant, mass, poses, rho, wrench).motion
+    profile = fastest(exp, variant, mass, poses, rho, wrench).profile
+    if profile.min_time is None:
+        return None
+    c = SEED_SLOWER
+    u_ddot = np.append(profile.s_ddot, profile.s_ddot[-1]) / (c * c)
+    return motion_of(exp.trajectory, manip.platform_radius, c * profile.t, profile.s_dot / c, u_ddot)

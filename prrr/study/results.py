@@ -9,7 +9,7 @@ from which ``summary.json`` and a sweep's rows are made.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -23,6 +23,7 @@ from prrr.core.statics import Efforts
 from prrr.optim.base import OptimResult
 from prrr.optim.dynamic_terms import time_weights
 from prrr.sim.checks import SimChecks
+from prrr.optim.time_optimal import NoTraversal
 from prrr.study.fastest import Fastest
 from prrr.study.timed import TimedAnalysis
 
@@ -161,6 +162,11 @@ class VariantSummary(NamedTuple):
             inertia [N·m]; rms_dynamic_torque_norm: its root mean square over time (trapezoid rule) [N·m];
             max_rail_speed [m/s], max_rail_accel [m/s²], max_dynamic_rail_force [N]: over the actuated rails
             (None without one). All None without timing.
+        fastest: the timing is ``time_optimal``; then min_time: the least time of the traversal [s] (None:
+            there is none), no_traversal: where and which limit stops it (places u [m],
+            :class:`prrr.optim.time_optimal.NoTraversal`; no_traversal_x: that stretch's x [m]), binding_share: (limit, share of the samples where it
+            binds), and for a per-point schedule smoothed_min_time, smoothed_no_traversal: the same of the
+            schedule smoothed (:func:`prrr.study.fastest.smoothed_rails`).
     """
 
     name: str
@@ -215,6 +221,40 @@ class VariantSummary(NamedTuple):
     max_rail_speed: float | None = None
     max_rail_accel: float | None = None
     max_dynamic_rail_force: float | None = None
+    fastest: bool = False
+    min_time: float | None = None
+    no_traversal: NoTraversal | None = None
+    no_traversal_x: tuple[float, float] | None = None
+    binding_share: tuple[tuple[str, float], ...] | None = None
+    smoothed_min_time: float | None = None
+    smoothed_no_traversal: NoTraversal | None = None
+
+
+def _fastest_figures(res: VariantResult) -> dict[str, Any]:
+    """The :class:`VariantSummary` fields of the fastest traversal (:attr:`VariantResult.fastest`); {} without."""
+    fast = res.fastest
+    if fast is None:
+        return {}
+    binding = fast.profile.binding
+    names = sorted({str(b) for b in binding if b})
+    stop = fast.profile.no_traversal
+    out: dict[str, Any] = {
+        "fastest": True,
+        "min_time": fast.min_time,
+        "no_traversal": stop,
+        "no_traversal_x": None if stop is None else _at_x(res, (stop.from_s, stop.to_s)),
+        "binding_share": tuple((n, float(np.mean(binding == n))) for n in names),
+    }
+    if fast.smoothed is not None:
+        out["smoothed_min_time"] = fast.smoothed.min_time
+        out["smoothed_no_traversal"] = fast.smoothed.no_traversal
+    return out
+
+
+def _at_x(res: VariantResult, places: tuple[float, float]) -> tuple[float, float]:
+    """x [m] of the samples at the places u ``places`` [m] (gridpoints of the fastest traversal)."""
+    i = np.searchsorted(res.places, places)
+    return float(res.poses[i[0], 0]), float(res.poses[i[1], 0])
 
 
 def _timed_figures(res: VariantResult) -> dict[str, float | None]:
@@ -490,6 +530,7 @@ class VariantResult(NamedTuple):
             sign_lost_at_u=sign_u,
             sign_lost_at_phi_deg=sign_phi,
             **_timed_figures(self),
+            **_fastest_figures(self),
         )
 
 

@@ -42,11 +42,15 @@ class Timed(NamedTuple):
         motion: the platform's motion at the samples (:func:`prrr.core.timing.motion`).
         mass: the machine's mass model (the experiment's ``manipulator.inertia``).
         rest: the motion starts and ends at rest (u̇ = 0 at both ends), so the rails do too.
+        hold: a schedule chosen along it must also keep ``torque_max`` and ``rail_force_max`` at rest at every
+            sample (the motion is a ``time_optimal`` seed: the schedule will be timed afresh, and every point of
+            a traversal must hold at rest, :mod:`prrr.optim.time_optimal`).
     """
 
     motion: Motion
     mass: MassModel
     rest: bool
+    hold: bool = False
 
 
 def timed_of(exp: Experiment) -> Timed | None:
@@ -64,6 +68,8 @@ def timed_problem(variant: Variant, timed: Timed, poses: np.ndarray, wrench: np.
     manip, spec, limits = variant.manipulator, variant.optimizer, variant.constraints
     m = timed.motion
     path = timed_path(manip, timed.mass, poses, m.twist, m.accel, wrench)
+    still = np.zeros_like(m.twist)
+    rest_path = timed_path(manip, timed.mass, poses, still, still, wrench) if timed.hold else None
     return DynamicProblem(
         manip,
         path,
@@ -74,6 +80,7 @@ def timed_problem(variant: Variant, timed: Timed, poses: np.ndarray, wrench: np.
         rail_speed_max=limits.rail_speed_max,
         rail_accel_max=limits.rail_accel_max,
         rest=timed.rest,
+        rest_path=rest_path,
     )
 
 

@@ -197,7 +197,7 @@ def _seeded(exp: Experiment, variant: Variant, poses: np.ndarray, wrench: np.nda
     seed = seed_motion(exp, variant, mass, poses, wrench, static_objective(variant, poses, wrench))
     if seed is None:
         seed = motion(exp.trajectory, Timing(speed=SLOW_SEED_SPEED), manip.platform_radius)
-    return Timed(seed, mass, True)
+    return Timed(seed, mass, True, hold=True)
 
 
 def variant_notes(res: VariantResult) -> list[str]:
