@@ -19,10 +19,10 @@ place is timed too) runs from 0 to its total U in time:
   ``duration``, ``speed`` or ``accel``, and :func:`motion` cannot give it: :func:`motion_of` builds it
   from the variant's profile u̇(u), ü(u).
 
-``duration`` T [s] or ``speed`` [m/s], exactly one (not for ``time_optimal``): ``speed`` is the largest u̇ of the motion (the
-constant's, the trapezoid's cruise, the minimum-jerk peak 1.875·U/T). ``accel`` [m/s²] is ü's magnitude
-on the trapezoid's ramps. A speed the ramps cannot reach within U, or a duration too short for ``accel``,
-is refused with the reachable bound (:meth:`Timing.plan`).
+``duration`` T [s] or ``speed`` [m/s], exactly one (not for ``time_optimal``): ``speed`` is the largest u̇
+of the motion (the constant's, the trapezoid's cruise, the minimum-jerk peak 1.875·U/T). ``accel`` [m/s²]
+is ü's magnitude on the trapezoid's ramps. A speed the ramps cannot reach within U, or a duration too short
+for ``accel``, is refused with the reachable bound (:meth:`Timing.plan`).
 
 :func:`motion` gives the samples' times and the platform's twist and acceleration exactly, from the
 segments' derivatives in u: ẋ = x'(u)·u̇, ẍ = x'(u)·ü + x''(u)·u̇² (a line: x' constant, x'' = 0; an arc:
@@ -142,7 +142,8 @@ class Timing:
         for name in ("duration", "speed", "accel"):
             if getattr(self, name) is not None:
                 raise _FIELD.at(name).error(
-                    f"the time_optimal profile finds its own motion: give no {name} (a platform speed limit is speed_max)"
+                    f"the time_optimal profile finds its own motion: give no {name} "
+                    "(a platform speed limit is speed_max)"
                 )
         if self.speed_max is not None:
             value = number(_FIELD.at("speed_max"), self.speed_max, low=0.0, strict_low=True)
@@ -335,7 +336,7 @@ def motion_of(trajectory: Trajectory, length: float, t: np.ndarray, u_dot: np.nd
     p = trajectory.count
     if any(a.shape != (p,) for a in arrays):
         raise ValueError(f"t, u_dot and u_ddot must have shape ({p},), got {[a.shape for a in arrays]}")
-    return _along(trajectory, length, *arrays, None)
+    return _along(trajectory, length, arrays[0], arrays[1], arrays[2], None)
 
 
 def _along(

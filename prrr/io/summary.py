@@ -302,7 +302,8 @@ def _timed_table(study: StudyResult) -> list[str]:
         return []
     duration = rows[0][1].duration
     optimal = rows[0][1].fastest
-    head = f"{'variant':<16}" + (f"{'time [s]':>10}" if optimal else "") + f"{'peak ‖τ‖ dyn':>14}{'RMS ‖τ‖ dyn':>13}{'max |ρ̇| [m/s]':>15}{'max |ρ̈| [m/s²]':>16}"
+    head = f"{'variant':<16}" + (f"{'time [s]':>10}" if optimal else "")
+    head += f"{'peak ‖τ‖ dyn':>14}{'RMS ‖τ‖ dyn':>13}{'max |ρ̇| [m/s]':>15}{'max |ρ̈| [m/s²]':>16}"
     head += f"{'max |f| dyn [N]':>17}{'MJ dyn':>9}{'track [mm]':>12}{'feedback':>10}"
     when = "in each variant's least time" if optimal else f"in {_figure(duration, '.4g')} s"
     lines = ["", f"moving: the trajectory {when}, efforts with inertia [N·m, N]", head]

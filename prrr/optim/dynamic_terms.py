@@ -172,7 +172,7 @@ def _indicators(problem: DynamicProblem, jac: ScheduleJacobian) -> tuple[np.ndar
 def _violation(problem: DynamicProblem, jac: ScheduleJacobian, rd: np.ndarray, rdd: np.ndarray) -> np.ndarray:
     """The normalised excess at each sample, shape (..., P) (:func:`prrr.core.constraints.violation`'s formulas)."""
     total = np.zeros(rd.shape[:-1])
-    lim, red = problem.limits, problem.manip.redundant_index
+    lim = problem.limits
     with np.errstate(invalid="ignore"):
         if lim is not None and lim.any:
             sine, type1 = _indicators(problem, jac)

@@ -88,7 +88,7 @@ class TimeLimits:
 
     def __post_init__(self) -> None:
         if self.torque_max is None:
-            raise _FIELD.at("torque_max").error("the time-optimal traversal needs this limit (one number or one per leg)")
+            raise _FIELD.at("torque_max").error("the time-optimal traversal needs it (one number, or one per leg)")
         # Constraints holds the one rule for a per-leg limit: one number as three, or three, each > 0.
         legs = Constraints(
             torque_max=self.torque_max,

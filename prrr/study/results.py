@@ -22,8 +22,8 @@ from prrr.core.singularity import TYPE_II, Indicators, sign_changes
 from prrr.core.statics import Efforts
 from prrr.optim.base import OptimResult
 from prrr.optim.dynamic_terms import time_weights
-from prrr.sim.checks import SimChecks
 from prrr.optim.time_optimal import NoTraversal
+from prrr.sim.checks import SimChecks
 from prrr.study.fastest import Fastest
 from prrr.study.timed import TimedAnalysis
 
@@ -163,10 +163,11 @@ class VariantSummary(NamedTuple):
             max_rail_speed [m/s], max_rail_accel [m/s²], max_dynamic_rail_force [N]: over the actuated rails
             (None without one). All None without timing.
         fastest: the timing is ``time_optimal``; then min_time: the least time of the traversal [s] (None:
-            there is none), no_traversal: where and which limit stops it (places u [m],
-            :class:`prrr.optim.time_optimal.NoTraversal`; no_traversal_x: that stretch's x [m]), binding_share: (limit, share of the samples where it
-            binds), and for a per-point schedule smoothed_min_time, smoothed_no_traversal: the same of the
-            schedule smoothed (:func:`prrr.study.fastest.smoothed_rails`).
+            there is none); no_traversal: where and which limit stops it (places u [m],
+            :class:`prrr.optim.time_optimal.NoTraversal`), no_traversal_x: that stretch's x [m];
+            binding_share: (limit, share of the samples where it binds); for a per-point schedule,
+            smoothed_min_time and smoothed_no_traversal: the same of the schedule smoothed
+            (:func:`prrr.study.fastest.smoothed_rails`).
     """
 
     name: str
@@ -257,7 +258,7 @@ def _at_x(res: VariantResult, places: tuple[float, float]) -> tuple[float, float
     return float(res.poses[i[0], 0]), float(res.poses[i[1], 0])
 
 
-def _timed_figures(res: VariantResult) -> dict[str, float | None]:
+def _timed_figures(res: VariantResult) -> dict[str, Any]:
     """The :class:`VariantSummary` fields of the schedule moving (:attr:`VariantResult.timed`); {} without timing."""
     moving = res.timed
     if moving is None:

@@ -27,9 +27,9 @@ from prrr.optim.base import OptimResult
 from prrr.progress import Progress, Tick, stage
 from prrr.sim.checks import SimChecks
 from prrr.study.checks import simulate_variant
+from prrr.study.fastest import fastest, seed_motion
 from prrr.study.problem import rail_problem, static_objective
 from prrr.study.results import TradeoffRow, VariantAnalysis, VariantResult
-from prrr.study.fastest import fastest, seed_motion
 from prrr.study.timed import Timed, timed_analysis, timed_of
 
 __all__ = ["Log", "optimise_rails", "analyse", "tradeoff_rows", "run_variant", "variant_notes", "to_stderr"]
@@ -188,8 +188,8 @@ def run_variant(
 
 
 def _seeded(exp: Experiment, variant: Variant, poses: np.ndarray, wrench: np.ndarray) -> Timed | None:
-    """Under ``time_optimal``, the motion a timed method chooses its rails along (:func:`prrr.study.fastest.seed_motion`:
-    its quasi-static start's fastest, else a slow one of :data:`SLOW_SEED_SPEED`); None for any other method."""
+    """Under ``time_optimal``, the motion a timed method chooses its rails along
+    (:func:`prrr.study.fastest.seed_motion`, else a slow one of :data:`SLOW_SEED_SPEED`); None for other methods."""
     manip = variant.manipulator
     if not (manip.dokr and variant.optimizer.entry.timed):
         return None
