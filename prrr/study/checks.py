@@ -44,7 +44,9 @@ def simulate_variant(exp: Experiment, analysis: VariantAnalysis, progress: Progr
     spec = exp.mujoco
     static, static_error = _attempt(spec.static_check, _static, exp, analysis, progress)
     rp, replay_error = _attempt(spec.replay, _replay, exp, analysis, progress)
-    dynamics, dynamics_error = _attempt(spec.dynamics, _dynamics, exp, analysis, progress)
+    # Under time_optimal a variant without a traversal has no motion to judge: its summary says where it stops.
+    moves = analysis.timed is not None
+    dynamics, dynamics_error = _attempt(spec.dynamics and moves, _dynamics, exp, analysis, progress)
     return SimChecks(
         static=static,
         replay=rp,
