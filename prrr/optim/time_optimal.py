@@ -341,7 +341,8 @@ def _binding(rows: _Rows, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         slack[:, k] = np.where(rows.x_name == k, first, slack[:, k])
     tight = np.argmin(slack, axis=1)
     out = np.array(LIMIT_NAMES, dtype=object)[tight]
-    return np.where(slack[np.arange(n), tight] <= BIND_TOL, out, "")
+    out = np.where(slack[np.arange(n), tight] <= BIND_TOL, out, "")
+    return np.where(rows.x_name == 5, "corner", out)  # a corner stops the platform, whatever else binds there
 
 
 def _mirror(names: np.ndarray) -> np.ndarray:
