@@ -246,7 +246,7 @@ class Results(NamedTuple):
         folder: where it was read from.
         summary: the parsed ``summary.json``.
         columns: per variant name, a dict of column name to array (float; NaN for empty cells, except
-            the text columns ``variant`` and ``singularity``).
+            the text columns ``variant``, ``singularity`` and ``binding``).
     """
 
     folder: Path
@@ -260,7 +260,7 @@ class Results(NamedTuple):
         return self.columns[name]
 
 
-TEXT = {"variant", "singularity"}
+TEXT = {"variant", "singularity", BINDING_COLUMN}
 
 
 def load_results(folder: str | Path) -> Results:
