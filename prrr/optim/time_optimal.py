@@ -18,14 +18,24 @@ parameterization based on reachability analysis", IEEE T-RO 2018): s̈ = u_i is 
 limits with the acceleration of either interval it bounds). A backward pass gives the controllable sets
 K_i = [x_lo, x_hi] (the ṡ² from which rest at the end can still be reached), each stage two linear
 programmes in the two variables (u, x); a forward pass from rest takes at each stage the largest u that
-keeps x_{i+1} in K_{i+1}. The result is the fastest such profile: bang-bang along the limits.
+keeps x_{i+1} in K_{i+1}. The result is TOPP-RA's profile, bang-bang along the limits; it is the fastest
+of the discretised problem where a larger x_i never shrinks what x_{i+1} can reach, not everywhere: on the
+paper's 2-DOKR path-DP schedule (ρ'' up to 6e3 /m) one LP over every (u, x) keeping the same rows is 2.2 %
+faster (benchmarks/toppra_comparison.py). The limits hold at the gridpoints; between them, only as the
+grid resolves the path.
 
-Why not the ``toppra`` package: prrr's constraint data are already the canonical arrays TOPP-RA wants
-(a, b, c per gridpoint, from one batched :func:`~prrr.core.dynamics.path_efforts`), and what remains of
-TOPP-RA is a two-variable LP per stage. Written here it is ~100 lines of NumPy, exact (each LP solved by
-its vertices), without a compiled dependency and its path object, and it reports what prrr needs that
-``toppra`` does not: the stretch and the limit where no traversal exists, and the limit binding at
-every gridpoint.
+Why not the ``toppra`` package (measured by benchmarks/toppra_comparison.py, docs/benchmarks.md): given the
+same canonical rows (from :func:`~prrr.core.dynamics.path_efforts`), gridpoints and interpolation scheme,
+toppra 0.6.10's TOPPRA (seidel) finds the same minimum time (2e-8 to 5e-8 relative on a regular path, 7.8e-4
+on the paper's 2-DOKR, whose two near-stops are set by rounding) in about a ninth of the CPU time (0.020 s
+against 0.18 s on 231 points; both far under the 0.5 s target). It cannot report what prrr must: where no
+traversal exists it gives a return code and the gridpoint where its backward pass emptied, no stretch and
+no limit; and it answers with a traversal where the static load breaks a limit (the 3-RRR by its
+singularity, passed at speed, 5× the torque limit inside an interval) or where the end pose cannot be held
+at rest (the 3-DOKR). That check, the binding limits and the maximum-velocity curve (37 % of the CPU
+time here) would stay prrr's anyway; what remains of TOPP-RA is a two-variable LP per stage, ~100 lines of
+NumPy here, exact (each LP solved by its vertices on normalised rows), without a compiled dependency.
+toppra is the oracle of tests/test_time_optimal_toppra.py.
 
 Where even ṡ → 0 breaks a limit (the static load alone asks more than ``torque_max`` or
 ``rail_force_max``; a singular pose, where c is undefined, counts as breaking ``torque_max``), there is
