@@ -28,6 +28,13 @@ def _limits(res: Results) -> dict[str, Any]:
     return res.summary["settings"].get("constraints", {})
 
 
+def _limit_text(value: Any) -> str:
+    """A limit as the file means it: one number, or one per leg where they differ."""
+    if isinstance(value, list):
+        return _fmt(value[0]) if len(set(value)) == 1 else "(" + ", ".join(_fmt(v) for v in value) + ")"
+    return _fmt(value)
+
+
 def _mujoco_ratio(res: Results, v: dict[str, Any]) -> float | None:
     """The largest |effort| / limit of MuJoCo's inverse dynamics along the traversal (revolute and rails)."""
     cols, limits = res.variant(v["name"]), _limits(res)
@@ -49,7 +56,6 @@ def _binding(v: dict[str, Any]) -> str:
 
 def _row(res: Results, v: dict[str, Any]) -> str:
     judge = v.get("mujoco_dynamics", {})
-    ratio = _mujoco_ratio(res, v)
     track = judge.get("max_tracking_error")
     smoothed = _fmt(v["smoothed_min_time"]) if "smoothed_min_time" in v else ""
     if "smoothed_min_time" in v and v["smoothed_min_time"] is None:
@@ -58,6 +64,7 @@ def _row(res: Results, v: dict[str, Any]) -> str:
         stop = v["no_traversal"]
         where = f"none: {stop['limit']} at rest, x = {stop['from_x']:.3f}..{stop['to_x']:.3f} m"
         return f"| {v['name']} | {v['method']} | {where} | — | {smoothed} | — | — | — |"
+    ratio = _mujoco_ratio(res, v)
     cells = [_fmt(v["min_time"]), _binding(v), smoothed]
     cells += [_fmt(judge.get("max_rel_error"), 2), "—" if ratio is None else f"{100 * ratio:.2f} %"]
     cells.append("—" if track is None else f"{1e3 * track:.2f}")
@@ -78,8 +85,8 @@ def _stops(res: Results) -> list[str]:
         peak = float(np.nanmax(np.abs(tau))) if np.any(np.isfinite(tau)) else math.nan
         lines.append(
             f"- {v['name']} stops at x = {stop['from_x']:.3f}..{stop['to_x']:.3f} m: there even at rest one motor "
-            f"needs more than {stop['limit']} = {_fmt(limit)} (up to {_fmt(peak)} N·m at a sample; the det J_x sign "
-            f"changes at x = {', '.join(f'{x:.4g}' for x in v['type2_crossings_at_x']) or '—'} m)."
+            f"needs more than {stop['limit']} = {_limit_text(limit)} (up to {_fmt(peak)} N·m at a sample; the det "
+            f"J_x sign changes at x = {', '.join(f'{x:.4g}' for x in v['type2_crossings_at_x']) or '—'} m)."
         )
     return lines
 
@@ -90,7 +97,7 @@ def fastest_section(res: Results) -> list[str]:
     if not variants:
         return []
     limits = _limits(res)
-    named = ", ".join(f"`{k}` {_fmt(limits[k])}" for k in ("torque_max", "rail_force_max", "rail_speed_max",
+    named = ", ".join(f"`{k}` {_limit_text(limits[k])}" for k in ("torque_max", "rail_force_max", "rail_speed_max",
                                                           "rail_accel_max") if limits.get(k) is not None)  # fmt: skip
     timed = [v for v in variants if v["min_time"] is not None]
     best = min(timed, key=lambda v: v["min_time"]) if timed else None
@@ -120,7 +127,8 @@ def fastest_section(res: Results) -> list[str]:
             f"{', '.join(crossing)}: det J_x changes sign between two samples of the schedule (a Type II crossing",
             "the path optimiser could not avoid within its rail step, or a rail jump). The limits hold at the",
             "samples, which is all a sampled parametrisation sees; the forward replay's tracking error is",
-            "largest there.",
+            "largest there. Between samples the efforts are not bounded by the method: where the rails bend",
+            "sharply a finer grid finds more (`python -m benchmarks.toppra_comparison` measures both).",
         ]
     smoothed = [v for v in variants if "smoothed_min_time" in v]
     for v in smoothed:

@@ -19,6 +19,7 @@ from prrr.config.sweep import value_label
 from prrr.core import paper as paper_setup
 from prrr.core.singularity import ModeScan, SingularApproach, singular_approach, working_mode_scan
 from prrr.io.dynamics_report import moving_section
+from prrr.io.fastest_report import fastest_section
 from prrr.io.sweep_report import reproduction_section
 from prrr.io.sweep_tables import SweepTable
 from prrr.io.tables import Results
@@ -57,6 +58,7 @@ class ReportResults(NamedTuple):
     paper_dynamics: Results  # MuJoCo inverse dynamics along the line traversed in 2.3 s
     paper_constrained: Results  # under a real machine's limits
     paper_fast: Results  # the line in 0.25 s: efforts with inertia, the dynamic schedules, MuJoCo as the judge
+    paper_fastest: Results  # each variant as fast as 20 N·m motors allow (time_optimal), and where the 3-RRR stops
 
 
 #: The names of the report's experiments (``experiments/<name>.yaml``), the fields of :class:`ReportResults`.
@@ -148,6 +150,7 @@ def write_report(
         *(workspace_section(workspace) if workspace is not None else []),
         *constrained_section(runs.paper_constrained, paper, dyn),
         *moving_section(runs.paper_fast, dyn, durations=durations),
+        *fastest_section(runs.paper_fastest),
         *(sweep_section(sweep, exp) if sweep is not None else []),
     ]
     out = Path(out)
