@@ -58,7 +58,7 @@ def _columns(folder: Path) -> dict[str, dict[str, np.ndarray]]:
         name: {
             k: np.array([float(x) if x else np.nan for x in v])
             for k, v in d.items()
-            if k not in ("variant", "singularity")
+            if k not in ("variant", "singularity", "binding")
         }
         for name, d in out.items()
     }
@@ -296,3 +296,27 @@ def test_the_traversal_time_table_is_the_duration_sweeps_csv(report):
             row = next(r for r in rows if r["variant"] == name and r["trajectory.timing.duration"] == t)
             assert float(cell) == pytest.approx(float(row["peak_dynamic_torque_norm"]), rel=5e-3, abs=0.5)
     assert f"results/{DURATION_SWEEP}/sweep_trajectory_timing_duration_moving.png" in section
+
+
+def test_fastest_section_matches_the_summary_and_the_csv(report):
+    """Each variant's least time in the fastest section is summary.json's; a stop names summary.json's stretch;
+    MuJoCo's largest effort over its limit is recomputed from the CSV's inverse-dynamics columns."""
+    import json
+
+    text, results = report
+    section = text[text.index("## How fast can it go") :]
+    summary = json.loads((results / "paper-fastest" / "summary.json").read_text())
+    cols = _columns(results / "paper-fastest")
+    for v in summary["variants"]:
+        row = next(line for line in section.splitlines() if line.startswith(f"| {v['name']} |"))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        if v["min_time"] is None:
+            stop = v["no_traversal"]
+            assert f"x = {stop['from_x']:.3f}..{stop['to_x']:.3f} m" in cells[2]
+            continue
+        assert float(cells[2]) == pytest.approx(v["min_time"], rel=1e-3)
+        c = cols[v["name"]]
+        tau = np.nanmax(np.abs([c[f"tau{i}_dyn_mj"] for i in (1, 2, 3)])) / 20.0
+        force = max((np.nanmax(np.abs(c[f"f{leg}_dyn_mj"])) / 150.0 for leg in v["redundant_legs"]), default=0.0)
+        assert float(cells[6].rstrip(" %")) == pytest.approx(100 * max(tau, force), abs=0.006)
+        assert max(tau, force) <= 1.005
