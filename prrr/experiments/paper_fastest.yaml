@@ -33,4 +33,4 @@ mujoco:
   replay: false
   dynamics: true            # MuJoCo's inverse dynamics and forward replay of each fastest traversal
 video:
-  enabled: false
+  enabled: true             # each fastest traversal in real time (then held at rest)

@@ -36,7 +36,8 @@ def render_variant(
         video: size [px] (rounded down to even numbers, as yuv420p needs), fps, stride (one frame per
             ``stride`` trajectory points) and camera (``top``). A timed motion (``res.timed``) is shown in
             time instead: one frame per 1/fps of it, in real time or slowed down by the factor its title
-            states (:func:`prrr.io.video.scene.timed_frames`), and ``stride`` does not apply.
+            states (:func:`prrr.io.video.scene.timed_frames`), and ``stride`` does not apply; a fastest
+            traversal (``res.fastest``) always in real time, its last frame held.
         progress: ``progress(label, done, total)`` of the frames written, the stage ``<variant> video``
             (from 0 when it starts); None reports nothing.
         inertia: the machine's masses, whose section sizes the links and carriages drawn.
@@ -61,9 +62,13 @@ def render_variant(
     name = res.variant.name
     if res.timed is None:
         indices = frame_indices(len(res.poses), video.stride)
-    else:  # in time: one frame per 1/fps of the motion, slowed down where it is short
-        indices, slow = timed_frames(res.timed.motion.t, video.fps)
+        if res.fastest is not None:  # time_optimal, but the motors cannot pass: its path, not a motion
+            name += ", no traversal: shown point by point"
+    else:  # in time: one frame per 1/fps of the motion, slowed down where it is short (not the fastest)
+        fastest = res.fastest is not None
+        indices, slow = timed_frames(res.timed.motion.t, video.fps, real_time=fastest)
         name += ", real time" if slow == 1 else f", slow motion ×{slow}"
+        name += f" ({res.timed.motion.t[-1]:.3g} s, then at rest)" if fastest else ""
     label = f"{res.variant.name} video"
     if progress is not None:
         progress(label, 0, len(indices))

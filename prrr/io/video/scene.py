@@ -52,24 +52,27 @@ def frame_indices(points: int, stride: int) -> np.ndarray:
 MIN_TIMED_SECONDS = 4.0
 
 
-def timed_frames(t: np.ndarray, fps: int) -> tuple[np.ndarray, int]:
+def timed_frames(t: np.ndarray, fps: int, real_time: bool = False) -> tuple[np.ndarray, int]:
     """The samples a timed motion's video shows, one per frame at its own time.
 
     Args:
         t: the samples' times, shape (P,) [s], increasing; fps: the video's frames per second.
+        real_time: never slow down (a fastest traversal is shown as fast as it is); the last frame is held
+            so that the video still lasts :data:`MIN_TIMED_SECONDS`.
 
     Returns:
         (indices, slow): frame j shows the sample nearest t[0] + j/(fps·slow), through t[-1]; ``slow`` is the
         smallest whole slow-motion factor that makes the video last at least :data:`MIN_TIMED_SECONDS`
-        (1: real time).
+        (1: real time; always 1 with ``real_time``).
     """
     t = np.asarray(t, dtype=float)
     duration = float(t[-1] - t[0])
-    slow = max(1, math.ceil(MIN_TIMED_SECONDS / duration - 1e-9)) if duration > 0 else 1
+    slow = max(1, math.ceil(MIN_TIMED_SECONDS / duration - 1e-9)) if duration > 0 and not real_time else 1
     times = t[0] + np.arange(math.floor(duration * fps * slow + 1e-9) + 1) / (fps * slow)
     right = np.clip(np.searchsorted(t, times), 1, len(t) - 1)
     nearest = np.where(times - t[right - 1] <= t[right] - times, right - 1, right)
-    return nearest, slow
+    held = max(0, math.ceil(MIN_TIMED_SECONDS * fps - 1e-9) - len(nearest)) if real_time else 0
+    return np.concatenate([nearest, np.full(held, len(t) - 1, dtype=nearest.dtype)]), slow
 
 
 def frame_qpos(res: VariantResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
