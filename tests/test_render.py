@@ -541,3 +541,16 @@ def test_a_timed_clip_shows_one_frame_per_frame_time(tmp_path):
     res = run_variant(exp, exp.variants[0], log=lambda _: None)
     meta, frames = decode(render.render_variant(res, tmp_path / "timed.mp4", SMALL, progress=None))
     assert len(frames) == 41  # 0.5 s shown in 4 s (slow motion ×8) at 10 frames per second, both ends
+
+
+def test_a_fastest_traversal_plays_in_real_time_then_holds_its_last_frame():
+    from prrr.io.video.scene import MIN_TIMED_SECONDS, timed_frames
+
+    t = np.cumsum(np.r_[0.0, np.full(230, 0.34 / 230)])  # 0.34 s over 231 samples
+    idx, slow = timed_frames(t, 30, real_time=True)
+    assert slow == 1
+    assert len(idx) == int(np.ceil(MIN_TIMED_SECONDS * 30))
+    moving = int(np.floor(0.34 * 30)) + 1  # frames at 0, 1/30, ..., up to 0.34 s
+    for j in range(moving):
+        assert abs(t[idx[j]] - j / 30) <= 0.5 * 0.34 / 230 + 1e-12  # the sample nearest each frame's time
+    assert np.all(idx[moving:] == 230)
