@@ -49,6 +49,15 @@ def _mujoco_ratio(res: Results, v: dict[str, Any]) -> float | None:
     return worst
 
 
+def _regular_tracking(res: Results, v: dict[str, Any]) -> float | None:
+    """The forward replay's largest tracking error [m] over the rows not flagged near-singular (the CSV's)."""
+    cols = res.variant(v["name"])
+    if "track_fwd" not in cols:
+        return None
+    track = cols["track_fwd"][cols["singular"] == 0]
+    return float(np.nanmax(track)) if np.any(np.isfinite(track)) else None
+
+
 def _binding(v: dict[str, Any]) -> str:
     share = sorted(v.get("binding_share", {}).items(), key=lambda item: -item[1])
     return ", ".join(f"{name} {value:.0%}" for name, value in share[:3]) or "—"
@@ -63,11 +72,13 @@ def _row(res: Results, v: dict[str, Any]) -> str:
     if v["min_time"] is None:
         stop = v["no_traversal"]
         where = f"none: {stop['limit']} at rest, x = {stop['from_x']:.3f}..{stop['to_x']:.3f} m"
-        return f"| {v['name']} | {v['method']} | {where} | — | {smoothed} | — | — | — |"
+        return f"| {v['name']} | {v['method']} | {where} | — | {smoothed} | — | — | — | — |"
     ratio = _mujoco_ratio(res, v)
     cells = [_fmt(v["min_time"]), _binding(v), smoothed]
     cells += [_fmt(judge.get("max_rel_error"), 2), "—" if ratio is None else f"{100 * ratio:.2f} %"]
+    regular = _regular_tracking(res, v)
     cells.append("—" if track is None else f"{1e3 * track:.2f}")
+    cells.append("—" if regular is None else f"{1e3 * regular:.2f}")
     return f"| {v['name']} | {v['method']} | " + " | ".join(cells) + " |"
 
 
@@ -110,11 +121,12 @@ def fastest_section(res: Results) -> list[str]:
         "rest stops the variant: no time is given, only where and why. The MuJoCo columns judge the fastest",
         "motion: `mj_inverse` at its exact states against the analytic efforts (relative error), the largest",
         "effort MuJoCo finds as a share of its limit (at most 100 % + 0.5 % is the check), and the forward",
-        "replay's largest tracking error.",
+        "replay's largest tracking error, over all samples and over those not flagged near-singular (the",
+        "check asks at most 1 mm there).",
         "",
         "| variant | method | least time [s] | binding (share of points) | smoothed [s] | MJ inverse error "
-        "| MJ largest effort / limit | replay tracking [mm] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| MJ largest effort / limit | replay tracking [mm] | where regular [mm] |",
+        "|---|---|---|---|---|---|---|---|---|",
         *(_row(res, v) for v in variants),
         "",
         *_stops(res),

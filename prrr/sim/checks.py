@@ -361,6 +361,7 @@ def dynamics_check(
     static: Efforts,
     singular: np.ndarray,
     settings: TimedReplaySettings = TimedReplaySettings(),
+    arriving: ActuatorEfforts | None = None,
 ) -> DynamicsCheck:
     """MuJoCo's inverse dynamics at the exact states of the timed motion against the analytic efforts with
     inertia (:func:`timed_check`, with its forward replay), and those against the static efforts.
@@ -372,12 +373,14 @@ def dynamics_check(
         analytic: the analytic efforts with inertia; static: the static efforts; singular: near-singular
             points, shape (P,) bool, left out of the relative median.
         settings: the forward replay's (its gains and step build the model).
+        arriving: the efforts with each sample's arriving acceleration, where it jumps there
+            (:func:`prrr.sim.timed.timed_replay`); None: none jumps.
     """
     model = build_model(
         manip, rho[0], poses[0], inertia, settings.timestep,
         kp=settings.kp, kv=settings.kv, kp_rail=settings.kp_rail, kv_rail=settings.kv_rail,
     )  # fmt: skip
-    timed = timed_check(model, manip, times, states, analytic, wrench, settings)
+    timed = timed_check(model, manip, times, states, analytic, wrench, settings, arriving)
     with np.errstate(all="ignore"):
         per_point = np.max(np.abs(timed.tau - static.tau), axis=1)
         scale = np.max(np.abs(static.tau), axis=1)
@@ -469,6 +472,7 @@ def timed_check(
     analytic: ActuatorEfforts,
     wrench: np.ndarray,
     settings: TimedReplaySettings = TimedReplaySettings(),
+    arriving: ActuatorEfforts | None = None,
 ) -> TimedCheck:
     """MuJoCo's inverse dynamics at the exact states against ``analytic``, and the forward replay driven by it.
 
@@ -477,7 +481,7 @@ def timed_check(
         times: the samples' times, shape (P,) [s]; states: :func:`prrr.sim.timed.exact_states` there.
         analytic: the analytic efforts with inertia there (tau, force (P, 3) each), the replay's feed-forward.
         wrench: load about P, shape (3,) or (P, 3) [N, N, N·m].
-        settings: the replay's.
+        settings: the replay's; arriving: as :func:`prrr.sim.timed.timed_replay`'s.
     """
     mj = inverse_dynamics_at(model, manip, states, wrench)
     with np.errstate(all="ignore"):
@@ -487,7 +491,7 @@ def timed_check(
     compared = np.isfinite(rel)
     i = int(np.argmax(np.where(compared, rel, -1.0)))
     x = states.qpos[:, -3]
-    rr = timed_replay(model, manip, times, states, analytic, wrench, settings)
+    rr = timed_replay(model, manip, times, states, analytic, wrench, settings, arriving)
     reached = np.isfinite(rr.tracking_error)
     off = reached & (rr.tracking_error > settings.track_tol)
     return TimedCheck(

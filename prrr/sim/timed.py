@@ -247,6 +247,7 @@ def timed_replay(
     feedforward: ActuatorEfforts,
     wrench: np.ndarray,
     settings: TimedReplaySettings = TimedReplaySettings(),
+    arriving: ActuatorEfforts | None = None,
 ) -> TimedReplay:
     """Integrate the timed motion in MuJoCo with the feed-forward plus the servos' feedback (see the module).
 
@@ -263,6 +264,10 @@ def timed_replay(
             :func:`prrr.core.dynamics.dynamic_efforts`.
         wrench: load on the platform about P, shape (P, 3) or (3,) [N, N, N·m].
         settings: :class:`prrr.sim.settings.TimedReplaySettings`.
+        arriving: where the motion's acceleration jumps at the samples (a time-optimal profile: ü constant
+            on each interval), the efforts at each sample with the acceleration of the interval reaching it,
+            shape as ``feedforward``: the feed-forward between samples k and k + 1 then runs from
+            ``feedforward[k]`` to ``arriving[k + 1]``, the interval's own; None: ``feedforward`` on both sides.
 
     Returns:
         :class:`TimedReplay`.
@@ -279,15 +284,21 @@ def timed_replay(
     if bad.any():
         raise ConfigError(f"timed replay: the states at samples {np.nonzero(bad)[0].tolist()} are not finite")
     wrench = _rows("wrench", wrench, n)
+    columns = [0, 1, 2] + [3 + i for i in manip.redundant_index]
     ff = np.concatenate(
         [_rows("feedforward.tau", feedforward.tau, n), _rows("feedforward.force", feedforward.force, n)], axis=1
-    )[:, [0, 1, 2] + [3 + i for i in manip.redundant_index]]
+    )[:, columns]
+    ff_in = ff
+    if arriving is not None:
+        ff_in = np.concatenate(
+            [_rows("arriving.tau", arriving.tau, n), _rows("arriving.force", arriving.force, n)], axis=1
+        )[:, columns]
     servo = _servo(model, manip, settings)
     model = copy.copy(model)
     # The targets are the motion's own; a clamped target would turn a disagreement into a silent offset.
     model.actuator_ctrllimited[:] = 0
     model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    run = _Run(model, manip, servo, states, ff, wrench)
+    run = _Run(model, manip, servo, states, ff, wrench, ff_in)
     stable = True
     for k in range(n - 1):
         if not run.interval(k, times[k + 1] - times[k], settings.timestep):
@@ -309,9 +320,11 @@ class _Run:
         states: ExactStates,
         ff: np.ndarray,
         wrench: np.ndarray,
+        ff_in: np.ndarray,
     ) -> None:
         n, nv = states.qpos.shape
         self.model, self.manip, self.servo, self.states, self.ff, self.wrench = model, manip, servo, states, ff, wrench
+        self.ff_in = ff_in  # each sample's efforts with the arriving interval's acceleration
         self.data = mujoco.MjData(model)
         self.data.qpos[:], self.data.qvel[:] = states.qpos[0], states.qvel[0]
         mujoco.mj_forward(model, self.data)
@@ -329,7 +342,7 @@ class _Run:
         s = (np.arange(steps) + 0.5) / steps  # each step's efforts are those of its middle (RK4)
         q, v = self.states.qpos[:, dofs], self.states.qvel[:, dofs]
         target, rate = _hermite(s, h, q[k], q[k + 1], v[k], v[k + 1])
-        ff = (1.0 - s)[:, None] * self.ff[k] + s[:, None] * self.ff[k + 1]
+        ff = (1.0 - s)[:, None] * self.ff[k] + s[:, None] * self.ff_in[k + 1]
         load = (1.0 - s)[:, None] * self.wrench[k] + s[:, None] * self.wrench[k + 1]
         # MuJoCo's position servo gives kp (q_t − q) − kv q̇; the kv q̇_t it lacks is applied with the feed-forward.
         applied = ff + servo.kv * rate

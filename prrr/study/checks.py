@@ -13,7 +13,7 @@ from typing import TypeVar
 import numpy as np
 
 from prrr.config.experiment import Experiment
-from prrr.core.dynamics import ActuatorEfforts
+from prrr.core.dynamics import ActuatorEfforts, dynamic_efforts
 from prrr.errors import SimulationError
 from prrr.progress import Progress, stage
 from prrr.sim.checks import (
@@ -104,4 +104,12 @@ def _dynamics(exp: Experiment, a: VariantAnalysis, progress: Progress | None = N
     manip, m, r = a.variant.manipulator, moving.motion, moving.rates
     states = exact_states(manip, a.poses, m.twist, m.accel, a.rho, r.rho_dot, r.rho_ddot)
     analytic = ActuatorEfforts(moving.efforts.tau, moving.efforts.force)
-    return dynamics_check(manip, exp.inertia, a.poses, a.rho, a.wrench, m.t, states, analytic, a.efforts, a.singular)
+    arriving = None
+    fast = a.fastest
+    if fast is not None and fast.accel_in is not None and fast.rho_ddot_in is not None:
+        mass = exp.inertia.model(manip)
+        e = dynamic_efforts(manip, mass, a.poses, a.legs, m.twist, fast.accel_in, r.rho_dot, fast.rho_ddot_in, a.wrench)
+        arriving = ActuatorEfforts(e.tau, e.force)
+    return dynamics_check(
+        manip, exp.inertia, a.poses, a.rho, a.wrench, m.t, states, analytic, a.efforts, a.singular, arriving=arriving
+    )

@@ -56,6 +56,9 @@ class Fastest(NamedTuple):
             without a rail), None without a traversal.
         smoothed: for a schedule whose method chooses each point alone (:attr:`prrr.optim.Optimiser.per_pose`),
             the profile of the same schedule smoothed (:func:`smoothed_rails`); else None.
+        accel_in, rho_ddot_in: the platform's and the rails' accelerations at each sample with the ü of the
+            interval reaching it (ü jumps at the samples; the first sample's is its own), shape (P, 3) each
+            [m/s², rad/s²; m/s²]; None without a traversal.
     """
 
     profile: TimeOptimal
@@ -63,6 +66,8 @@ class Fastest(NamedTuple):
     rho_dot: np.ndarray | None
     rho_ddot: np.ndarray | None
     smoothed: TimeOptimal | None = None
+    accel_in: np.ndarray | None = None
+    rho_ddot_in: np.ndarray | None = None
 
     def rails_rates(self, k: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """(ρ̇, ρ̈) of the rails ``k`` (indices), shape (P, len(k)) each [m/s, m/s²]; None without a traversal."""
@@ -149,9 +154,13 @@ def fastest(
         return Fastest(profile, None, None, None, smoothed)
     u_ddot = np.append(profile.s_ddot, profile.s_ddot[-1])
     moving = motion_of(exp.trajectory, manip.platform_radius, profile.t, profile.s_dot, u_ddot)
-    _, d1, d2 = rails
+    _, r1, r2 = rails
     sd = profile.s_dot[:, None]
-    return Fastest(profile, moving, d1 * sd, d1 * u_ddot[:, None] + d2 * sd * sd, smoothed)
+    u_in = np.insert(profile.s_ddot, 0, profile.s_ddot[0])[:, None]
+    p1, p2 = derivatives(exp.trajectory, manip.platform_radius)
+    accel_in, rho_ddot_in = p1 * u_in + p2 * sd * sd, r1 * u_in + r2 * sd * sd
+    rho_ddot = r1 * u_ddot[:, None] + r2 * sd * sd
+    return Fastest(profile, moving, r1 * sd, rho_ddot, smoothed, accel_in, rho_ddot_in)
 
 
 def seed_motion(

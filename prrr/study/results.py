@@ -94,6 +94,7 @@ class VariantAnalysis(NamedTuple):
         indicators: singularity indicators, with the classification.
         violations: the variant's ``constraints`` at its rails; None when it sets no limit.
         timed: the schedule moving along the timed trajectory; None without ``trajectory.timing``.
+        fastest: under ``time_optimal``, the schedule's fastest traversal (``timed`` moves along it); else None.
     """
 
     variant: Variant
@@ -106,6 +107,7 @@ class VariantAnalysis(NamedTuple):
     indicators: Indicators
     violations: Violations | None
     timed: TimedAnalysis | None = None
+    fastest: Fastest | None = None
 
     @property
     def singular(self) -> np.ndarray:

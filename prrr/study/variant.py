@@ -161,6 +161,7 @@ def run_variant(
     if timed is not None:
         moving = timed_analysis(variant, timed, poses, analysis.legs, analysis.indicators, rho, wrench, own)
         analysis = analysis._replace(violations=moving.violations, timed=moving)
+    analysis = analysis._replace(fastest=fast)
     sim = simulate_variant(exp, analysis, progress) if mujoco else SimChecks()
     res = VariantResult(
         variant=variant,
