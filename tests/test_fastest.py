@@ -237,3 +237,15 @@ def test_a_rail_free_variant_needs_no_rail_force_limit():
     d = doc([RRR])
     d["constraints"].pop("rail_force_max")
     assert parse_experiment(d, "ok.yaml").variants[0].constraints.rail_force_max is None
+
+
+@pytest.mark.parametrize(
+    "variant", [DYN2, {"name": "3-DOKR path", "redundant_legs": [1, 2, 3], "optimizer": {"method": "path"}}]
+)
+def test_the_forward_replay_follows_the_fastest_traversal_within_a_millimetre_where_regular(variant):
+    """On the shipped file's grid (231 points; on a coarse one the efforts between samples go unbounded)."""
+    exp = parse_experiment(doc([variant], step=0.001), "fine.yaml")
+    res = run_variant(exp, exp.variants[0], mujoco=True, log=lambda line: None)
+    judged = res.sim.dynamics.timed
+    assert judged.max_rel_error <= 1e-9  # MuJoCo's inverse dynamics at the exact states: the analytic efforts
+    assert np.nanmax(judged.replay.tracking_error[~res.singular]) <= 1e-3
