@@ -2,10 +2,10 @@
 
 The figures are those the public writers save: a workspace map's (``write_map_figures``), a sweep's
 (``write_sweep_figures``) and a study's with its MuJoCo checks (``write_figures``; a timed study's own
-figures too), each caught at its ``savefig`` and drawn there at the saving resolution instead of being
-encoded. The data are small but
-hold what makes a figure hard to draw: four map panels side by side, a variant whose sweep value is
-constant, sweep values that span decades, Pareto designs whose labels would fall on one another.
+figures too, the fastest traversal's among them), each caught at its ``savefig`` and drawn there at the
+saving resolution instead of being encoded. The data are small but hold what makes a figure hard to
+draw: four map panels side by side, a variant whose sweep value is constant, sweep values that span
+decades, Pareto designs whose labels would fall on one another, a variant without a traversal.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from prrr.io.figures import write_figure, write_figures, write_variant_figures
 from prrr.io.maps import write_map_figures
 from prrr.io.sweep_figures import write_sweep_figures
 from prrr.io.sweep_tables import SweepRow, SweepTable
-from prrr.io.timed_figures import DYNAMIC_TORQUES, RAIL_SPEEDS
+from prrr.io.timed_figures import DYNAMIC_TORQUES, FASTEST, RAIL_SPEEDS
 from prrr.study.study import run_study
 from prrr.study.sweep_results import METRICS, TIMED_METRICS
 from prrr.study.workspace import workspace_maps
@@ -66,6 +66,15 @@ TIMED = {
             "constraints": {"rail_speed_max": 0.5},
         },
     ],
+}
+#: The same points as fast as the limits allow (fig12): a 3-RRR without a traversal near its singularity,
+#: a per-point GA timed as it is and smoothed, a path schedule.
+FASTEST_STUDY = {
+    **STUDY,
+    "name": "figs-fastest",
+    "trajectory": {**STUDY["trajectory"], "timing": {"profile": "time_optimal"}},
+    "constraints": {"torque_max": 20.0, "rail_force_max": 150.0, "rail_speed_max": 1.0, "rail_accel_max": 20.0},
+    "variants": [STUDY["variants"][0], *STUDY["variants"][2:]],
 }
 #: The sweep figures of a variant moving, empty in an untimed sweep.
 UNTIMED = (None,) * len(TIMED_METRICS)
@@ -143,6 +152,7 @@ def drawn(tmp_path_factory) -> dict[str, Figure]:
         timed = run_study(parse_experiment(TIMED), mujoco=False)
         for name in (DYNAMIC_TORQUES, RAIL_SPEEDS):
             write_figure(timed, folder, name)
+        write_figure(run_study(parse_experiment(FASTEST_STUDY), mujoco=False), folder, FASTEST)
     for fig in saved.values():
         if not isinstance(fig.canvas, FigureCanvasAgg):  # a pyplot figure closed after saving
             FigureCanvasAgg(fig)
@@ -159,7 +169,7 @@ def test_every_figure_of_the_project_is_drawn(drawn):
         "sweep_pareto.png",
         "sweep_duration_moving.png",
     }
-    study = {f"fig{k}" for k in range(2, 12)} | {"mujoco_1-DOKR"}
+    study = {f"fig{k}" for k in range(2, 13)} | {"mujoco_1-DOKR"}
     assert maps | sweeps <= set(drawn)
     assert study == {n[:-4] if n.startswith("mujoco") else n.split("_")[0] for n in set(drawn) - maps - sweeps}
 

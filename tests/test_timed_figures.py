@@ -1,7 +1,8 @@
 """A timed study's figures (prrr.io.timed_figures): drawn only where the study is timed, and drawing what
 they say: the quasi-static ‖τ‖ and, against MuJoCo's inverse dynamics at the exact states, ‖τ‖ with
-inertia; the rails' speeds where they move. Their layout is checked with every figure's
-(tests/test_figure_properties.py)."""
+inertia; the rails' speeds where they move; under ``time_optimal``, each variant's fastest ṡ under its
+maximum-velocity curve, whose time and stops are recomputed from what is drawn. Their layout is checked
+with every figure's (tests/test_figure_properties.py)."""
 
 from __future__ import annotations
 
@@ -12,12 +13,16 @@ from matplotlib.lines import Line2D
 from prrr.config.experiment import parse_experiment
 from prrr.io import figures
 from prrr.io.timed_figures import (
+    BINDING_MARKS,
     DYNAMIC_TORQUES,
+    FASTEST,
     RAIL_SPEEDS,
     REST_SPEED,
     dynamic_torques_figure,
+    fastest_figure,
     rail_speeds_figure,
 )
+from prrr.optim.time_optimal import LIMIT_NAMES
 from prrr.study.study import run_study
 
 DOC = {
@@ -100,3 +105,107 @@ def test_the_rail_speeds_are_the_rails_rates_where_they_move(timed):
             assert np.isnan(y[~moving]).all()
         # the whole path is in view, where the rails rest too
         assert ax.get_xlim() == pytest.approx((res.poses[:, 0].min(), res.poses[:, 0].max()))
+
+
+#: Across the 3-RRR's Type II singularity, as fast as 20 N·m motors and 150 N, 1 m/s, 20 m/s² rails allow:
+#: the 3-RRR cannot hold the load near x = 0.405 m; the per-point GA's rails jump and are smoothed too.
+FAST = {
+    "name": "fastest-figs",
+    "trajectory": {
+        "start": [0.36, 0.144],
+        "end": [0.432, 0.144],
+        "step": 0.005,
+        "timing": {"profile": "time_optimal"},
+    },
+    "constraints": {"torque_max": 20.0, "rail_force_max": 150.0, "rail_speed_max": 1.0, "rail_accel_max": 20.0},
+    "variants": DOC["variants"],
+    "optimizer": DOC["optimizer"],
+    "video": {"enabled": False},
+}
+
+
+@pytest.fixture(scope="module")
+def fast():
+    return run_study(parse_experiment(FAST), mujoco=False)
+
+
+def test_only_a_time_optimal_study_has_the_fastest_figure(timed, fast):
+    assert all(r.fastest is None for r in timed.variants)  # timed, but along minimum_jerk
+    assert FASTEST not in figures.figure_names(timed) and fastest_figure(timed) is None
+    names = figures.figure_names(fast)
+    assert names.index(FASTEST) < names.index("mujoco_3-RRR.png")
+    assert fastest_figure(fast) is not None
+    assert set(BINDING_MARKS) == set(LIMIT_NAMES)  # every limit the profile may name has its mark
+
+
+def _seconds(title: str) -> float:
+    """The first time in a panel title, ``2-DOKR: 0.4243 s; …`` [s]."""
+    return float(title.replace("\n", " ").split(": ")[1].split(" s")[0])
+
+
+def test_the_fastest_speeds_are_drawn_under_their_ceiling_with_their_time(fast):
+    fig = fastest_figure(fast)
+    panels = _panels(fig)
+    assert set(panels) == {"3-RRR", "2-DOKR", "2-DOKR path"}
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    for name in ("2-DOKR", "2-DOKR path"):
+        ax, res = panels[name], fast.variant(name)
+        x = res.poses[:, 0]
+        solid = [ln for ln in ax.get_lines() if ln.get_linestyle() == "-"]
+        dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+        assert len(solid) == len(dashed) == 1
+        sd = np.asarray(solid[0].get_ydata(), dtype=float)
+        np.testing.assert_array_equal(solid[0].get_xdata(), x)
+        assert sd[0] == sd[-1] == 0.0 and np.all(sd >= 0.0) and np.all(sd[:-1] + sd[1:] > 0.0)  # rest to rest
+        assert np.all(sd <= np.asarray(dashed[0].get_ydata()) * (1 + 1e-9))  # under the maximum-velocity curve
+        # the title's time is that of the drawn profile: on a straight line ds = |dx|, and with s̈ constant
+        # between samples (ṡ² linear in s) each interval takes 2 Δs / (ṡ_i + ṡ_{i+1})
+        time = np.sum(2.0 * np.abs(np.diff(x)) / (sd[:-1] + sd[1:]))
+        assert _seconds(ax.get_title()) == pytest.approx(time, rel=1e-3)
+        # each binding limit marked by its own marker at the samples where it binds, on the profile
+        binding = res.fastest.profile.binding
+        marked = {ln.get_marker(): ln for ln in ax.get_lines() if ln.get_linestyle() == "None"}
+        assert set(marked) == {BINDING_MARKS[str(b)][0] for b in set(binding) if b}
+        for limit in {str(b) for b in binding if b}:
+            line = marked[BINDING_MARKS[limit][0]]
+            np.testing.assert_array_equal(line.get_xdata(), x[binding == limit])
+            np.testing.assert_array_equal(line.get_ydata(), sd[binding == limit])
+            assert f"binds: {limit}" in legend
+    # the per-point GA's schedule smoothed: its own profile, dotted, and its time in the title
+    ax, res = panels["2-DOKR"], fast.variant("2-DOKR")
+    (dotted,) = [ln for ln in ax.get_lines() if ln.get_linestyle() == ":"]
+    sd = np.asarray(dotted.get_ydata(), dtype=float)
+    time = np.sum(2.0 * np.abs(np.diff(res.poses[:, 0])) / (sd[:-1] + sd[1:]))
+    said = ax.get_title().replace("\n", " ").split("smoothed ")[1]
+    assert float(said.split(" s")[0]) == pytest.approx(time, rel=1e-3)
+    assert not [ln for ln in panels["2-DOKR path"].get_lines() if ln.get_linestyle() == ":"]
+
+
+def test_where_the_load_breaks_a_limit_at_rest_there_is_no_traversal(fast):
+    fig = fastest_figure(fast)
+    ax, res = _panels(fig)["3-RRR"], fast.variant("3-RRR")
+    assert "no traversal" in ax.get_title()
+    assert not [ln for ln in ax.get_lines() if ln.get_linestyle() == "-" and len(ln.get_xdata())]
+    (said,) = [t.get_text().replace("\n", " ") for t in ax.texts]
+    assert "no traversal" in said and "torque_max" in said
+    # at rest the motors hold the load alone: the quasi-static torques, against the 20 N·m limit
+    x = res.poses[:, 0]
+    over = ~(np.max(np.abs(res.efforts.tau), axis=1) <= FAST["constraints"]["torque_max"])
+    assert over.any() and not over.all()
+    bands = [p for p in ax.patches if p.get_label() == "no traversal (a limit breaks even at rest)"]
+    assert len(bands) == 1
+    lo, hi = bands[0].get_x(), bands[0].get_x() + bands[0].get_width()
+    # the band holds the first run of samples over the limit, whole, and no sample of its edges is under it
+    run = np.flatnonzero(over)
+    run = run[: np.argmax(np.diff(np.append(run, run[-1] + 2)) > 1) + 1]
+    assert np.all((x[run] > lo) & (x[run] < hi))
+    inside = (x > lo) & (x < hi)
+    assert np.array_equal(np.flatnonzero(inside), run)
+    assert f"x\N{NO-BREAK SPACE}=\N{NO-BREAK SPACE}{x[run[0]]:.3f}–{x[run[-1]]:.3f} m" in said
+
+
+def test_the_suptitle_names_the_limits_of_the_variants(fast):
+    title = fastest_figure(fast)._suptitle.get_text().replace("\n", " ")
+    nb = "\N{NO-BREAK SPACE}"
+    for said in ("torque_max 20 N·m", "rail_force_max 150 N", "rail_speed_max 1 m/s", "rail_accel_max 20 m/s²"):
+        assert said.replace(" ", nb) in title

@@ -8,8 +8,8 @@ and experiment (:func:`prrr.io.style.variant_colour`), a leg's torque and rail i
 mark of its figure and lies outside the axes; log axes are labelled with plain numbers (1, 10, 100).
 Along the path the abscissa is x on a line along x (the paper's), u where the path turns (with φ at its
 ticks on a top axis: :meth:`prrr.core.trajectory.Trajectory.places`), else the path length s. A timed
-study (``trajectory.timing``) also has the figures of :mod:`prrr.io.timed_figures` (fig10, fig11); the
-shared drawing is :mod:`prrr.io.drawing`'s.
+study (``trajectory.timing``) also has the figures of :mod:`prrr.io.timed_figures` (fig10, fig11, and
+fig12 under ``profile: time_optimal``); the shared drawing is :mod:`prrr.io.drawing`'s.
 
 Each figure has a builder (``*_figure(...) -> Figure | None``, None when the study has nothing to show)
 and a writer (``fig_*(..., path) -> Path | None``); :func:`draw_figures` gives the built figures with
@@ -56,8 +56,11 @@ from prrr.io.names import figure_tag, slug
 from prrr.io.style import LEG_COLOURS, SINGULAR, variant_colour
 from prrr.io.timed_figures import (
     DYNAMIC_TORQUES,
+    FASTEST,
     RAIL_SPEEDS,
     dynamic_torques_figure,
+    fastest_figure,
+    fastest_variants,
     rail_speeds_figure,
     timed_variants,
 )
@@ -455,6 +458,10 @@ def fig_rail_speeds(study: StudyResult, path: Path) -> Path | None:
     return _save(rail_speeds_figure(study), path)
 
 
+def fig_fastest(study: StudyResult, path: Path) -> Path | None:
+    return _save(fastest_figure(study), path)
+
+
 #: One figure of a study: (file name, writer, builder, the builder's arguments).
 _Entry = tuple[str, Callable[..., Path | None], Callable[..., Figure | None], tuple[Any, ...]]
 
@@ -477,6 +484,8 @@ def _plan(study: StudyResult) -> list[_Entry]:
     if timed_variants(study):
         plan.append((DYNAMIC_TORQUES, fig_dynamic_torques, dynamic_torques_figure, (study,)))
         plan.append((RAIL_SPEEDS, fig_rail_speeds, rail_speeds_figure, (study,)))
+    if fastest_variants(study):
+        plan.append((FASTEST, fig_fastest, fastest_figure, (study,)))
     for res in study.variants:
         plan += _variant_plan(res)
     return plan
