@@ -128,7 +128,8 @@ class TimeOptimal(NamedTuple):
     Attributes:
         s: the gridpoints, shape (N,) [m]. s_dot: the profile ṡ there, shape (N,) [m/s] (0 at both ends).
         s_ddot: s̈ on each interval [s_i, s_{i+1}], shape (N − 1,) [m/s²] (constant there: ṡ² is linear in s).
-        s_dot_max: the maximum-velocity curve, the largest ṡ each gridpoint's limits allow, shape (N,) [m/s].
+        s_dot_max: the maximum-velocity curve, the largest ṡ each gridpoint's limits allow, shape (N,) [m/s];
+            0 where a point cannot be held at rest (no traversal passes it).
         t: the time at each gridpoint, shape (N,) [s], from 0.
         min_time: t at the end [s], or None where there is no traversal.
         no_traversal: where and which limit makes it impossible, or None.
@@ -226,11 +227,16 @@ def _undefined(rows: _Rows) -> np.ndarray:
     return np.any(~np.isfinite(rows.p) | ~np.isfinite(rows.q) | ~np.isfinite(rows.r), axis=1)
 
 
+def _breaks_at_rest(rows: _Rows) -> np.ndarray:
+    """Gridpoints where at rest (u = x = 0) a limit breaks or the efforts are undefined, shape (N,) bool."""
+    return np.any(~(rows.r >= 0.0) | ~np.isfinite(rows.p) | ~np.isfinite(rows.q), axis=1)
+
+
 def _no_traversal(s: np.ndarray, rows: _Rows) -> NoTraversal | None:
     """The first stretch of gridpoints where even at rest (u = x = 0) a limit breaks (or the efforts are
     undefined, counted as ``torque_max``), or None."""
     bad_rows = ~(rows.r >= 0.0) | ~np.isfinite(rows.p) | ~np.isfinite(rows.q)  # NaN: a singular pose
-    bad = np.any(bad_rows, axis=1)
+    bad = _breaks_at_rest(rows)
     if not bad.any():
         return None
     first = int(np.argmax(bad))
@@ -424,6 +430,7 @@ def time_optimal(
         # stop there (a controller's lag, an emergency) would break the limit, and near a Type II singularity
         # passing needs one exact acceleration at the crossing between two gridpoints, which none of them sees.
         vmax = zeros if _undefined(rows).any() else np.sqrt(_max_velocity(rows))
+        vmax = np.where(_breaks_at_rest(rows), 0.0, vmax)  # no speed there counts: the point cannot be held
         return TimeOptimal(s, zeros, np.zeros(n - 1), vmax, zeros, None, at_rest, none)
     step = np.diff(s)
     stages = [_stage(rows, i, step[i]) for i in range(n - 1)]
@@ -433,7 +440,7 @@ def time_optimal(
         stop = NoTraversal(float(s[i]), float(s[i + 1]), _stage_limit(rows, i))
         return TimeOptimal(s, zeros, np.zeros(n - 1), np.sqrt(_max_velocity(rows)), zeros, None, stop, none)
     x, u = _forward(stages, step, sets)
-    s_dot = np.sqrt(x)
+    s_dot = np.sqrt(np.maximum(x, 0.0)) + 0.0  # + 0.0: no −0.0 where the profile stops
     with np.errstate(divide="ignore"):
         dt = 2.0 * step / (s_dot[:-1] + s_dot[1:])
     t = np.concatenate([[0.0], np.cumsum(dt)])
