@@ -58,6 +58,13 @@ def _regular_tracking(res: Results, v: dict[str, Any]) -> float | None:
     return float(np.nanmax(track)) if np.any(np.isfinite(track)) else None
 
 
+def _off_where_regular(res: Results, v: dict[str, Any]) -> bool:
+    """The forward replay misses the line by more than its tolerance at a sample not flagged near-singular."""
+    judge = v.get("mujoco_dynamics", {})
+    regular = _regular_tracking(res, v)
+    return "track_tol" in judge and regular is not None and regular > judge["track_tol"]
+
+
 def _binding(v: dict[str, Any]) -> str:
     share = sorted(v.get("binding_share", {}).items(), key=lambda item: -item[1])
     return ", ".join(f"{name} {value:.0%}" for name, value in share[:3]) or "—"
@@ -137,10 +144,19 @@ def fastest_section(res: Results) -> list[str]:
         lines += [
             "",
             f"{', '.join(crossing)}: det J_x changes sign between two samples of the schedule (a Type II crossing",
-            "the path optimiser could not avoid within its rail step, or a rail jump). The limits hold at the",
+            "its optimiser did not avoid, or a rail jump). The limits hold at the",
             "samples, which is all a sampled parametrisation sees; the forward replay's tracking error is",
             "largest there. Between samples the efforts are not bounded by the method: where the rails bend",
             "sharply a finer grid finds more (`python -m benchmarks.toppra_comparison` measures both).",
+        ]
+    off = [v for v in timed if _off_where_regular(res, v)]
+    if off:
+        lines += [
+            "",
+            f"{', '.join(v['name'] for v in off)}: the forward replay leaves the line by more than its "
+            f"{_fmt(1e3 * off[0]['mujoco_dynamics']['track_tol'])} mm at regular samples too, so the check fails "
+            "there: a schedule whose rails jump between samples asks its rails for more than the feed-forward of",
+            "the samples gives between them, and a replay disturbed at a Type II crossing carries its error on.",
         ]
     smoothed = [v for v in variants if "smoothed_min_time" in v]
     for v in smoothed:
