@@ -554,3 +554,30 @@ def test_a_fastest_traversal_plays_in_real_time_then_holds_its_last_frame():
     for j in range(moving):
         assert abs(t[idx[j]] - j / 30) <= 0.5 * 0.34 / 230 + 1e-12  # the sample nearest each frame's time
     assert np.all(idx[moving:] == 230)
+
+
+def test_a_timed_panel_shows_the_efforts_with_inertia_and_mujocos_inverse_dynamics():
+    """A moving machine's panel: the efforts with inertia (recomputed here by dynamic_efforts from the motion),
+    MuJoCo's inverse dynamics at its states beside them, and the time of each sample."""
+    from prrr.core.dynamics import dynamic_efforts
+
+    doc = {
+        "name": "timed-panel",
+        "trajectory": {"start": [0.30, 0.144], "end": [0.31, 0.144], "step": 0.001, "timing": {"duration": 0.05}},
+        "variants": [{"name": "1-DOKR", "redundant_legs": [1], "optimizer": {"method": "path"}}],
+        "mujoco": {"static_check": False, "replay": False, "dynamics": True},
+    }
+    exp = parse_experiment(doc)
+    res = run_variant(exp, exp.variants[0], mujoco=True, log=lambda _: None)
+    manip, m, r = res.variant.manipulator, res.timed.motion, res.timed.rates
+    mass = exp.inertia.model(manip)
+    e = dynamic_efforts(manip, mass, res.poses, res.legs, m.twist, m.accel, r.rho_dot, r.rho_ddot, res.wrench)
+    fr = render.framing(manip, res.poses, 640, 480, arrow=0.12)
+    _, pose, used = render.frame_qpos(res)
+    s = overlay.Overlay(res, fr, pose, used, 0.12).shown
+    assert s.column == "inertia"
+    np.testing.assert_allclose(s.tau, e.tau, rtol=1e-12, atol=1e-12)
+    assert np.max(np.abs(e.tau - res.efforts.tau)) > 1e-3  # the motion's inertia shows: not the statics
+    np.testing.assert_allclose(s.mj_tau, e.tau, rtol=1e-6, atol=1e-9)  # MuJoCo agrees, independently
+    np.testing.assert_array_equal(s.times, m.t)
+    assert overlay.note(s, 3) == ""

@@ -5,7 +5,8 @@
 - an arrow for the load applied to the platform (``res.wrench``), its label placed clear of the mechanism
   (links, platform, rails, the line) in every frame (:func:`prrr.io.video.labels.label_box`);
 - the side panel (:mod:`prrr.io.video.panel`): the place along the path (x, s, or u and φ where the
-  path turns), the three revolute efforts [N·m] (statics, and MuJoCo's where the replay ran), rail
+  path turns; with a timed motion its time), the three revolute efforts [N·m] (statics, and MuJoCo's where
+  the replay ran; with a timed motion those with inertia, and MuJoCo's inverse dynamics at its states), rail
   forces [N] and positions for redundant legs, ‖τ‖, cond(J_x) and det(J_x), a ``NEAR-SINGULAR`` flag,
   and the current point on the plot of ‖τ‖ along the path. Where the replay's mechanism is not the
   analysed one (it left the line, or changed working mode) the MuJoCo column is starred and a note says
@@ -51,7 +52,11 @@ class Shown(NamedTuple):
         tracking: the replay's distance from the planned pose, shape (P,) [m] (NaN without a replay).
         off_line, other_mode: the replay left the line, or is in another working mode, shape (P,) bool.
         tau_ref: the statics of the configuration the replay reached, shape (P, 3) [N·m]; None without one.
-        torque_norm: ‖τ‖ of the statics, shape (P,) [N·m].
+        tau, force: the analysed efforts shown, shape (P, 3) each [N·m, N]: the statics, or with a timed motion
+            the efforts with inertia (and then mj_tau, mj_force are MuJoCo's inverse dynamics at its states).
+        column: the analysed efforts' header, ``statics`` or ``inertia``.
+        times: the samples' times of a timed motion, shape (P,) [s]; None when quasi-static.
+        torque_norm: ‖τ‖ of the efforts shown, shape (P,) [N·m].
         path_px, plan_px: the platform's point shown and the planned one, image coordinates, shape (P, 2) [px].
         load_px: the load arrow, from its tail to P, shape (P, 2) [px] (NaN where there is no force).
         load_text: the load's label at each point.
@@ -65,6 +70,10 @@ class Shown(NamedTuple):
     off_line: np.ndarray
     other_mode: np.ndarray
     tau_ref: np.ndarray | None
+    tau: np.ndarray
+    force: np.ndarray
+    column: str
+    times: np.ndarray | None
     torque_norm: np.ndarray
     path_px: np.ndarray
     plan_px: np.ndarray
@@ -83,16 +92,27 @@ def shown(res: VariantResult, frame: Framing, pose: np.ndarray, from_replay: np.
     fnorm = np.hypot(w[:, 0], w[:, 1])
     with np.errstate(invalid="ignore", divide="ignore"):
         load_px = arrow * frame.scale * np.column_stack([w[:, 0], -w[:, 1]]) / fnorm[:, None]
+    moving = res.timed
+    judged = res.sim.dynamics if moving is not None else None  # MuJoCo's inverse dynamics of the motion
+    mj_tau = None if replay is None else replay.replay.tau
+    mj_force = None if replay is None else replay.replay.force
+    if judged is not None:
+        mj_tau, mj_force = judged.tau, judged.force
+    shown_efforts = res.efforts if moving is None else moving.efforts
     return Shown(
         near=np.asarray(res.indicators.kind != 0) | np.asarray(res.efforts.singular),
         from_replay=from_replay,
-        mj_tau=None if replay is None else replay.replay.tau,
-        mj_force=None if replay is None else replay.replay.force,
+        mj_tau=mj_tau,
+        mj_force=mj_force,
         tracking=np.full(n, np.nan) if replay is None else replay.replay.tracking_error,
         off_line=np.zeros(n, dtype=bool) if replay is None else replay.off_line,
         other_mode=np.zeros(n, dtype=bool) if replay is None else ~replay.replay.same_mode,
-        tau_ref=None if replay is None else replay.tau_ref,
-        torque_norm=res.torque_norm,
+        tau_ref=None if replay is None or judged is not None else replay.tau_ref,
+        tau=shown_efforts.tau,
+        force=shown_efforts.force,
+        column="statics" if moving is None else "inertia",
+        times=None if moving is None else moving.motion.t,
+        torque_norm=res.torque_norm if moving is None else moving.torque_norm,
         path_px=frame.to_pixels(pose[:, :2]),
         plan_px=frame.to_pixels(res.poses[:, :2]),
         load_px=load_px,
@@ -106,7 +126,7 @@ def note(s: Shown, k: int) -> str:
     """What the panel says about the MuJoCo column at point ``k`` ("" when it needs no word): where the
     replay's mechanism is not the analysed one, MuJoCo's efforts belong to the configuration it reached,
     so the note gives the statics of that configuration, which they compare with."""
-    if s.mj_tau is None:
+    if s.mj_tau is None or s.times is not None:  # a timed motion's MuJoCo column: inverse dynamics, every sample
         return ""
     if not s.from_replay[k]:
         return "MuJoCo: the replay did not get here"
@@ -168,7 +188,9 @@ class Overlay:
         self.layout = panel_layout(frame, self.fonts, len(self.redundant), longest, turns=res.turns)
         mujoco = self.shown.mj_tau is not None
         name, s = title or res.variant.name, self.shown
-        self.panel, d = draw_panel(frame, self.layout, self.fonts, name, self.colour, self.redundant, mujoco)
+        self.panel, d = draw_panel(
+            frame, self.layout, self.fonts, name, self.colour, self.redundant, mujoco, column=s.column
+        )
         self.plot_pts = draw_plot(d, self.layout, self.fonts.small, s.torque_norm, s.near, res.along)
 
     def note(self, k: int) -> str:
@@ -271,6 +293,8 @@ class Overlay:
         s, lay = self.shown, self.layout
         where, name = self.res.along
         text = f"{name} = {where[k]:.3f} m   {k + 1}/{len(self.res.poses)}"
+        if s.times is not None:
+            text = f"{name} = {where[k]:.3f} m   t = {s.times[k]:.3f} s"
         d.text((lay.x0, lay.y_x), text, font=self.fonts.text, fill=DARK)
         if lay.y_phi is not None:
             d.text((lay.x0, lay.y_phi), f"φ = {np.degrees(self.res.poses[k, 2]):.1f}°", font=self.fonts.text, fill=DARK)
@@ -282,14 +306,14 @@ class Overlay:
         d.text((lay.x0, lay.y_source), src, font=self.fonts.small, fill=fill)
 
     def _efforts(self, d: ImageDraw.ImageDraw, k: int) -> None:
-        """The revolute torques and rail forces, statics and MuJoCo's."""
-        s, lay, e = self.shown, self.layout, self.res.efforts
+        """The revolute torques and rail forces, the analysed ones (statics, or with inertia) and MuJoCo's."""
+        s, lay = self.shown, self.layout
         for i, y in enumerate(lay.y_tau):
-            self._value(d, y, e.tau[k, i], lay.col_statics, LEG_TEXT[i])
+            self._value(d, y, s.tau[k, i], lay.col_statics, LEG_TEXT[i])
             if s.mj_tau is not None:
                 self._value(d, y, s.mj_tau[k, i], lay.col_mujoco, LEG_TEXT[i])
         for leg, y in zip(self.redundant, lay.y_force, strict=True):
-            self._value(d, y, e.force[k, leg - 1], lay.col_statics, LEG_TEXT[leg - 1])
+            self._value(d, y, s.force[k, leg - 1], lay.col_statics, LEG_TEXT[leg - 1])
             if s.mj_force is not None:
                 self._value(d, y, s.mj_force[k, leg - 1], lay.col_mujoco, LEG_TEXT[leg - 1])
 

@@ -172,9 +172,11 @@ def draw_panel(
     colour: tuple[int, int, int],
     redundant: Sequence[int],
     mujoco: bool,
+    column: str = "statics",
 ) -> tuple[Image.Image, ImageDraw.ImageDraw]:
     """The panel's static part: the variant's ``name`` by its ``colour``, the legs' legend, the rows'
-    labels and the column headers (``mujoco``: with a MuJoCo column). Returns the panel image
+    labels and the column headers (``column``: the analysed efforts', ``statics`` or ``inertia``; ``mujoco``:
+    with a MuJoCo column). Returns the panel image
     (frame.panel × frame.height) and a drawing on it."""
     fs, off = fonts.size, lay.offset
     panel = Image.new("RGB", (frame.panel, frame.height), (250, 250, 250))
@@ -187,7 +189,7 @@ def draw_panel(
 
     def header(y: int, unit: str) -> None:
         label(y, unit, GREY, fonts.small)
-        d.text((lay.col_statics - off, y), "statics", font=fonts.small, fill=GREY, anchor="ra")
+        d.text((lay.col_statics - off, y), column, font=fonts.small, fill=GREY, anchor="ra")
         if mujoco:
             d.text((lay.col_mujoco - off, y), "MuJoCo", font=fonts.small, fill=GREY, anchor="ra")
 
