@@ -249,3 +249,19 @@ def test_the_forward_replay_follows_the_fastest_traversal_within_a_millimetre_wh
     judged = res.sim.dynamics.timed
     assert judged.max_rel_error <= 1e-9  # MuJoCo's inverse dynamics at the exact states: the analytic efforts
     assert np.nanmax(judged.replay.tracking_error[~res.singular]) <= 1e-3
+
+
+@pytest.mark.parametrize("name", ["2-DOKR path", "2-DOKR dynamic"])
+def test_between_samples_judges_the_samples_too_and_its_note_says_where(study, name):
+    """The finer path holds the samples themselves, so the ratio between samples is at least the largest at
+    the samples (recomputed here by ratios()); where it is above 1 the variant's note says how much and where."""
+    res = study.variant(name)
+    between = res.fastest.between
+    assert between.ratio >= ratios(study.experiment, res) * (1 - 1e-9)
+    assert res.poses[0, 0] <= between.pose[0] <= res.poses[-1, 0]
+    note = res.between_note()
+    if between.ratio > 1.005:
+        assert f"x = {between.pose[0]:.4g} m" in note and f"{between.ratio:.3g} times" in note
+    else:
+        assert note == ""
+    assert variant_dict(res.summary())["between_samples"]["ratio"] == between.ratio

@@ -318,5 +318,5 @@ def test_fastest_section_matches_the_summary_and_the_csv(report):
         c = cols[v["name"]]
         tau = np.nanmax(np.abs([c[f"tau{i}_dyn_mj"] for i in (1, 2, 3)])) / 20.0
         force = max((np.nanmax(np.abs(c[f"f{leg}_dyn_mj"])) / 150.0 for leg in v["redundant_legs"]), default=0.0)
-        assert float(cells[6].rstrip(" %")) == pytest.approx(100 * max(tau, force), abs=0.006)
+        assert float(cells[7].rstrip(" %")) == pytest.approx(100 * max(tau, force), abs=0.006)
         assert max(tau, force) <= 1.005

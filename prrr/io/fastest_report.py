@@ -65,6 +65,13 @@ def _off_where_regular(res: Results, v: dict[str, Any]) -> bool:
     return "track_tol" in judge and regular is not None and regular > judge["track_tol"]
 
 
+def _between(b: dict[str, Any]) -> str:
+    """The largest share of a limit between the samples, and where (x on a line along x, else u)."""
+    ratio = b["ratio"]
+    text = "∞" if isinstance(ratio, str) or not math.isfinite(ratio) else f"{ratio:.3g}×"
+    return text + (f" (x = {b['at_x']:.4g})" if "at_x" in b else f" (u = {b['at_u']:.4g})")
+
+
 def _binding(v: dict[str, Any]) -> str:
     share = sorted(v.get("binding_share", {}).items(), key=lambda item: -item[1])
     return ", ".join(f"{name} {value:.0%}" for name, value in share[:3]) or "—"
@@ -79,9 +86,10 @@ def _row(res: Results, v: dict[str, Any]) -> str:
     if v["min_time"] is None:
         stop = v["no_traversal"]
         where = f"none: {stop['limit']} at rest, x = {stop['from_x']:.3f}..{stop['to_x']:.3f} m"
-        return f"| {v['name']} | {v['method']} | {where} | — | {smoothed} | — | — | — | — |"
+        return f"| {v['name']} | {v['method']} | {where} | — | {smoothed} | — | — | — | — | — |"
     ratio = _mujoco_ratio(res, v)
-    cells = [_fmt(v["min_time"]), _binding(v), smoothed]
+    between = v.get("between_samples")
+    cells = [_fmt(v["min_time"]), _binding(v), smoothed, "—" if between is None else _between(between)]
     cells += [_fmt(judge.get("max_rel_error"), 2), "—" if ratio is None else f"{100 * ratio:.2f} %"]
     regular = _regular_tracking(res, v)
     cells.append("—" if track is None else f"{1e3 * track:.2f}")
@@ -129,11 +137,13 @@ def fastest_section(res: Results) -> list[str]:
         "motion: `mj_inverse` at its exact states against the analytic efforts (relative error), the largest",
         "effort MuJoCo finds as a share of its limit (at most 100 % + 0.5 % is the check), and the forward",
         "replay's largest tracking error, over all samples and over those not flagged near-singular (the",
-        "check asks at most 1 mm there).",
+        "check asks at most 1 mm there). *Between samples*: the same profile judged at 8 points inside every",
+        "interval of the path resampled as finely (ṡ² linear and s̈ constant there, the rails the cubic",
+        "through the samples): its largest effort or rail rate as a multiple of the limit, and where.",
         "",
-        "| variant | method | least time [s] | binding (share of points) | smoothed [s] | MJ inverse error "
-        "| MJ largest effort / limit | replay tracking [mm] | where regular [mm] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| variant | method | least time [s] | binding (share of points) | smoothed [s] | between samples "
+        "| MJ inverse error | MJ largest effort / limit | replay tracking [mm] | where regular [mm] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
         *(_row(res, v) for v in variants),
         "",
         *_stops(res),

@@ -160,6 +160,10 @@ def _fastest(s: VariantSummary) -> dict[str, Any]:
     if s.no_traversal is not None:
         out["no_traversal"] = _stop(s.no_traversal, s.no_traversal_x if s.along == "x" else None)
     out["binding_share"] = dict(s.binding_share or ())
+    if s.between_samples_ratio is not None:
+        out["between_samples"] = {"ratio": s.between_samples_ratio, "at_u": s.between_samples_at_u}
+        if s.along == "x":
+            out["between_samples"]["at_x"] = s.between_samples_at_x
     if s.method != "none" and (s.smoothed_min_time is not None or s.smoothed_no_traversal is not None):
         out["smoothed_min_time"] = s.smoothed_min_time
         if s.smoothed_no_traversal is not None:
@@ -338,6 +342,7 @@ def _fastest_table(study: StudyResult) -> list[str]:
     by_x = study.experiment.trajectory.by_x
     at = "x" if by_x else "u"
     head = f"{'variant':<16}{'method':<11}{'least time [s]':>15}  {'binding (share of points)':<44}{'smoothed [s]':>13}"
+    head += f"{'between':>9}"
     lines = ["", "fastest: each variant's schedule from rest to rest as fast as its limits allow", head]
     lines.append("-" * len(head))
     for s in rows:
@@ -347,12 +352,16 @@ def _fastest_table(study: StudyResult) -> list[str]:
         if s.min_time is None and s.no_traversal is not None:
             span = s.no_traversal_x if by_x and s.no_traversal_x is not None else s.no_traversal[:2]
             what = f"none: {s.no_traversal.limit} at rest, {at} = {span[0]:.4g}..{span[1]:.4g} m"
-            lines.append(f"{s.name:<16}{s.method:<11}{'-':>15}  {what:<44}{smoothed:>13}")
+            lines.append(f"{s.name:<16}{s.method:<11}{'-':>15}  {what:<44}{smoothed:>13}{'-':>9}")
             continue
         share = sorted(s.binding_share or (), key=lambda item: -item[1])
         text = ", ".join(f"{name} {value:.0%}" for name, value in share[:3]) or "-"
-        lines.append(f"{s.name:<16}{s.method:<11}{_figure(s.min_time, '.4g'):>15}  {text:<44}{smoothed:>13}")
+        between = "-" if s.between_samples_ratio is None else f"{s.between_samples_ratio:.3g}×"
+        line = f"{s.name:<16}{s.method:<11}{_figure(s.min_time, '.4g'):>15}  {text:<44}{smoothed:>13}"
+        lines.append(line + f"{between:>9}")
     lines.append("least time: TOPP-RA on the samples, under torque_max, rail_force_max (with inertia), the rails'")
     lines.append("speed and acceleration limits and timing.speed_max.  none: even at rest a limit breaks there.")
     lines.append("smoothed: a per-point schedule's time once smoothed into a spline (its jumps cost time as it is).")
+    lines.append("between: the largest effort or rail rate over its limit between the samples (the limits are kept")
+    lines.append("at the samples; inf: a singular pose passed between two of them).")
     return lines

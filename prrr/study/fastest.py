@@ -11,6 +11,12 @@ schedule whose rails jump between samples (the per-point GA) is timed as it is, 
 smoothed (:func:`smoothed_rails`: the least-squares spline of the ``dynamic`` method's starts, here over
 u) and reported beside it.
 
+The engine keeps the limits at the samples, which is all a sampled parametrisation sees. Between them
+:func:`between_samples` judges the same profile (ṡ² linear in u and s̈ constant on each interval, as the
+engine's discretisation says) at :data:`BETWEEN` points inside every interval of the path resampled that
+much finer: the largest effort or rate over its limit there (above 1 where the profile breaks a limit
+between samples; ``inf`` where the motion passes a singular pose, a Type II crossing between samples).
+
 The platform passes a corner of its path (:func:`prrr.core.timing.corners`) at rest: there x'(u) turns
 at once, which only a stop allows. At a corner's sample the efforts count the leaving segment's direction.
 
@@ -27,19 +33,49 @@ from typing import NamedTuple
 import numpy as np
 
 from prrr.config.experiment import Experiment, Variant
+from prrr.core.dynamics import dynamic_efforts
 from prrr.core.inertia import MassModel
-from prrr.core.splines import fit_coefficients, spline_basis
+from prrr.core.kinematics import inverse_kinematics
+from prrr.core.splines import evaluate, fit_coefficients, interpolant, spline_basis
 from prrr.core.timing import Motion, corners, derivatives, motion_of
+from prrr.core.trajectory import Trajectory
 from prrr.optim import dynamic, path
 from prrr.optim.base import ObjectiveFn
 from prrr.optim.time_optimal import TimeLimits, TimeOptimal, rail_path, time_optimal
 
-__all__ = ["SEED_SLOWER", "SMOOTH_COEFFICIENTS", "Fastest", "time_limits", "smoothed_rails", "fastest", "seed_motion"]
+__all__ = [
+    "BETWEEN",
+    "Between",
+    "between_samples",
+    "SEED_SLOWER",
+    "SMOOTH_COEFFICIENTS",
+    "Fastest",
+    "time_limits",
+    "smoothed_rails",
+    "fastest",
+    "seed_motion",
+]
+
+
+class Between(NamedTuple):
+    """How a profile keeps its limits between the samples (:func:`between_samples`).
+
+    Attributes:
+        ratio: the largest |value| / limit there (≤ 1: kept; ``inf``: a singular pose passed).
+        u, pose: where, the place [m] and the pose (x, y, φ) [m, m, rad] of that point of the finer path.
+    """
+
+    ratio: float
+    u: float
+    pose: tuple[float, float, float]
+
 
 #: How much slower than its start's fastest a ``dynamic`` schedule's seed motion runs (time × this): at the
 #: fastest the start keeps its limits with no room, and any other schedule along it breaks one; with room,
 #: the method can find rails that need less and so are faster once timed.
 SEED_SLOWER = 1.25
+#: Points per interval at which :func:`between_samples` judges a profile between the samples.
+BETWEEN = 8
 #: B-splines per rail of a smoothed per-point schedule: the ``dynamic`` method's default freedom.
 SMOOTH_COEFFICIENTS = dynamic.DynamicSettings().coefficients
 
@@ -59,6 +95,7 @@ class Fastest(NamedTuple):
         accel_in, rho_ddot_in: the platform's and the rails' accelerations at each sample with the ü of the
             interval reaching it (ü jumps at the samples; the first sample's is its own), shape (P, 3) each
             [m/s², rad/s²; m/s²]; None without a traversal.
+        between: how the limits hold between the samples (:func:`between_samples`), None without a traversal.
     """
 
     profile: TimeOptimal
@@ -68,6 +105,7 @@ class Fastest(NamedTuple):
     smoothed: TimeOptimal | None = None
     accel_in: np.ndarray | None = None
     rho_ddot_in: np.ndarray | None = None
+    between: Between | None = None
 
     def rails_rates(self, k: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """(ρ̇, ρ̈) of the rails ``k`` (indices), shape (P, len(k)) each [m/s, m/s²]; None without a traversal."""
@@ -160,7 +198,8 @@ def fastest(
     p1, p2 = derivatives(exp.trajectory, manip.platform_radius)
     accel_in, rho_ddot_in = p1 * u_in + p2 * sd * sd, r1 * u_in + r2 * sd * sd
     rho_ddot = r1 * u_ddot[:, None] + r2 * sd * sd
-    return Fastest(profile, moving, r1 * sd, rho_ddot, smoothed, accel_in, rho_ddot_in)
+    judged = between_samples(exp, variant, mass, rho, profile)
+    return Fastest(profile, moving, r1 * sd, rho_ddot, smoothed, accel_in, rho_ddot_in, judged)
 
 
 def seed_motion(
@@ -190,3 +229,51 @@ def seed_motion(
     c = SEED_SLOWER
     u_ddot = np.append(profile.s_ddot, profile.s_ddot[-1]) / (c * c)
     return motion_of(exp.trajectory, manip.platform_radius, c * profile.t, profile.s_dot / c, u_ddot)
+
+
+def between_samples(
+    exp: Experiment, variant: Variant, mass: MassModel, rho: np.ndarray, profile: TimeOptimal
+) -> Between:
+    """The largest |value| / limit of the profile between the samples (module docstring): every effort with
+    inertia and rail rate at :data:`BETWEEN` points per interval of the path resampled as finely.
+
+    Args:
+        exp, variant, mass: as :func:`fastest`'s; rho: the schedule, full rail vectors, shape (P, 3) [m].
+        profile: its time-optimal profile over the samples' places u (with a traversal).
+
+    Returns:
+        :class:`Between`: the ratio (≤ 1 where every limit holds there too; ``inf`` where the path passes a
+        singular pose) and where.
+    """
+    manip, traj = variant.manipulator, exp.trajectory
+    length = manip.platform_radius
+    fine = Trajectory(traj.segments, traj.step / BETWEEN, traj.step_phi / BETWEEN, traj.form)
+    u, uf = profile.s, np.array(fine.places(length))
+    i = np.clip(np.searchsorted(u, uf, side="right") - 1, 0, len(u) - 2)
+    x = profile.s_dot**2
+    xf = x[i] + (uf - u[i]) / (u[i + 1] - u[i]) * (x[i + 1] - x[i])  # ṡ² is linear in u on an interval
+    sd, sdd = np.sqrt(np.maximum(xf, 0.0))[:, None], profile.s_ddot[i][:, None]
+    k = manip.redundant_index
+    rails = np.tile(np.asarray(rho[0], dtype=float), (len(uf), 1))
+    rd, rdd = np.zeros_like(rails), np.zeros_like(rails)
+    if k.size:
+        knots, coef = interpolant(u, rho[:, k], rest=False)  # the same rails over u as rail_path's
+        r0, r1, r2 = (evaluate(knots, 3, coef, np.clip(uf, u[0], u[-1]), d) for d in range(3))
+        rails[:, k], rd[:, k], rdd[:, k] = r0, r1 * sd, r1 * sdd + r2 * sd * sd
+    p1, p2 = derivatives(fine, length)
+    poses = fine.samples.poses
+    legs = inverse_kinematics(manip, poses, rails)
+    e = dynamic_efforts(manip, mass, poses, legs, p1 * sd, p1 * sdd + p2 * sd * sd, rd, rdd, exp.load.wrench(fine))
+    limits = time_limits(variant, exp.timing.speed_max if exp.timing is not None else None)
+    ratios = [np.abs(e.tau) / np.asarray(limits.torque_max)]
+    if k.size:
+        ratios.append(np.abs(e.force[:, k]) / np.asarray(limits.rail_force_max, dtype=float)[k])
+        for rate, bound in ((rd, limits.rail_speed_max), (rdd, limits.rail_accel_max)):
+            if bound is not None:
+                ratios.append(np.abs(rate[:, k]) / np.take(bound, k))
+    if limits.speed_max is not None:
+        ratios.append(sd / limits.speed_max)
+    per = np.max(np.column_stack([r.reshape(len(poses), -1) for r in ratios]), axis=1)
+    per = np.where(np.isfinite(per), per, np.inf)  # NaN efforts: a singular pose on the way
+    j = int(np.argmax(per))
+    return Between(float(per[j]), float(uf[j]), (float(poses[j, 0]), float(poses[j, 1]), float(poses[j, 2])))

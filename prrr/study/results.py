@@ -38,6 +38,8 @@ __all__ = [
 ]
 
 
+#: A fastest traversal that asks more than 1 + this of a limit between its samples gets a note (MuJoCo's 0.5 %).
+BETWEEN_TOL = 0.005
 #: Rail steps up to this much beyond the followable step are round-off of a followable step, not a jump [m].
 STEP_TOLERANCE = 1e-9
 
@@ -169,7 +171,9 @@ class VariantSummary(NamedTuple):
             :class:`prrr.optim.time_optimal.NoTraversal`), no_traversal_x: that stretch's x [m];
             binding_share: (limit, share of the samples where it binds); for a per-point schedule,
             smoothed_min_time and smoothed_no_traversal: the same of the schedule smoothed
-            (:func:`prrr.study.fastest.smoothed_rails`).
+            (:func:`prrr.study.fastest.smoothed_rails`); between_samples_ratio: the largest effort or rate over
+            its limit between the samples of the traversal, at u (and x) between_samples_at_u/_x [m]
+            (:func:`prrr.study.fastest.between_samples`; None without a traversal).
     """
 
     name: str
@@ -231,6 +235,9 @@ class VariantSummary(NamedTuple):
     binding_share: tuple[tuple[str, float], ...] | None = None
     smoothed_min_time: float | None = None
     smoothed_no_traversal: NoTraversal | None = None
+    between_samples_ratio: float | None = None
+    between_samples_at_u: float | None = None
+    between_samples_at_x: float | None = None
 
 
 def _fastest_figures(res: VariantResult) -> dict[str, Any]:
@@ -248,6 +255,10 @@ def _fastest_figures(res: VariantResult) -> dict[str, Any]:
         "no_traversal_x": None if stop is None else _at_x(res, (stop.from_s, stop.to_s)),
         "binding_share": tuple((n, float(np.mean(binding == n))) for n in names),
     }
+    if fast.between is not None:
+        out["between_samples_ratio"] = fast.between.ratio
+        out["between_samples_at_u"] = fast.between.u
+        out["between_samples_at_x"] = fast.between.pose[0]
     if fast.smoothed is not None:
         out["smoothed_min_time"] = fast.smoothed.min_time
         out["smoothed_no_traversal"] = fast.smoothed.no_traversal
@@ -433,6 +444,20 @@ class VariantResult(NamedTuple):
         det J_x (:attr:`prrr.optim.base.OptimResult.sign_lost_at`); None where it kept the sign (or for
         another method)."""
         return None if self.optim is None else self.optim.sign_lost_at
+
+    def between_note(self) -> str:
+        """One line where the fastest traversal breaks a limit between its samples (more than
+        :data:`BETWEEN_TOL`), with how much and where; '' otherwise."""
+        fast = self.fastest
+        if fast is None or fast.between is None or fast.between.ratio <= 1.0 + BETWEEN_TOL:
+            return ""
+        b = fast.between
+        where = f"x = {b.pose[0]:.4g} m" if self.by_x else f"u = {b.u:.4g} m"
+        how = "a singular pose" if not math.isfinite(b.ratio) else f"{b.ratio:.3g} times a limit"
+        return (
+            f"{self.variant.name}: its fastest traversal keeps the limits at the samples only: between them it "
+            f"asks up to {how} (at {where}); a finer trajectory.step shows more of it"
+        )
 
     def sign_note(self) -> str:
         """One line saying that no schedule within the bounds keeps the sign of det J_x, and where; '' otherwise."""

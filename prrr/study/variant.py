@@ -205,7 +205,7 @@ def variant_notes(res: VariantResult) -> list[str]:
     """A variant's notes, in order: a ``prrr: note:`` line for infeasible points and one for a path schedule
     that cannot keep the sign of det J_x, then one ``prrr: <variant>: MuJoCo ...`` line per MuJoCo problem
     (:meth:`prrr.sim.checks.SimChecks.problems`)."""
-    notes = [f"prrr: note: {note}" for note in (res.infeasible_note(), res.sign_note()) if note]
+    notes = [f"prrr: note: {note}" for note in (res.infeasible_note(), res.sign_note(), res.between_note()) if note]
     return notes + [f"prrr: {res.variant.name}: {problem}" for problem in res.sim.problems()]
 
 
