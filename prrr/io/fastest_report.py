@@ -149,15 +149,23 @@ def fastest_section(res: Results) -> list[str]:
         *_stops(res),
     ]
     if best is not None:
-        lines += ["", f"The fastest is {best['name']} ({best['method']}): {_fmt(best['min_time'])} s for the line."]
+        lines += ["", f"At the samples the fastest is {best['name']} ({best['method']}): {_fmt(best['min_time'])} s for the line."]
+    broken = [v for v in timed if v.get("between_samples", {}).get("ratio", 0.0) > 1.005]
     if crossing:
         lines += [
             "",
             f"{', '.join(crossing)}: det J_x changes sign between two samples of the schedule (a Type II crossing",
-            "its optimiser did not avoid, or a rail jump). The limits hold at the",
-            "samples, which is all a sampled parametrisation sees; the forward replay's tracking error is",
-            "largest there. Between samples the efforts are not bounded by the method: where the rails bend",
-            "sharply a finer grid finds more (`python -m benchmarks.toppra_comparison` measures both).",
+            "its optimiser did not avoid, or a rail jump). The limits hold at the samples, which is all a sampled",
+            "parametrisation sees; the forward replay's tracking error is largest there.",
+        ]
+    if broken:
+        worst = max(broken, key=lambda v: v["between_samples"]["ratio"])
+        lines += [
+            "",
+            f"**Between the samples the limits do not hold**: {len(broken)} of {len(timed)} timed variants ask more "
+            f"than a limit there, up to {_between(worst['between_samples'])} ({worst['name']}). These least times are",
+            "those of the samples only; a machine that must keep its limits everywhere cannot follow these",
+            "schedules at that speed where their rails bend sharply or their det J_x changes sign.",
         ]
     off = [v for v in timed if _off_where_regular(res, v)]
     if off:
