@@ -149,7 +149,11 @@ def fastest_section(res: Results) -> list[str]:
         *_stops(res),
     ]
     if best is not None:
-        lines += ["", f"At the samples the fastest is {best['name']} ({best['method']}): {_fmt(best['min_time'])} s for the line."]
+        lines += [
+            "",
+            f"At the samples the fastest is {best['name']} ({best['method']}): "
+            f"{_fmt(best['min_time'])} s for the line.",
+        ]
     broken = [v for v in timed if v.get("between_samples", {}).get("ratio", 0.0) > 1.005]
     if crossing:
         lines += [
