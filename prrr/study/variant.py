@@ -151,8 +151,8 @@ def run_variant(
         rho = manip.full_rho(opt.rho)
     else:
         rho = np.zeros((len(poses), 3))
-    fast = fastest(exp, variant, exp.inertia.model(manip), poses, rho, wrench) if optimal else None
     seconds = time.perf_counter() - t0
+    fast = fastest(exp, variant, exp.inertia.model(manip), poses, rho, wrench) if optimal else None
     analysis = analyse(variant, poses, wrench, rho, exp.thresholds)
     own = None if opt is None else opt.rates
     if fast is not None:  # the schedule moves along its own fastest motion, at its path's rates
