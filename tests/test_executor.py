@@ -98,3 +98,23 @@ def test_tasks_no_one_reads_are_stopped_where_they_are_and_close_ends_every_work
     finally:
         pool.close()
     assert _ours(before) == set()
+
+
+def test_the_interrupt_filter_drops_only_the_tracebacks_of_an_interrupted_run():
+    """tornado's log of an interrupted Dask run: the sync() NameError and the as_completed tracker's closed
+    connection are dropped (the command says it was interrupted, in one line); any other error is kept."""
+    import logging
+
+    from prrr.study.executor import _sync_cancel_bug
+
+    class CommClosedError(OSError):  # distributed's, by name: the filter must not import distributed
+        pass
+
+    def record(exc: BaseException, msg: str) -> logging.LogRecord:
+        return logging.LogRecord("tornado.application", logging.ERROR, __file__, 1, msg, None, (type(exc), exc, None))
+
+    tracker = "Exception in callback <Task finished coro=<as_completed._track_future() done>>"
+    assert not _sync_cancel_bug(record(CommClosedError("Stream is closed"), tracker))
+    assert not _sync_cancel_bug(record(NameError("cannot access free variable 'future'"), "Exception in callback"))
+    assert _sync_cancel_bug(record(CommClosedError("Stream is closed"), "Exception in callback gather"))
+    assert _sync_cancel_bug(record(ValueError("a real failure"), tracker))

@@ -433,11 +433,15 @@ class DaskExecutor(_Context):
 
 
 def _sync_cancel_bug(record: logging.LogRecord) -> bool:
-    """A logging filter: False for the traceback tornado logs when distributed's ``sync()`` is interrupted
-    before it has its future (on a KeyboardInterrupt it schedules a callback that reads that variable,
-    unset: NameError). The interrupt itself is handled, and said in one line, by the command."""
+    """A logging filter: False for the tracebacks tornado logs of an interrupted run, which the command
+    handles and says in one line: distributed's ``sync()`` interrupted before it has its future (on a
+    KeyboardInterrupt it schedules a callback that reads that variable, unset: NameError), and the
+    background tracker of ``as_completed`` whose connection a Ctrl-C to the process group closed (the
+    futures it tracked are this process's, which sees the same loss through their results)."""
     exc = record.exc_info[1] if record.exc_info else None
-    return not (isinstance(exc, NameError) and "'future'" in str(exc))
+    if isinstance(exc, NameError) and "'future'" in str(exc):
+        return False
+    return not (type(exc).__name__ == "CommClosedError" and "_track_future" in record.getMessage())
 
 
 def local_cluster(workers: int) -> Any:

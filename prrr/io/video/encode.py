@@ -36,7 +36,9 @@ def mp4_writer(path: Path, width: int, height: int, fps: float) -> Iterator[Call
         pix_fmt_out="yuv420p",
         quality=None,
         macro_block_size=2,
-        ffmpeg_log_level="error",
+        # quiet: its own lines would reach the terminal past prrr's one-line errors (an interrupted run
+        # removes the folder of a video a worker is starting); a failure still raises, and is reported.
+        ffmpeg_log_level="quiet",
         output_params=_X264,
     )
     try:
