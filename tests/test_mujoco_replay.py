@@ -140,3 +140,31 @@ def test_an_experiment_files_refusal_names_the_full_key_path(section, expect):
     with pytest.raises(ConfigError) as info:
         parse_experiment({"name": "x", "mujoco": section}, source="exp.yaml")
     assert str(info.value).startswith(f"exp.yaml: mujoco.{expect}"), str(info.value)
+
+
+def test_a_platform_centred_at_p_replays_its_moves_in_rollouts_bit_for_bit(monkeypatch):
+    """With the centre of mass at P the moves run in MuJoCo's rollout, a frame at a time: the same states,
+    efforts and frames as one ``mj_step`` per step with the load's moment updated before each."""
+    from prrr.sim import replay as replay_module
+
+    manip = paper_manipulator(PAPER_VARIANTS["3dokr"])
+    poses = PAPER_LINE[STRETCH]
+    rho = _rails(manip, poses.shape[0], seed=3)
+    fast = replay(manip, poses, rho, PAPER_WRENCH)
+    built = replay_module._Simulation.__init__
+    arms = []
+
+    def stepwise(self, *args, **kwargs):
+        built(self, *args, **kwargs)
+        arms.append(self.arm_free)
+        self.arm_free = False
+
+    monkeypatch.setattr(replay_module._Simulation, "__init__", stepwise)
+    slow = replay(manip, poses, rho, PAPER_WRENCH)
+    assert arms == [True]
+    for name in fast._fields:
+        a, b = getattr(fast, name), getattr(slow, name)
+        if isinstance(a, np.ndarray):
+            assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True), name
+        else:
+            assert a == b, name

@@ -21,6 +21,7 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 import mujoco
+import mujoco.rollout
 import numpy as np
 
 from prrr.core.geometry import Manipulator
@@ -202,6 +203,11 @@ class _Recorded(NamedTuple):
         )
 
 
+#: The state a rollout starts from, and what it sets at each step of a move: the targets and the load.
+_FULL_PHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
+_MOVE_CONTROLS = mujoco.mjtState.mjSTATE_CTRL.value | mujoco.mjtState.mjSTATE_XFRC_APPLIED.value
+
+
 class _Simulation:
     """One replay's MuJoCo model and state, the load acting now, and what it has kept so far.
 
@@ -231,6 +237,14 @@ class _Simulation:
         self.steps = 0
         self.frames: list[np.ndarray] = [self.data.qpos.copy()]
         self.warnings: list[str] = []
+        # With the platform's centre of mass at P the load's arm P − G is zero at every state (MuJoCo copies
+        # xpos into xipos), so the platform's row of xfrc_applied stays as set and a move's steps can run in
+        # MuJoCo's rollout, a frame at a time, instead of one Python call per step (about 40 % of a move).
+        self.arm_free = bool(np.all(self.model.body_ipos[self.body] == 0.0))
+        self._rollout = mujoco.rollout.Rollout(nthread=0)
+        self._state = np.empty((1, mujoco.mj_stateSize(self.model, _FULL_PHYSICS)))
+        self._warmstart = np.empty((1, self.model.nv))
+        self._control = np.empty((1, self.frame_every, self.model.nu + self.data.xfrc_applied.size))
 
     def healthy(self) -> bool:
         """False (and the reason kept) on a MuJoCo warning or a non-finite state.
@@ -269,9 +283,48 @@ class _Simulation:
         """One step per row of ``ctrl`` (the targets at each step, shape (steps, nu)).
 
         Checked (:meth:`healthy`) at every frame kept and at the end: a warning raised on the way stops
-        the replay there, the warnings of the steps since counted with it. The loop is the replay's hot
-        path, so what it reads is bound to locals once.
+        the replay there. With the arm P − G zero (``arm_free``) the steps between frames are one rollout
+        (:meth:`_roll`), the same states bit for bit; else one ``mj_step`` per row (:meth:`_move_stepwise`).
         """
+        if not self.arm_free:
+            return self._move_stepwise(ctrl)
+        if not self.healthy():  # a rollout clears MuJoCo's warning counters: none may be pending
+            return False
+        platform_load(self.model, self.data, self.load, self.body, out=self.xfrc)
+        every, done = self.frame_every, 0
+        while done < len(ctrl):
+            n = min(len(ctrl) - done, every - self.steps % every)
+            self._roll(ctrl[done : done + n])
+            done += n
+            self.steps += n
+            if self.steps % every == 0:
+                self.frames.append(self.data.qpos.copy())
+                if not self.healthy():
+                    return False
+        return self.healthy()
+
+    def _roll(self, ctrl: np.ndarray) -> None:
+        """``len(ctrl)`` steps (at most ``frame_every``) in one MuJoCo rollout from the current state, its
+        warm start and ``xfrc_applied`` as they are, the targets of each step a row of ``ctrl``; the rollout
+        stops at a MuJoCo warning. Leaves ``data`` as ``mj_step`` after each row would."""
+        model, data, n = self.model, self.data, len(ctrl)
+        mujoco.mj_getState(model, data, self._state[0], _FULL_PHYSICS)
+        self._warmstart[0] = data.qacc_warmstart
+        self._control[0, :n, : model.nu] = ctrl
+        self._control[0, :n, model.nu :] = data.xfrc_applied.reshape(-1)
+        self._rollout.rollout(
+            model,
+            data,
+            self._state,
+            self._control[:, :n],
+            control_spec=_MOVE_CONTROLS,
+            initial_warmstart=self._warmstart,
+            nstep=n,
+        )
+
+    def _move_stepwise(self, ctrl: np.ndarray) -> bool:
+        """:meth:`move` one ``mj_step`` at a time, the load's moment about G updated before each (the loop
+        is the replay's hot path, so what it reads is bound to locals once)."""
         model, data, load, body, xfrc = self.model, self.data, self.load, self.body, self.xfrc
         every, frames, steps = self.frame_every, self.frames, self.steps
         for row in ctrl:
