@@ -581,3 +581,67 @@ def test_a_timed_panel_shows_the_efforts_with_inertia_and_mujocos_inverse_dynami
     np.testing.assert_allclose(s.mj_tau, e.tau, rtol=1e-6, atol=1e-9)  # MuJoCo agrees, independently
     np.testing.assert_array_equal(s.times, m.t)
     assert overlay.note(s, 3) == ""
+
+
+def test_the_nearest_candidates_come_in_the_order_of_a_stable_sort():
+    """:func:`labels._nearest` against ``np.argsort(kind="stable")``, with many ties and any k."""
+    rng = np.random.default_rng(7)
+    for n in (1, 5, 31, 32, 33, 500):
+        for dist in (rng.integers(0, 6, n).astype(float), rng.random(n), np.zeros(n)):
+            for k in (1, 2, 31, 32, 64):
+                np.testing.assert_array_equal(labels._nearest(dist, k), np.argsort(dist, kind="stable")[:k])
+
+
+def _label_box_sorting_all(size, obstacles, anchor, away, area, clearance):
+    """:func:`labels.label_box` as first written: every candidate sorted, then batches taken in order."""
+    w, h = size
+    ax0, ay0, ax1, ay1 = area
+    pts = labels.sample_segments(np.asarray(obstacles, dtype=float))
+    step = max(2.0, 0.25 * h)
+    xs = np.arange(ax0 + 0.5 * w, ax1 - 0.5 * w + 1e-9, step)
+    ys = np.arange(ay0 + 0.5 * h, ay1 - 0.5 * h + 1e-9, step)
+    X, Y = np.meshgrid(xs, ys)
+    centres = np.stack([X.ravel(), Y.ravel()], axis=-1)
+    want = np.asarray(anchor, dtype=float) + np.asarray(away, dtype=float) * (0.5 * np.hypot(w, h) + clearance)
+    centres = centres[np.argsort(np.hypot(*(centres - want).T), kind="stable")]
+    best, best_hits = centres[0], np.inf
+    hw, hh = 0.5 * w + clearance, 0.5 * h + clearance
+    for c in centres:
+        hits = int(np.sum((np.abs(pts[:, 0] - c[0]) < hw) & (np.abs(pts[:, 1] - c[1]) < hh)))
+        if hits < best_hits:
+            best, best_hits = c, hits
+        if best_hits == 0:
+            break
+    cx, cy = best
+    return (float(cx - 0.5 * w), float(cy - 0.5 * h), float(cx + 0.5 * w), float(cy + 0.5 * h))
+
+
+def test_a_label_box_is_the_one_a_full_sort_and_a_scan_of_every_candidate_give():
+    """The batched search with its partial sort picks the box a plain scan in stable-sorted order picks,
+    whether the preferred spot is clear, crowded (later batches) or nowhere clear (fewest hits)."""
+    rng = np.random.default_rng(11)
+    area = (2.0, 2.0, 200.0, 150.0)
+    for n_segments in (0, 3, 30, 300):
+        for _ in range(5):
+            segments = rng.uniform(0.0, 200.0, (n_segments, 2, 2))
+            anchor = rng.uniform(40.0, 160.0, 2)
+            away = rng.normal(size=2)
+            away /= np.hypot(*away)
+            args = ((40.0, 12.0), segments, anchor, away, area, 4.0)
+            assert labels.label_box(*args) == _label_box_sorting_all(*args)
+
+
+@needs_gl
+@pytest.mark.parametrize(("preset", "expect"), [(None, "0"), ("3", "3")])
+def test_mesa_draws_on_the_calling_thread_unless_the_user_says_otherwise(preset, expect):
+    """The first GL context sets ``LP_NUM_THREADS=0`` (a pool renders one video per core already), and leaves
+    a value the user set alone; checked in a fresh process, as Mesa reads it once."""
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k != "LP_NUM_THREADS"} | (
+        {"LP_NUM_THREADS": preset} if preset else {}
+    )
+    code = "import os; from prrr.io.video import gl; gl.gl_context(16, 16); print(os.environ['LP_NUM_THREADS'])"
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == expect

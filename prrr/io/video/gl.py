@@ -38,6 +38,10 @@ class GLContext(Protocol):
 
 #: One context per backend and process, made on first use and reused by every video.
 _CONTEXTS: dict[str, GLContext] = {}
+#: Mesa's software rasteriser (llvmpipe) draws on the calling thread unless the user sets LP_NUM_THREADS: a
+#: pool renders one video per core already, and on 2 cores llvmpipe's own threads only added their
+#: synchronisation (a video's CPU time about 8 % lower without them, and its wall time too; the same bytes).
+_LLVMPIPE_THREADS = ("LP_NUM_THREADS", "0")
 
 
 def gl_backend() -> str:
@@ -87,6 +91,7 @@ def gl_context(width: int, height: int) -> GLContext:
     backend = gl_backend()
     ctx = _CONTEXTS.get(backend)
     if ctx is None:
+        os.environ.setdefault(*_LLVMPIPE_THREADS)  # read by Mesa when the display is made, below
         try:
             ctx = _context_class(backend)(width, height)
         except RenderError:

@@ -47,6 +47,20 @@ def sample_segments(segments: np.ndarray, step: float = 2.0) -> np.ndarray:
     return p[seg] + t[:, None] * d[seg]
 
 
+#: Candidates in the first batch of :func:`label_box`.
+_FIRST_BATCH = 32
+
+
+def _nearest(dist: np.ndarray, k: int) -> np.ndarray:
+    """The indices of the ``k`` least of ``dist`` (shape (N,), no NaN), in the order of
+    ``np.argsort(dist, kind="stable")`` (ties by index), without sorting the rest: a frame's label is
+    usually placed from the first batch, and the sort of every candidate was most of its cost."""
+    if dist.size <= k:
+        return np.argsort(dist, kind="stable")
+    idx = np.flatnonzero(dist <= np.partition(dist, k - 1)[k - 1])  # increasing: a stable sort keeps ties by index
+    return idx[np.argsort(dist[idx], kind="stable")][:k]
+
+
 def label_box(
     size: tuple[float, float],
     obstacles: np.ndarray,
@@ -82,14 +96,16 @@ def label_box(
     X, Y = np.meshgrid(xs, ys)
     centres = np.stack([X.ravel(), Y.ravel()], axis=-1)
     want = np.asarray(anchor, dtype=float) + np.asarray(away, dtype=float) * (0.5 * math.hypot(w, h) + clearance)
-    order = np.argsort(np.hypot(*(centres - want).T), kind="stable")
-    centres = centres[order]
-    best, best_hits = centres[0], math.inf
+    dist = np.hypot(*(centres - want).T)
+    order = _nearest(dist, _FIRST_BATCH)
+    best, best_hits = centres[order[0]], math.inf
     hw, hh = 0.5 * w + clearance, 0.5 * h + clearance
     # Candidates in growing batches (the preferred spot is usually clear): the same box as one batch.
-    start, batch = 0, 32
+    start, batch = 0, _FIRST_BATCH
     while start < len(centres):
-        c = centres[start : start + batch]
+        if len(order) < len(centres) and start + batch > len(order):  # past the first batch: the whole order
+            order = np.argsort(dist, kind="stable")
+        c = centres[order[start : start + batch]]
         start, batch = start + batch, min(2 * batch, 512)
         inside = (np.abs(pts[None, :, 0] - c[:, None, 0]) < hw) & (np.abs(pts[None, :, 1] - c[:, None, 1]) < hh)
         hits = inside.sum(axis=1)
