@@ -57,7 +57,13 @@ RUN = {
     "mujoco": {"static_check": False, "replay": False},
     "video": {"enabled": False},
 }
-VIDEO = {**RUN, "video": {"enabled": True, "width": 1600, "height": 1200}}  # slow frames: ffmpeg lives long
+# The videos follow the variants (quick ones here); slow frames: ffmpeg lives long.
+VIDEO = {
+    **RUN,
+    "variants": RUN["variants"][:2],
+    "optimizer": {"ga": {"population": 10, "generations": 5}},
+    "video": {"enabled": True, "width": 1600, "height": 1200},
+}
 RENDER = {
     "name": "sigrender",
     "trajectory": {"start": [0.30, 0.144], "end": [0.34, 0.144], "step": 0.001},
@@ -284,8 +290,8 @@ def test_run_stops_on_every_signal(tmp_path):
         Case("int-1", [*run, "--workers", "1"], RUN, INT, False, started("3-DOKR")),
         Case("term-2", [*run, "--workers", "2"], RUN, TERM, False, with_workers("variants", 2)),
         Case("ctrl-c-2", [*run, "--workers", "2"], RUN, INT, True, with_workers("variants", 2)),
-        # A worker rendering the 3-RRR's video (ffmpeg its child) while the other optimises.
-        Case("hup-2-video", [*run, "--workers", "2"], VIDEO, HUP, False, with_ffmpeg("variants, figures and videos")),
+        # The workers rendering the videos (ffmpeg their children).
+        Case("hup-2-video", [*run, "--workers", "2"], VIDEO, HUP, False, with_ffmpeg("videos")),
     ]
     for case, out in run_all(cases, tmp_path):
         assert out.files == [], (case.name, out.files)  # no results folder, no temporary one

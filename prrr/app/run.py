@@ -1,9 +1,9 @@
 """``prrr run``: an experiment into its results folder: tables, summary, figures and videos, atomically.
 
-The study (:func:`prrr.study.study.run_study`) runs the variants on an executor; each worker then draws
-its own variant's figures and renders its video (:class:`VariantOutputs`), so that the videos overlap
-with the last variants; the tables and the figures comparing the variants follow. The files are the same
-bytes for any number of workers.
+The study (:func:`prrr.study.study.run_study`) runs the variants on an executor; then the tables are
+written here and every figure and video is a task of its own on the same executor (:func:`_write_study`),
+the videos first, so that the tasks left at the end are the short ones and no core waits for a long one.
+The files are the same bytes for any number of workers.
 """
 
 from __future__ import annotations
@@ -30,38 +30,57 @@ from prrr.study.results import StudyResult, VariantResult
 from prrr.study.study import run_study
 from prrr.study.variant import Log, to_stderr
 
-__all__ = ["VariantOutputs", "run_experiment", "write_study", "run_command"]
+__all__ = ["run_experiment", "write_study", "run_command"]
 
 
 @dataclass(frozen=True)
-class VariantOutputs:
-    """What a worker writes of its own variant once it has computed it (a :class:`prrr.study.study.Finisher`).
+class _Video:
+    """One variant's video, as a task (see :func:`_write_study`)."""
 
-    Attributes:
-        folder: the results folder being written.
-        figures: write the variant's own figures (:func:`prrr.io.figures.write_variant_figures`).
-        video: the video settings, or None for no video (``<variant>.mp4``).
-        inertia: the machine's masses (``manipulator.inertia``; its section sets the drawings' sizes).
-    """
+    res: VariantResult
+    path: Path
+    spec: VideoSpec
+    inertia: MassDescription
 
-    folder: Path
-    figures: bool
-    video: VideoSpec | None
-    inertia: MassDescription = MassDescription()
-
-    @property
-    def label(self) -> str:
-        return "variants, figures and videos" if self.video is not None else "variants"
-
-    def __call__(self, res: VariantResult, progress: Progress | None) -> str | None:
-        if self.figures:
-            write_variant_figures(res, self.folder)
-        if self.video is not None:
-            try:
-                render_variant(res, self.folder / f"{slug(res.variant.name)}.mp4", self.video, progress, self.inertia)
-            except RenderError as exc:
-                return f"video skipped: {exc}"
+    def __call__(self, progress: Progress | None) -> str | None:
+        try:
+            render_variant(self.res, self.path, self.spec, progress, self.inertia)
+        except RenderError as exc:
+            return f"video skipped: {exc}"
         return None
+
+
+@dataclass(frozen=True)
+class _VariantFigures:
+    """One variant's own figures (its MuJoCo checks), as a task."""
+
+    res: VariantResult
+    folder: Path
+
+    def __call__(self, progress: Progress | None) -> str | None:
+        write_variant_figures(self.res, self.folder)
+        return None
+
+
+@dataclass(frozen=True)
+class _StudyFigure:
+    """One figure comparing the variants, as a task."""
+
+    study: StudyResult
+    folder: Path
+    name: str
+
+    def __call__(self, progress: Progress | None) -> str | None:
+        write_figure(self.study, self.folder, self.name)
+        return None
+
+
+_Output = _Video | _VariantFigures | _StudyFigure
+
+
+def _write_output(output: _Output, progress: Progress | None) -> str | None:
+    """Write one output (a task of :func:`_write_study`); a one-line note when it could not, else None."""
+    return output(progress)
 
 
 def run_experiment(
@@ -98,9 +117,8 @@ def run_experiment(
         _folder(exp, out, force, mujoco, figures, want_video) as tmp,
         make_executor(workers, preload=[__name__]) as executor,
     ):
-        finish = VariantOutputs(tmp, figures, exp.video if want_video else None, exp.inertia)
-        study = run_study(exp, shown, mujoco=mujoco, log=log, executor=executor, finish=finish)
-        _write_study(study, tmp, executor, figures, shown)
+        study = run_study(exp, shown, mujoco=mujoco, log=log, executor=executor)
+        _write_study(study, tmp, executor, figures, want_video, shown, log)
     return study
 
 
@@ -128,14 +146,7 @@ def write_study(
         _folder(exp, out, force, mujoco, figures, want_video) as tmp,
         make_executor(workers, preload=[__name__]) as executor,
     ):
-        finish = VariantOutputs(tmp, figures, exp.video if want_video else None, exp.inertia)
-        here = isinstance(executor, Serial)  # as in a study: a task in this process draws its own stages
-        tasks = [(res, progress if here else None) for res in study.variants]
-        finished = gather(executor, finish, tasks, finish.label, None if here else progress)
-        for message in dict.fromkeys(finished):
-            if message is not None:
-                (log or to_stderr)(f"prrr: {message}")
-        _write_study(study, tmp, executor, figures, progress)
+        _write_study(study, tmp, executor, figures, want_video, progress, log)
 
 
 def _labelled(progress: Progress | None, label: str) -> Progress | None:
@@ -151,14 +162,36 @@ def _labelled(progress: Progress | None, label: str) -> Progress | None:
 
 
 def _write_study(
-    study: StudyResult, folder: Path, executor: Executor, figures: bool, progress: Progress | None
+    study: StudyResult,
+    folder: Path,
+    executor: Executor,
+    figures: bool,
+    video: bool,
+    progress: Progress | None,
+    log: Log | None,
 ) -> None:
-    """The study's tables and (``figures``) the figures comparing its variants, one task each."""
+    """The study's tables, then (``video``, ``figures``) its videos and figures, one task each on ``executor``:
+    the videos first (the longest tasks), then the figures comparing the variants, then each variant's own.
+    The notes of outputs that could not be written (a video without OpenGL) go to ``log``, each once."""
     write_csv(folder / "trajectory.csv", study.variants)
     write_summary(folder / "summary.json", summary_dict(study))
+    exp = study.experiment
+    outputs: list[_Output] = []
+    if video:
+        outputs += [
+            _Video(res, folder / f"{slug(res.variant.name)}.mp4", exp.video, exp.inertia) for res in study.variants
+        ]
     if figures:
-        tasks = [(study, folder, name) for name in figure_names(study, variants=False)]
-        gather(executor, write_figure, tasks, "figures", progress)
+        outputs += [_StudyFigure(study, folder, name) for name in figure_names(study, variants=False)]
+        outputs += [_VariantFigures(res, folder) for res in study.variants]
+    if not outputs:
+        return
+    here = isinstance(executor, Serial)  # a task in this process draws its own stages (a video's frames)
+    label = " and ".join(["videos"] * video + ["figures"] * figures)
+    notes = gather(executor, _write_output, [(o, progress if here else None) for o in outputs], label, progress)
+    for message in dict.fromkeys(notes):
+        if message is not None:
+            (log or to_stderr)(f"prrr: {message}")
 
 
 def _folder(
