@@ -13,6 +13,9 @@ interleaved:
   sweep (:func:`prrr.optim.path.path_sweep`: the lattice costs, one DP per distinct lattice half-width with
   its sign pass, the evaluation and refinement of every bound's schedule), the tables and the figures.
   The stages are the package's own functions, wrapped with timers while the run lasts.
+
+In full mode each repeat also runs the whole command (``prrr run`` with the MuJoCo checks and the seven
+videos, as the README's first command runs it), its wall time (target ≤ 60 s) and CPU time measured alike.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ from prrr.config.experiment import EXPERIMENTS_DIR, parse_experiment, read_docum
 
 __all__ = ["bench_paper_stages", "SECTIONS", "summary_rows", "TARGETS"]
 
-TARGETS = {"analysis_seconds": 8.0}
+TARGETS = {"analysis_seconds": 8.0, "whole_seconds": 60.0}
 
 #: (module, attribute, stage label) of the functions timed in the one-process run; a label with ``{}`` takes
 #: the first argument's variant name.
@@ -46,7 +49,7 @@ _STAGES = (
     ("prrr.optim.path", "lattice_costs", "path sweeps: lattice costs (with the signs of det J_x)"),
     ("prrr.optim.path", "solve", "path sweeps: DPs and sign passes"),
     ("prrr.optim.path", "_finish", "path sweeps: schedules evaluated and refined"),
-    ("prrr.app.run", "_write_study", "tables"),
+    ("prrr.app.run", "_write_study", "outputs (tables, figures, videos)"),
     ("prrr.app.run", "write_figure", "figures comparing the variants"),
     ("prrr.app.run", "write_variant_figures", "each variant's own figures"),
 )
@@ -104,11 +107,12 @@ def _experiment_file(points: int, folder: Path) -> Path:
     return path
 
 
-def _command(source: Path, out: Path, figures: bool) -> tuple[float, float]:
-    """(wall, CPU) [s] of ``prrr run SOURCE --no-video --no-mujoco`` in a new process (all cores), the CPU
-    time summed over every process it starts (:func:`_measured`, in a launcher process of its own)."""
+def _command(source: Path, out: Path, figures: bool, whole: bool = False) -> tuple[float, float]:
+    """(wall, CPU) [s] of ``prrr run SOURCE --no-video --no-mujoco`` (``whole``: with the MuJoCo checks and the
+    videos the file asks for) in a new process (all cores), the CPU time summed over every process it starts
+    (:func:`_measured`, in a launcher process of its own)."""
     cmd = [sys.executable, "-m", "prrr", "run", str(source), "--out", str(out), "--force", "--quiet"]
-    cmd += ["--no-video", "--no-mujoco"] + ([] if figures else ["--no-figures"])
+    cmd += ([] if whole else ["--no-video", "--no-mujoco"]) + ([] if figures else ["--no-figures"])
     launcher = [sys.executable, "-m", "benchmarks.bench_paper", "--measure", *cmd]
     done = subprocess.run(launcher, check=True, capture_output=True, text=True, timeout=1800)
     measured = json.loads(done.stdout.strip().splitlines()[-1])
@@ -162,10 +166,16 @@ def bench_paper_stages(config, log) -> dict:
         cpus: list[float] = []
         stage_wall: dict[str, list[float]] = {}
         stage_cpu: dict[str, list[float]] = {}
+        whole: list[float] = []
+        whole_cpu: list[float] = []
         for _ in range(repeats):  # interleaved: a change of load hits both alike
             wall, cpu = _command(source, folder / "command", figures)
             command.append(wall)
             command_cpu.append(cpu)
+            if figures:  # full mode: the whole run too, as the README's first command runs it
+                wall, cpu = _command(source, folder / "whole", figures, whole=True)
+                whole.append(wall)
+                whole_cpu.append(cpu)
             wall, cpu, clock = _staged(source, folder / "staged", figures)
             walls.append(wall)
             cpus.append(cpu)
@@ -191,6 +201,10 @@ def bench_paper_stages(config, log) -> dict:
         med = fig["command_seconds"]["median"]
         target = TARGETS["analysis_seconds"]
         fig["target"] = {"value": target, "kind": "<=", "met": bool(med <= target)}
+    if whole:
+        fig["whole_seconds"], fig["whole_cpu_seconds"] = stats(whole), stats(whole_cpu)
+        target = TARGETS["whole_seconds"]
+        fig["whole_target"] = {"value": target, "kind": "<=", "met": bool(stats(whole)["median"] <= target)}
     return fig
 
 
@@ -214,6 +228,13 @@ def _section(fig: dict) -> list[str]:
     if "target" in fig:
         t = fig["target"]
         out.append(f"Target (the command) {t['kind']} {t['value']:g} s: **{'met' if t['met'] else 'MISSED'}**.")
+    if "whole_target" in fig:
+        t = fig["whole_target"]
+        out.append(
+            f"The whole `prrr run` (MuJoCo checks and videos, a new process on {fig['workers']} cores): "
+            f"**{_s(fig['whole_seconds'])} s** wall, {_s(fig['whole_cpu_seconds'])} s CPU; target {t['kind']} "
+            f"{t['value']:g} s: **{'met' if t['met'] else 'MISSED'}**."
+        )
     out.append(f"({fig['note']})")
     return out
 
@@ -231,6 +252,13 @@ def summary_rows(figures: dict[str, Any], add) -> None:
             f"{f['one_process']['cpu']['median']:.1f} CPU s)",
             "≤ 8 s",
             f["target"]["met"] if "target" in f else None,
+        )
+    if "whole_seconds" in f:
+        add(
+            f"`prrr run` ({f['points']} points, MuJoCo checks and videos), {f['workers']} workers",
+            f"{f['whole_seconds']['median']:.1f} s ({f['whole_cpu_seconds']['median']:.1f} CPU s)",
+            "≤ 60 s",
+            f["whole_target"]["met"],
         )
 
 

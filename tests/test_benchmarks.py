@@ -153,7 +153,11 @@ def test_harness_tiny_run_writes_a_complete_report(tmp_path, monkeypatch):
     _check_stats(stages["command_seconds"])
     _check_stats(stages["command_cpu_seconds"])
     assert stages["points"] == 3 and "target" not in stages and not stages["figures"]
-    timed = {"variant 3-DOKR path", "path sweeps: lattice costs (with the signs of det J_x)", "tables"}
+    timed = {
+        "variant 3-DOKR path",
+        "path sweeps: lattice costs (with the signs of det J_x)",
+        "outputs (tables, figures, videos)",
+    }
     assert timed | {"path sweeps: DPs and sign passes", "path sweeps: schedules evaluated and refined"} <= set(
         stages["stages"]
     )
