@@ -118,3 +118,53 @@ def test_the_interrupt_filter_drops_only_the_tracebacks_of_an_interrupted_run():
     assert not _sync_cancel_bug(record(NameError("cannot access free variable 'future'"), "Exception in callback"))
     assert _sync_cancel_bug(record(CommClosedError("Stream is closed"), "Exception in callback gather"))
     assert _sync_cancel_bug(record(ValueError("a real failure"), tracker))
+
+
+_SLOW_IMPORT = """
+import os, subprocess, sys
+# As the glfw package does when MuJoCo imports it: a Python subprocess asked something through a pipe.
+child = subprocess.Popen(
+    [sys.executable, "-c", "import sys, time; sys.stdin.read(); time.sleep(1.0); print('x' * 65536)"],
+    stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+)
+with open(os.environ["PRRR_TEST_CHILD"], "w") as f:
+    f.write(str(child.pid))
+child.communicate("which version?")
+"""
+
+_STOPPED_WHILE_IMPORTING = """
+import os, sys, time
+from prrr.study.executor import prestart, stop_fork_server
+prestart(2, ["slow_import"])  # found in the working directory, the fork server's sys.path[0]
+deadline = time.monotonic() + 30.0
+while not os.path.exists(os.environ["PRRR_TEST_CHILD"]):
+    if time.monotonic() > deadline:
+        sys.exit("the fork server never imported slow_import")
+    time.sleep(0.01)
+time.sleep(0.2)  # the child waits for its answer to be read
+stop_fork_server()
+time.sleep(2.0)  # a child left behind would have written into its killed parent's pipe by now
+"""
+
+
+def test_a_fork_server_stopped_while_it_imports_takes_the_processes_it_started_with_it(tmp_path):
+    """A command that fails while the fork server still imports (its preload waiting on a subprocess, as
+    ``glfw`` makes it) ends with its one line: no orphan left to print a BrokenPipeError traceback."""
+    import subprocess
+    import sys
+
+    (tmp_path / "slow_import.py").write_text(_SLOW_IMPORT)
+    marker = tmp_path / "child.pid"
+    env = {**os.environ, "PRRR_TEST_CHILD": str(marker)}
+    done = subprocess.run(
+        [sys.executable, "-c", _STOPPED_WHILE_IMPORTING],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr and "BrokenPipe" not in done.stderr, done.stderr
+    child = int(marker.read_text())
+    assert not os.path.exists(f"/proc/{child}"), "the subprocess of the import outlived the fork server"

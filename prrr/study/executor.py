@@ -187,16 +187,47 @@ def prestart(workers: int | None, preload: Sequence[str]) -> None:
 
 def stop_fork_server() -> None:
     """End the fork server this process started, if any, at once (killed, not asked: it may still be
-    importing its preload modules, for seconds). Called when a command is interrupted; otherwise the
-    server ends by itself with this process."""
+    importing its preload modules, for seconds), and the processes it started. Called when a command is
+    interrupted or fails; otherwise the server ends by itself with this process.
+
+    Its own children go first: an import may be waiting on one (the ``glfw`` package, which MuJoCo imports,
+    asks a Python subprocess for the library's version), and one left behind would write into the pipe of
+    its killed parent and print a ``BrokenPipeError`` traceback on the terminal. The server is stopped
+    (SIGSTOP) while they are found, so that it starts no other.
+    """
     server = getattr(forkserver, "_forkserver", None)
     pid = getattr(server, "_forkserver_pid", None)
     if server is None or pid is None:
         return
     with suppress(OSError):
+        os.kill(pid, signal.SIGSTOP)
+        for child in _descendants(pid):
+            with suppress(OSError):
+                os.kill(child, signal.SIGKILL)
         os.kill(pid, signal.SIGKILL)
     with suppress(OSError):
         server._stop()  # closes the "alive" pipe, reaps the process (no public way before Python 3.14)
+
+
+def _descendants(pid: int) -> list[int]:
+    """The processes below ``pid`` (Linux: from each process's parent in ``/proc/<pid>/stat``; elsewhere none)."""
+    children: dict[int, list[int]] = {}
+    with suppress(OSError):
+        for entry in os.scandir("/proc"):
+            if not entry.name.isdigit():
+                continue
+            try:
+                with open(os.path.join(entry.path, "stat"), encoding="ascii", errors="replace") as stat:
+                    parent = int(stat.read().rsplit(")", 1)[1].split()[1])  # the name in (...) may hold spaces
+            except (OSError, ValueError, IndexError):
+                continue  # ended meanwhile
+            children.setdefault(parent, []).append(int(entry.name))
+    found, todo = [], [pid]
+    while todo:
+        below = children.get(todo.pop(), [])
+        found += below
+        todo += below
+    return found
 
 
 def _die_with_parent() -> None:
